@@ -1,0 +1,45 @@
+#pragma once
+/// @file Atomic output files (non-negotiable 4: no half-written outputs).
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace preflight {
+
+/// Writes `contents` to `path` through a temporary file in the same directory, then renames it
+/// into place, so a reader sees either the old file or the complete new one. Creates missing
+/// parent directories. @throws InputError naming the path when it cannot be written.
+void WriteFileAtomic(const std::filesystem::path& path, std::string_view contents);
+
+/// Reads a whole file. @throws InputError "cannot read 'path': reason".
+std::string ReadFile(const std::filesystem::path& path);
+
+/// An output folder filled atomically: files are written into a hidden staging folder beside
+/// `final_dir` and moved into `final_dir` by Commit(). If the object dies without Commit()
+/// (an exception on the way), the staging folder is removed and `final_dir` is untouched.
+class StagedDir {
+ public:
+  /// @throws InputError when the staging folder cannot be created (names the path).
+  explicit StagedDir(std::filesystem::path final_dir);
+  ~StagedDir();
+  StagedDir(const StagedDir&) = delete;
+  StagedDir& operator=(const StagedDir&) = delete;
+
+  /// Path inside the staging folder for `relative` (parent folders are created).
+  std::filesystem::path Path(const std::filesystem::path& relative) const;
+  /// Writes a file into the staging folder.
+  void Write(const std::filesystem::path& relative, std::string_view contents) const;
+  /// Moves every staged file into final_dir (each by rename, replacing older files).
+  void Commit();
+
+  const std::filesystem::path& final_dir() const { return final_dir_; }
+
+ private:
+  std::filesystem::path final_dir_;
+  std::filesystem::path staging_;
+  bool committed_ = false;
+};
+
+}  // namespace preflight

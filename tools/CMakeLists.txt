@@ -1,0 +1,16 @@
+# tools: the `preflight` command line. Sub-commands live in cmd_*.cc and register themselves
+# (tools/command.h). preflight_cli_lib is an OBJECT library so the static registrars are kept.
+file(GLOB TOOLS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+list(REMOVE_ITEM TOOLS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
+add_library(preflight_cli_lib OBJECT ${TOOLS_SOURCES})
+target_include_directories(preflight_cli_lib PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+set(_cli_libs preflight_assets preflight_sim)
+foreach(lib preflight_render preflight_scenarios preflight_inspect)
+  if(TARGET ${lib})
+    list(APPEND _cli_libs ${lib})
+  endif()
+endforeach()
+target_link_libraries(preflight_cli_lib PUBLIC ${_cli_libs} CLI11::CLI11 nlohmann_json::nlohmann_json
+                      yaml-cpp Threads::Threads PRIVATE preflight_warnings)
+add_executable(preflight main.cc)
+target_link_libraries(preflight PRIVATE preflight_cli_lib preflight_warnings)
