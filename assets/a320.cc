@@ -1,6 +1,7 @@
 #include "assets/a320.h"
 
 #include <cmath>
+#include <algorithm>
 #include <set>
 
 #include "assets/a320_internal.h"
@@ -179,5 +180,13 @@ Aircraft BuildA320(const A320Params& params, const ItemStates& states) {
 }
 
 Catalog BuildA320Catalog(const A320Params& params) { return BuildA320(params).catalog; }
+
+std::vector<Checkpoint> BuiltinCheckpoints(const A320Params& params) { return DesignCheckpoints(params); }
+
+std::vector<std::string> BuiltinItemIds() {
+  std::vector<std::string> ids;
+  for (const auto& d : a320::BuiltinItems()) ids.push_back(d.id);
+  return ids;
+}
 
 }  // namespace preflight

@@ -67,6 +67,13 @@ Aircraft BuildA320(const A320Params& params = {}, const ItemStates& states = {})
 /// The catalog and checkpoints, identical to BuildA320(params).catalog.
 Catalog BuildA320Catalog(const A320Params& params = {});
 
+/// The walk-around checkpoints of the built-in aircraft (cheap: no mesh is built); identical
+/// to BuildA320(params).catalog.checkpoints.
+std::vector<Checkpoint> BuiltinCheckpoints(const A320Params& params = {});
+
+/// Ids of the built-in items, in catalog order (cheap).
+std::vector<std::string> BuiltinItemIds();
+
 /// Item id -> item type for the built-in aircraft.
 ItemType BuiltinItemType(const std::string& item_id);
 
