@@ -75,7 +75,10 @@ namespace {
 // Checkpoint design (thesis §2.7): the robot faces along the fuselage (heading 0 = facing aft,
 // +X_A, or pi = facing forward) wherever possible, since rotating the robot worsens localization;
 // items are then reached by panning. Each item is inspected from 3–6 m (camera to item).
-// Positions derive from the same parameters as the mesh.
+// Positions derive from the same parameters as the mesh. Stations that look at chocks on the
+// ground stand far enough back (≥ 3.8 m horizontally) to keep the tilt above the camera's −20°
+// limit. On the right side the robot walks back toward the nose (heading 180°) and pans to look
+// aft where needed (engine face, front of the right main gear) instead of turning around.
 std::vector<Checkpoint> DesignCheckpoints(const A320Params& p) {
   const double hw = 0.5 * p.fuselage_width;
   const double main_x = p.nose_gear_x + p.wheelbase;
@@ -94,27 +97,27 @@ std::vector<Checkpoint> DesignCheckpoints(const A320Params& p) {
       "forward left fuselage, facing aft: oxygen bay door and discharge indicator");
   add("P4", 5.9, -side, 0.0, {"static_port_left_fwd", "static_port_left_aft", "air_inlet_vent_left"},
       "left static ports and air inlet vent, facing aft");
-  add("P5", p.nose_gear_x - 3.6, -1.6, 0.0, {"tyre_nose_left", "tyre_nose_right", "chock_nose"},
+  add("P5", p.nose_gear_x - 4.2, -2.0, 0.0, {"tyre_nose_left", "tyre_nose_right", "chock_nose"},
       "ahead of the nose gear, left of the axis, facing aft: nose tyres and chock");
   add("P6", p.fan_face_x - 4.2, -p.engine_y, 0.0, {"engine_left"},
       "in front of the left engine, facing aft (thesis P3)");
-  add("P7", main_x - 4.3, -main_y - 0.5, 0.0,
+  add("P7", main_x - 5.0, -main_y - 0.5, 0.0,
       {"tyre_main_left_outer", "tyre_main_left_inner", "chock_main_left"},
       "ahead of the left main gear, facing aft (thesis P12)");
   add("P8", main_x + 4.3, -main_y - 0.5, 180.0, {"tyre_main_left_outer", "tyre_main_left_inner"},
       "behind the left main gear, facing forward (thesis P12')");
   add("P9", main_x + 4.3, main_y + 0.5, 180.0, {"tyre_main_right_outer", "tyre_main_right_inner"},
       "behind the right main gear, facing forward");
-  add("P10", main_x - 4.3, main_y + 0.5, 180.0,
+  add("P10", main_x - 5.0, main_y + 0.5, 180.0,
       {"tyre_main_right_outer", "tyre_main_right_inner", "chock_main_right"},
-      "ahead of the right main gear, facing forward (walking back toward the nose)");
+      "ahead of the right main gear, facing forward (walking back toward the nose), panning aft");
   add("P11", p.fan_face_x - 4.2, p.engine_y, 180.0, {"engine_right"},
-      "in front of the right engine (the robot turned at the right wing tip)");
+      "in front of the right engine, facing forward, panning aft to the fan face");
   add("P12", 5.9, side, 180.0, {"static_port_right_fwd", "static_port_right_aft", "air_inlet_vent_right"},
       "right static ports and air inlet vent, facing forward");
   add("P13", 3.6, side, 180.0, {"pitot_right_fwd", "pitot_right_aft", "aoa_right"},
       "forward right fuselage, facing forward: Pitot and AOA probes");
-  add("P14", p.nose_gear_x - 3.6, 1.6, 180.0, {"tyre_nose_right", "tyre_nose_left", "chock_nose"},
+  add("P14", p.nose_gear_x - 4.2, 2.0, 180.0, {"tyre_nose_right", "tyre_nose_left", "chock_nose"},
       "ahead of the nose gear, right of the axis, facing forward");
   return cps;
 }

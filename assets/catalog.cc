@@ -1,6 +1,7 @@
 #include "assets/catalog.h"
 
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "sim/error.h"
 #include "sim/frames.h"
@@ -14,6 +15,12 @@ std::string Join(const std::vector<std::string>& v) {
   std::string s;
   for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
   return s;
+}
+
+std::string Num(double v) {
+  std::ostringstream ss;
+  ss << v;
+  return ss.str();
 }
 
 ordered_json Vec(const Eigen::Vector3d& v) { return ordered_json::array({v.x(), v.y(), v.z()}); }
@@ -220,7 +227,7 @@ Catalog CatalogFromJson(const std::string& text, const std::string& file_name) {
     }
     it.checkpoints = r.Strings("checkpoints");
     it.zoom = r.Number("zoom", 1.0, false);
-    if (!(it.zoom >= 1.0 && it.zoom <= 20.0)) r.Fail("zoom", "= " + items[i]["zoom"].dump() + " out of range (valid: 1 .. 20)");
+    if (!(it.zoom >= 1.0 && it.zoom <= 20.0)) r.Fail("zoom", "value " + Num(it.zoom) + " is out of range (valid: 1 .. 20)");
     it.size_m = r.Number("size_m", 0.1, false);
     if (!(it.size_m > 0)) r.Fail("size_m", "must be > 0");
     c.items.push_back(std::move(it));

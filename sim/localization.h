@@ -40,6 +40,10 @@ struct LocalizationError {
 };
 
 /// Draws one error from `model` with a deterministic stream for `seed`.
+/// One Rng(seed), exactly four uniform draws in a fixed order whatever the shape: position
+/// (two: disk radius/angle, box or truncated-normal x/y by inverse CDF), heading, height.
+/// So the same seed gives the same heading and height error for every position shape.
+/// The model is not validated here: call IsValid() first.
 LocalizationError SampleLocalizationError(const LocalizationErrorModel& model, uint64_t seed);
 
 /// True robot pose in A given the believed one and an error: translation by (dx, dy), heading

@@ -1,0 +1,749 @@
+#include "render/effects.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <mutex>
+#include <sstream>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "sim/error.h"
+#include "sim/rng.h"
+
+namespace preflight {
+
+// ---------------------------------------------------------------------------------------------
+// Parameters
+// ---------------------------------------------------------------------------------------------
+
+bool Image8::IsWellFormed() const {
+  return width > 0 && height > 0 && (channels == 1 || channels == 3) &&
+         data.size() == static_cast<size_t>(width) * height * channels;
+}
+
+namespace {
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+// Sets *error to "<field> = <value> is invalid: <valid>" and returns false.
+bool Fail(std::string* error, const char* field, double value, const std::string& valid) {
+  if (error) *error = std::string(field) + " = " + Num(value) + " is invalid: " + valid;
+  return false;
+}
+
+// Checks lo <= v <= hi (and finite); `valid` describes the range.
+bool InRange(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
+
+}  // namespace
+
+bool EffectsParams::IsValid(std::string* error) const {
+  // Defocus.
+  if (defocus_mode == DefocusMode::kUniform && !(InRange(defocus_radius_px, 0, 100) && defocus_radius_px > 0))
+    return Fail(error, "defocus_radius_px", defocus_radius_px,
+                "valid range is (0, 100] px when defocus_mode is uniform");
+  if (defocus_mode == DefocusMode::kDepth) {
+    if (!(InRange(focus_distance_m, 0, 1e6) && focus_distance_m > 0))
+      return Fail(error, "focus_distance_m", focus_distance_m,
+                  "valid range is (0, 1e6] m when defocus_mode is depth");
+    if (!(InRange(aperture_diameter_m, 0, 0.5) && aperture_diameter_m > 0))
+      return Fail(error, "aperture_diameter_m", aperture_diameter_m,
+                  "valid range is (0, 0.5] m when defocus_mode is depth");
+    if (!(InRange(defocus_max_radius_px, 0, 100) && defocus_max_radius_px > 0))
+      return Fail(error, "defocus_max_radius_px", defocus_max_radius_px,
+                  "valid range is (0, 100] px when defocus_mode is depth");
+  }
+  const bool needs_focal = defocus_mode == DefocusMode::kDepth ||
+                           vignetting_mode == VignettingMode::kCos4;
+  if (needs_focal && !(InRange(focal_length_px, 0, 1e6) && focal_length_px > 0))
+    return Fail(error, "focal_length_px", focal_length_px,
+                "valid range is (0, 1e6] px when defocus_mode is depth or vignetting_mode is cos4");
+  // Motion blur.
+  if (!InRange(motion_length_px, 0, 200))
+    return Fail(error, "motion_length_px", motion_length_px, "valid range is [0, 200] px (0 = off)");
+  if (!InRange(motion_angle_deg, -3600, 3600))
+    return Fail(error, "motion_angle_deg", motion_angle_deg, "valid range is [-3600, 3600] deg");
+  // Exposure and saturation.
+  if (!InRange(exposure_ev, -10, 10))
+    return Fail(error, "exposure_ev", exposure_ev, "valid range is [-10, 10] EV (0 = off)");
+  if (!InRange(bloom_strength, 0, 10))
+    return Fail(error, "bloom_strength", bloom_strength, "valid range is [0, 10] (0 = off)");
+  if (bloom_strength > 0 && !(InRange(bloom_radius_px, 0, 200) && bloom_radius_px > 0))
+    return Fail(error, "bloom_radius_px", bloom_radius_px,
+                "valid range is (0, 200] px when bloom_strength > 0");
+  // Noise.
+  if (!(full_well_e == 0 || InRange(full_well_e, 1, 1e7)))
+    return Fail(error, "full_well_e", full_well_e, "valid range is [1, 1e7] electrons (0 = off)");
+  if (!InRange(read_noise_dn, 0, 4095))
+    return Fail(error, "read_noise_dn", read_noise_dn,
+                "valid range is [0, 4095] DN of a 12-bit raw ADC (0 = off)");
+  // Vignetting.
+  if (vignetting_mode == VignettingMode::kCos4 && !InRange(vignetting_strength, 0, 1))
+    return Fail(error, "vignetting_strength", vignetting_strength, "valid range is [0, 1]");
+  if (vignetting_mode == VignettingMode::kPolynomial) {
+    if (!InRange(vignetting_k1, -10, 10))
+      return Fail(error, "vignetting_k1", vignetting_k1, "valid range is [-10, 10]");
+    if (!InRange(vignetting_k2, -10, 10))
+      return Fail(error, "vignetting_k2", vignetting_k2, "valid range is [-10, 10]");
+    if (!InRange(vignetting_k3, -10, 10))
+      return Fail(error, "vignetting_k3", vignetting_k3, "valid range is [-10, 10]");
+  }
+  if (vignetting_mode != VignettingMode::kOff) {
+    if (!InRange(vignetting_cx_px, -1e6, 1e6))
+      return Fail(error, "vignetting_cx_px", vignetting_cx_px,
+                  "must be finite (negative = image centre)");
+    if (!InRange(vignetting_cy_px, -1e6, 1e6))
+      return Fail(error, "vignetting_cy_px", vignetting_cy_px,
+                  "must be finite (negative = image centre)");
+  }
+  // Bias / gain: a = 0 or 1 makes the curves degenerate (constant or a step).
+  if (!(std::isfinite(bias) && bias > 0 && bias < 1))
+    return Fail(error, "bias", bias, "valid range is (0, 1), 0.5 = off");
+  if (!(std::isfinite(gain) && gain > 0 && gain < 1))
+    return Fail(error, "gain", gain, "valid range is (0, 1), 0.5 = off");
+  // JPEG.
+  if (!(jpeg_quality == 0 || (jpeg_quality >= 1 && jpeg_quality <= 100)))
+    return Fail(error, "jpeg_quality", jpeg_quality, "valid range is 1..100 (0 = off)");
+  return true;
+}
+
+namespace {
+
+bool DefocusOn(const EffectsParams& p) { return p.defocus_mode != DefocusMode::kOff; }
+bool MotionOn(const EffectsParams& p) { return p.motion_length_px > 0; }
+bool ExposureOn(const EffectsParams& p) { return p.exposure_ev != 0 || p.bloom_strength > 0; }
+bool NoiseOn(const EffectsParams& p) { return p.full_well_e > 0 || p.read_noise_dn > 0; }
+bool VignettingOn(const EffectsParams& p) {
+  if (p.vignetting_mode == VignettingMode::kCos4) return p.vignetting_strength > 0;
+  if (p.vignetting_mode == VignettingMode::kPolynomial)
+    return p.vignetting_k1 != 0 || p.vignetting_k2 != 0 || p.vignetting_k3 != 0;
+  return false;
+}
+bool BiasGainOn(const EffectsParams& p) { return p.bias != 0.5 || p.gain != 0.5; }
+bool JpegOn(const EffectsParams& p) { return p.jpeg_quality > 0; }
+bool LinearStageOn(const EffectsParams& p) {
+  return DefocusOn(p) || MotionOn(p) || ExposureOn(p) || NoiseOn(p) || VignettingOn(p);
+}
+
+}  // namespace
+
+bool EffectsParams::AllOff() const {
+  return !LinearStageOn(*this) && !BiasGainOn(*this) && !JpegOn(*this);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tone curves and transfer functions
+// ---------------------------------------------------------------------------------------------
+
+// §2.7.1: the dataset is extended with brightness/contrast changed by Schlick's fast
+// alternatives [110] to Perlin's bias and gain [99]. The thesis gives no formula; these are
+// Schlick's (Graphics Gems IV, pp. 401–403) as stated in SPEC §5.
+double SchlickBias(double t, double a) { return t / ((1.0 / a - 2.0) * (1.0 - t) + 1.0); }
+
+double SchlickGain(double t, double a) {
+  if (t < 0.5) return SchlickBias(2.0 * t, a) / 2.0;
+  return 1.0 - SchlickBias(2.0 - 2.0 * t, a) / 2.0;
+}
+
+std::vector<uint8_t> BiasGainTable(double bias_a, double gain_a) {
+  std::vector<uint8_t> lut(256);
+  for (int i = 0; i < 256; ++i) {
+    const double t = SchlickGain(SchlickBias(i / 255.0, bias_a), gain_a);
+    lut[i] = static_cast<uint8_t>(std::clamp(std::lround(255.0 * t), 0L, 255L));
+  }
+  return lut;
+}
+
+namespace {
+
+double SrgbToLinearValue(double s) {
+  return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
+}
+double LinearToSrgbValue(double l) {
+  return l <= 0.0031308 ? 12.92 * l : 1.055 * std::pow(l, 1.0 / 2.4) - 0.055;
+}
+
+const std::array<float, 256>& DecodeLut() {
+  static const std::array<float, 256> lut = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[i] = static_cast<float>(SrgbToLinearValue(i / 255.0));
+    return t;
+  }();
+  return lut;
+}
+
+// Linear -> sRGB8 through a 65536-entry table indexed by round(v · 65535). The table step is
+// ≤ 0.03 DN even at the steep dark end of the curve (slope 12.92·255/65535 per step), so every
+// decoded 8-bit level maps back to itself.
+constexpr int kEncodeLutMax = 65535;
+const std::vector<uint8_t>& EncodeLut() {
+  static const std::vector<uint8_t> lut = [] {
+    std::vector<uint8_t> t(kEncodeLutMax + 1);
+    for (int i = 0; i <= kEncodeLutMax; ++i)
+      t[i] = static_cast<uint8_t>(
+          std::clamp(std::lround(255.0 * LinearToSrgbValue(double(i) / kEncodeLutMax)), 0L, 255L));
+    return t;
+  }();
+  return lut;
+}
+
+inline int EncodeIndex(float v) {
+  v = std::min(std::max(v, 0.0f), 1.0f);
+  return static_cast<int>(v * float(kEncodeLutMax) + 0.5f);
+}
+
+// Standard-normal quantiles at (i + 0.5)/4096, rescaled to unit variance (exact symmetry gives
+// mean 0). One 12-bit chunk of raw Rng output picks one entry: five draws per NextU64, ~20×
+// cheaper than Box–Muller, which matters at 6 M samples per frame.
+constexpr int kNormalBits = 12;
+constexpr int kNormalSize = 1 << kNormalBits;
+const std::array<float, kNormalSize>& NormalTable() {
+  static const std::array<float, kNormalSize> table = [] {
+    std::array<double, kNormalSize> q{};
+    for (int i = 0; i < kNormalSize / 2; ++i) {
+      const double p = (i + 0.5) / kNormalSize;  // < 0.5, quantile negative
+      double lo = -10, hi = 0;                    // bisection on Φ(x) = erfc(-x/√2)/2
+      for (int it = 0; it < 80; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+      }
+      q[i] = 0.5 * (lo + hi);
+      q[kNormalSize - 1 - i] = -q[i];
+    }
+    double var = 0;
+    for (double v : q) var += v * v;
+    var /= kNormalSize;
+    const double scale = 1.0 / std::sqrt(var);
+    std::array<float, kNormalSize> t{};
+    for (int i = 0; i < kNormalSize; ++i) t[i] = static_cast<float>(q[i] * scale);
+    return t;
+  }();
+  return table;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Kernels
+// ---------------------------------------------------------------------------------------------
+
+// Disc (bokeh) kernel of `radius` px: each tap is the fraction of its pixel square covered by
+// the disc (16×16 supersampling), normalized to sum 1.
+cv::Mat DiscKernel(double radius) {
+  const int half = static_cast<int>(std::ceil(radius - 0.5 + 1e-9));
+  const int size = 2 * std::max(half, 0) + 1;
+  cv::Mat k(size, size, CV_32F, cv::Scalar(0));
+  constexpr int kSub = 16;
+  const double r2 = radius * radius;
+  double sum = 0;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      int in = 0;
+      for (int sy = 0; sy < kSub; ++sy)
+        for (int sx = 0; sx < kSub; ++sx) {
+          const double dx = x - half - 0.5 + (sx + 0.5) / kSub;
+          const double dy = y - half - 0.5 + (sy + 0.5) / kSub;
+          in += dx * dx + dy * dy <= r2;
+        }
+      k.at<float>(y, x) = static_cast<float>(in);
+      sum += in;
+    }
+  if (sum <= 0) {  // radius below a sub-sample: a delta
+    k.setTo(0);
+    k.at<float>(half, half) = 1;
+    return k;
+  }
+  k /= sum;
+  return k;
+}
+
+// Linear motion kernel: a segment of `length` px centred on the pixel, direction `angle_deg`
+// from +u towards +v, rendered by splatting 8 samples per px bilinearly; cropped to its
+// non-zero bounding box (kept centred) so filter2D's cost follows the segment's extent.
+cv::Mat MotionKernel(double length, double angle_deg) {
+  const double a = angle_deg * M_PI / 180.0;
+  const double ux = std::cos(a), uy = std::sin(a);
+  const int half = static_cast<int>(std::ceil(length / 2.0)) + 1;
+  const int size = 2 * half + 1;
+  cv::Mat k(size, size, CV_32F, cv::Scalar(0));
+  const int n = std::max(2, static_cast<int>(std::ceil(length * 8)));
+  for (int i = 0; i < n; ++i) {
+    const double s = (-0.5 + (i + 0.5) / n) * length;
+    const double x = half + s * ux, y = half + s * uy;
+    const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+    const double fx = x - x0, fy = y - y0;
+    k.at<float>(y0, x0) += static_cast<float>((1 - fx) * (1 - fy));
+    k.at<float>(y0, x0 + 1) += static_cast<float>(fx * (1 - fy));
+    k.at<float>(y0 + 1, x0) += static_cast<float>((1 - fx) * fy);
+    k.at<float>(y0 + 1, x0 + 1) += static_cast<float>(fx * fy);
+  }
+  k /= cv::sum(k)[0];
+  // Symmetric crop to the non-zero extent (the segment is symmetric about the centre).
+  int ex = 0, ey = 0;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x)
+      if (k.at<float>(y, x) > 0) {
+        ex = std::max(ex, std::abs(x - half));
+        ey = std::max(ey, std::abs(y - half));
+      }
+  return k(cv::Rect(half - ex, half - ey, 2 * ex + 1, 2 * ey + 1)).clone();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pipeline plumbing
+// ---------------------------------------------------------------------------------------------
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// Sets OpenCV's thread count for one call and restores it.
+class ThreadCountGuard {
+ public:
+  explicit ThreadCountGuard(int n) : previous_(cv::getNumThreads()), active_(n > 0) {
+    if (active_) cv::setNumThreads(n);
+  }
+  ~ThreadCountGuard() {
+    if (active_) cv::setNumThreads(previous_);
+  }
+
+ private:
+  int previous_;
+  bool active_;
+};
+
+// Row-parallel loop; each row's work is independent, so the split does not change results.
+void ForRows(int height, const std::function<void(int)>& fn) {
+  cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& r) {
+    for (int y = r.start; y < r.end; ++y) fn(y);
+  }, std::max(1, height / 8));
+}
+
+// One step of the chain: either pointwise per row (fusable with its neighbours) or global.
+struct Stage {
+  double* timing_ms;                     // where its time is accumulated (may be null)
+  std::function<void(int)> row;          // pointwise: process row y
+  std::function<void()> global;          // whole-image step
+};
+
+void RunStages(const std::vector<Stage>& stages, int height, bool separate) {
+  size_t i = 0;
+  while (i < stages.size()) {
+    if (stages[i].global) {
+      const auto t0 = Clock::now();
+      stages[i].global();
+      if (stages[i].timing_ms) *stages[i].timing_ms += Ms(t0, Clock::now());
+      ++i;
+      continue;
+    }
+    size_t j = i + 1;  // [i, j) is a run of pointwise stages
+    if (!separate)
+      while (j < stages.size() && !stages[j].global) ++j;
+    const auto t0 = Clock::now();
+    ForRows(height, [&](int y) {
+      for (size_t k = i; k < j; ++k) stages[k].row(y);
+    });
+    if (stages[i].timing_ms) *stages[i].timing_ms += Ms(t0, Clock::now());
+    i = j;
+  }
+}
+
+cv::Mat Wrap(LinearImage* im) {
+  return cv::Mat(im->height, im->width, CV_32FC(im->channels), im->data.data());
+}
+
+void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t row_seed) {
+  const auto& table = NormalTable();
+  thread_local std::vector<float> z;
+  z.resize(n);
+  Rng rng(row_seed);
+  int i = 0;
+  constexpr int kPerDraw = 64 / kNormalBits;
+  for (; i + kPerDraw <= n; i += kPerDraw) {
+    uint64_t bits = rng.NextU64();
+    for (int k = 0; k < kPerDraw; ++k, bits >>= kNormalBits) z[i + k] = table[bits & (kNormalSize - 1)];
+  }
+  if (i < n) {
+    uint64_t bits = rng.NextU64();
+    for (; i < n; ++i, bits >>= kNormalBits) z[i] = table[bits & (kNormalSize - 1)];
+  }
+  // Branch-free so the compiler vectorizes it. A saturated pixel stays at full scale: the ADC
+  // range ends below the full well.
+  for (int j = 0; j < n; ++j) {
+    const float x = std::min(std::max(row[j], 0.0f), 1.0f);
+    const float sigma = std::sqrt(x * inv_full_well + read_var);
+    const float y = std::min(std::max(x + sigma * z[j], 0.0f), 1.0f);
+    row[j] = x >= 1.0f ? 1.0f : y;
+  }
+}
+
+// Full-frame float buffers reused across calls on the same thread: a 1920×1080×3 float image
+// is 25 MB, and touching fresh pages for every frame costs more than several filter passes.
+struct Workspace {
+  std::vector<float> lin, tmp, acc;
+  cv::Mat small, blurred, up;
+};
+Workspace& ThreadWorkspace() {
+  thread_local Workspace ws;
+  return ws;
+}
+
+// Gives `im` the size (w, h, c) using `storage`'s capacity; contents unspecified.
+void Borrow(LinearImage* im, std::vector<float>* storage, int w, int h, int c) {
+  im->width = w;
+  im->height = h;
+  im->channels = c;
+  im->data.swap(*storage);
+  im->data.resize(static_cast<size_t>(w) * h * c);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Public helpers
+// ---------------------------------------------------------------------------------------------
+
+LinearImage SrgbToLinear(const Image8& image) {
+  LinearImage out{image.width, image.height, image.channels, {}};
+  out.data.resize(image.data.size());
+  const auto& lut = DecodeLut();
+  for (size_t i = 0; i < image.data.size(); ++i) out.data[i] = lut[image.data[i]];
+  return out;
+}
+
+Image8 LinearToSrgb(const LinearImage& image) {
+  Image8 out{image.width, image.height, image.channels, {}};
+  out.data.resize(image.data.size());
+  const auto& lut = EncodeLut();
+  for (size_t i = 0; i < image.data.size(); ++i) out.data[i] = lut[EncodeIndex(image.data[i])];
+  return out;
+}
+
+double CircleOfConfusionRadiusPx(const EffectsParams& p, double depth_m) {
+  const double inv_d = (std::isfinite(depth_m) && depth_m > 0) ? 1.0 / depth_m : 0.0;
+  // Thin lens: blur-circle diameter on the sensor b = D·f/(d_f − f)·|d − d_f|/d
+  // ≈ D·f·|1/d_f − 1/d| for f << d_f; in px with f in px.
+  const double r = 0.5 * p.aperture_diameter_m * p.focal_length_px *
+                   std::abs(1.0 / p.focus_distance_m - inv_d);
+  return std::min(r, p.defocus_max_radius_px);
+}
+
+void AddSensorNoise(LinearImage* image, double full_well_e, double read_noise_dn,
+                    uint64_t noise_seed) {
+  const int n = image->width * image->channels;
+  const float inv_fw = full_well_e > 0 ? static_cast<float>(1.0 / full_well_e) : 0.0f;
+  const float read_sigma = static_cast<float>(read_noise_dn / 4095.0);
+  const float read_var = read_sigma * read_sigma;
+  float* data = image->data.data();
+  ForRows(image->height, [&](int y) {
+    NoiseRow(data + static_cast<size_t>(y) * n, n, inv_fw, read_var,
+             DeriveSeed(noise_seed, static_cast<uint64_t>(y)));
+  });
+}
+
+// ---------------------------------------------------------------------------------------------
+// The chain
+// ---------------------------------------------------------------------------------------------
+
+Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
+                    const EffectsParams& p, uint64_t seed, EffectsTimings* timings,
+                    int num_threads) {
+  std::string error;
+  if (!p.IsValid(&error)) throw InputError("camera effects: " + error);
+  if (!image.IsWellFormed())
+    throw InputError("camera effects: image is not well formed (" + std::to_string(image.width) +
+                     "x" + std::to_string(image.height) + "x" + std::to_string(image.channels) +
+                     ", " + std::to_string(image.data.size()) +
+                     " bytes); need channels 1 or 3 and width*height*channels bytes");
+  const int w = image.width, h = image.height, c = image.channels;
+  const size_t npix = static_cast<size_t>(w) * h;
+  if (p.defocus_mode == DefocusMode::kDepth && (!depth_m || depth_m->size() != npix))
+    throw InputError("camera effects: defocus_mode depth needs a depth image of " +
+                     std::to_string(w) + "x" + std::to_string(h) + " values, got " +
+                     (depth_m ? std::to_string(depth_m->size()) : std::string("none")));
+
+  const auto t_start = Clock::now();
+  EffectsTimings t;
+  if (p.AllOff()) {
+    if (timings) *timings = t;
+    return image;
+  }
+  ThreadCountGuard thread_guard(num_threads);
+  const bool separate = timings != nullptr;
+  const size_t row_len = static_cast<size_t>(w) * c;
+
+  Image8 out{w, h, c, std::vector<uint8_t>(image.data.size())};
+  std::vector<Stage> stages;
+
+  // Bias/gain table; fused into the sRGB encode table when the passes are fused.
+  const bool bias_gain_on = BiasGainOn(p);
+  const std::vector<uint8_t> bg = bias_gain_on ? BiasGainTable(p.bias, p.gain) : std::vector<uint8_t>();
+
+  Workspace& ws = ThreadWorkspace();
+  LinearImage lin, tmp;
+  std::vector<uint8_t> encode_lut;
+  if (LinearStageOn(p)) {
+    Borrow(&lin, &ws.lin, w, h, c);
+    Borrow(&tmp, &ws.tmp, w, h, c);
+    const auto& dec = DecodeLut();
+    stages.push_back({&t.decode_ms, [&](int y) {
+      const uint8_t* s = image.data.data() + y * row_len;
+      float* d = lin.data.data() + y * row_len;
+      for (size_t i = 0; i < row_len; ++i) d[i] = dec[s[i]];
+    }, nullptr});
+
+    // 1. Defocus.
+    if (p.defocus_mode == DefocusMode::kUniform) {
+      stages.push_back({&t.defocus_ms, nullptr, [&] {
+        cv::Mat dst = Wrap(&tmp);
+        cv::filter2D(Wrap(&lin), dst, -1, DiscKernel(p.defocus_radius_px), cv::Point(-1, -1), 0,
+                     cv::BORDER_REFLECT_101);
+        std::swap(lin.data, tmp.data);
+      }});
+    } else if (p.defocus_mode == DefocusMode::kDepth) {
+      // Layered gather: blur with discs of radius k·step (k = 0..K) and blend, per pixel, the
+      // two layers bracketing its circle of confusion (tent weights). An approximation: it
+      // does not model occlusion at depth edges (a blurred background leaks over a sharp
+      // foreground edge and vice versa).
+      stages.push_back({&t.defocus_ms, nullptr, [&] {
+        std::vector<float> coc(npix);
+        float cmax = 0;
+        for (size_t i = 0; i < npix; ++i) {
+          coc[i] = static_cast<float>(CircleOfConfusionRadiusPx(p, (*depth_m)[i]));
+          cmax = std::max(cmax, coc[i]);
+        }
+        constexpr int kMaxLayers = 8;  // cost grows with the layer count; 8 keeps step ≤ R/8
+        const int layers = std::max(1, std::min(kMaxLayers, static_cast<int>(std::ceil(cmax))));
+        const float step = cmax > 0 ? cmax / layers : 1.0f;
+        for (float& v : coc) v /= step;  // in layer units
+        std::vector<float> acc;
+        acc.swap(ws.acc);
+        acc.assign(lin.data.size(), 0.0f);
+        for (int k = 0; k <= layers; ++k) {
+          const float* src = lin.data.data();
+          if (k > 0) {
+            cv::Mat dst = Wrap(&tmp);
+            cv::filter2D(Wrap(&lin), dst, -1, DiscKernel(k * step), cv::Point(-1, -1), 0,
+                         cv::BORDER_REFLECT_101);
+            src = tmp.data.data();
+          }
+          ForRows(h, [&](int y) {
+            for (int x = 0; x < w; ++x) {
+              const size_t pi = static_cast<size_t>(y) * w + x;
+              const float wk = std::max(0.0f, 1.0f - std::abs(coc[pi] - k));
+              if (wk == 0) continue;
+              for (int ch = 0; ch < c; ++ch) acc[pi * c + ch] += wk * src[pi * c + ch];
+            }
+          });
+        }
+        std::swap(lin.data, acc);
+        acc.swap(ws.acc);
+      }});
+    }
+
+    // 2. Motion blur.
+    if (MotionOn(p)) {
+      stages.push_back({&t.motion_ms, nullptr, [&] {
+        cv::Mat dst = Wrap(&tmp);
+        cv::filter2D(Wrap(&lin), dst, -1, MotionKernel(p.motion_length_px, p.motion_angle_deg),
+                     cv::Point(-1, -1), 0, cv::BORDER_REFLECT_101);
+        std::swap(lin.data, tmp.data);
+      }});
+    }
+
+    // 3. Vignetting: optical falloff, so it acts on the irradiance before the sensor saturates
+    // and adds noise (a deliberate change of SPEC §5's listing order, which put it after JPEG).
+    if (VignettingOn(p)) {
+      const double cx = p.vignetting_cx_px < 0 ? 0.5 * (w - 1) : p.vignetting_cx_px;
+      const double cy = p.vignetting_cy_px < 0 ? 0.5 * (h - 1) : p.vignetting_cy_px;
+      stages.push_back({&t.vignetting_ms, [&, cx, cy](int y) {
+        float* d = lin.data.data() + y * row_len;
+        const double dy = y - cy;
+        if (p.vignetting_mode == VignettingMode::kCos4) {
+          // cos θ = f / √(f² + r²) ⇒ cos⁴θ = (f² / (f² + r²))².
+          const double f2 = p.focal_length_px * p.focal_length_px;
+          const double s = p.vignetting_strength;
+          for (int x = 0; x < w; ++x) {
+            const double dx = x - cx;
+            const double q = f2 / (f2 + dx * dx + dy * dy);
+            const float g = static_cast<float>(1.0 - s * (1.0 - q * q));
+            for (int ch = 0; ch < c; ++ch) d[x * c + ch] *= g;
+          }
+        } else {
+          const double inv_r2 = 1.0 / (0.25 * (double(w) * w + double(h) * h));
+          for (int x = 0; x < w; ++x) {
+            const double dx = x - cx;
+            const double rho2 = (dx * dx + dy * dy) * inv_r2;
+            const double g = 1.0 + rho2 * (p.vignetting_k1 + rho2 * (p.vignetting_k2 +
+                                                                     rho2 * p.vignetting_k3));
+            const float gf = static_cast<float>(std::max(g, 0.0));
+            for (int ch = 0; ch < c; ++ch) d[x * c + ch] *= gf;
+          }
+        }
+      }, nullptr});
+    }
+
+    // 4. Exposure and saturation: scale in linear light, bloom the energy above full scale,
+    // then clip at full scale (the full well).
+    if (ExposureOn(p)) {
+      const float k = static_cast<float>(std::exp2(p.exposure_ev));
+      const bool bloom = p.bloom_strength > 0;
+      stages.push_back({&t.exposure_ms, [&, k, bloom](int y) {
+        float* d = lin.data.data() + y * row_len;
+        if (bloom)
+          for (size_t i = 0; i < row_len; ++i) d[i] *= k;
+        else
+          for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i] * k, 1.0f);
+      }, nullptr});
+      if (bloom) {
+        stages.push_back({&t.exposure_ms, nullptr, [&] {
+          // Energy above full scale, box-averaged onto a grid f times coarser (the halo is
+          // smooth, so it is blurred at reduced resolution and upsampled bilinearly).
+          const int f = std::clamp(static_cast<int>(p.bloom_radius_px / 2), 1, 8);
+          const int sw = (w + f - 1) / f, sh = (h + f - 1) / f;
+          ws.small.create(sh, sw, CV_32FC(c));
+          std::vector<char> row_any(sh, 0);
+          ForRows(sh, [&](int ys) {
+            float* d = ws.small.ptr<float>(ys);
+            const int y0 = ys * f, y1 = std::min(h, y0 + f);
+            for (int xs = 0; xs < sw; ++xs) {
+              const int x0 = xs * f, x1 = std::min(w, x0 + f);
+              const float inv = 1.0f / ((y1 - y0) * (x1 - x0));
+              for (int ch = 0; ch < c; ++ch) {
+                float sum = 0;
+                for (int y = y0; y < y1; ++y)
+                  for (int x = x0; x < x1; ++x)
+                    sum += std::max(lin.data[(static_cast<size_t>(y) * w + x) * c + ch] - 1.0f, 0.0f);
+                d[xs * c + ch] = sum * inv;
+                row_any[ys] |= sum > 0;
+              }
+            }
+          });
+          const bool any = std::find(row_any.begin(), row_any.end(), 1) != row_any.end();
+          cv::Mat halo;
+          if (any) {
+            const double sigma = p.bloom_radius_px / f;
+            cv::GaussianBlur(ws.small, ws.blurred, cv::Size(0, 0), sigma, sigma,
+                             cv::BORDER_REFLECT_101);
+            halo = ws.blurred;
+            if (f > 1) {
+              cv::resize(ws.blurred, ws.up, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+              halo = ws.up;
+            }
+            CV_Assert(halo.isContinuous() && halo.total() * halo.channels() == lin.data.size());
+          }
+          const float s = static_cast<float>(p.bloom_strength);
+          ForRows(h, [&](int y) {
+            float* d = lin.data.data() + y * row_len;
+            if (any) {
+              const float* b = halo.ptr<float>(y);
+              for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i] + s * b[i], 1.0f);
+            } else {
+              for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i], 1.0f);
+            }
+          });
+        }});
+      }
+    }
+
+    // 5. Shot and read noise.
+    if (NoiseOn(p)) {
+      const uint64_t noise_seed = DeriveSeed(seed, "noise");
+      const float inv_fw = p.full_well_e > 0 ? static_cast<float>(1.0 / p.full_well_e) : 0.0f;
+      const float read_sigma = static_cast<float>(p.read_noise_dn / 4095.0);
+      const float read_var = read_sigma * read_sigma;
+      stages.push_back({&t.noise_ms, [&, noise_seed, inv_fw, read_var](int y) {
+        NoiseRow(lin.data.data() + y * row_len, static_cast<int>(row_len), inv_fw, read_var,
+                 DeriveSeed(noise_seed, static_cast<uint64_t>(y)));
+      }, nullptr});
+    }
+
+    // Encode to sRGB8 (fused with the bias/gain table unless the stages are timed apart).
+    const bool fuse_bg = bias_gain_on && !separate;
+    encode_lut = EncodeLut();
+    if (fuse_bg)
+      for (auto& v : encode_lut) v = bg[v];
+    stages.push_back({&t.encode_ms, [&](int y) {
+      const float* s = lin.data.data() + y * row_len;
+      uint8_t* d = out.data.data() + y * row_len;
+      for (size_t i = 0; i < row_len; ++i) d[i] = encode_lut[EncodeIndex(s[i])];
+    }, nullptr});
+    if (bias_gain_on && separate)
+      stages.push_back({&t.bias_gain_ms, [&](int y) {
+        uint8_t* d = out.data.data() + y * row_len;
+        for (size_t i = 0; i < row_len; ++i) d[i] = bg[d[i]];
+      }, nullptr});
+  } else if (bias_gain_on) {
+    stages.push_back({&t.bias_gain_ms, [&](int y) {
+      const uint8_t* s = image.data.data() + y * row_len;
+      uint8_t* d = out.data.data() + y * row_len;
+      for (size_t i = 0; i < row_len; ++i) d[i] = bg[s[i]];
+    }, nullptr});
+  } else {
+    out.data = image.data;
+  }
+
+  // 7. JPEG (the camera's encoder, then the consumer's decoder). The frame is coded as two
+  // independent horizontal strips split on a 16-row MCU boundary, in parallel: DCT blocks,
+  // quantization and 4:2:0 chroma averaging are identical to one whole-frame stream; only the
+  // decoder's chroma upsampling at the one seam row pair uses edge replication instead of the
+  // neighbouring strip. The split depends on the image height only, never on the thread count.
+  if (JpegOn(p)) {
+    stages.push_back({&t.jpeg_ms, nullptr, [&] {
+      const int seam = h >= 64 ? (h / 2) / 16 * 16 : h;
+      const int strips = seam < h ? 2 : 1;
+      std::vector<std::string> errors(strips);
+      cv::parallel_for_(cv::Range(0, strips), [&](const cv::Range& r) {
+        for (int sidx = r.start; sidx < r.end; ++sidx) {
+          const int y0 = sidx == 0 ? 0 : seam, y1 = sidx == 0 ? seam : h;
+          try {
+            cv::Mat m(y1 - y0, w, c == 3 ? CV_8UC3 : CV_8UC1, out.data.data() + y0 * row_len);
+            cv::Mat bgr;
+            if (c == 3)
+              cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);  // OpenCV's codec expects BGR order
+            else
+              bgr = m;
+            std::vector<uint8_t> buf;
+            if (!cv::imencode(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, p.jpeg_quality})) {
+              errors[sidx] = "JPEG encoding failed";
+              continue;
+            }
+            cv::Mat dec = cv::imdecode(buf, c == 3 ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
+            if (dec.empty() || dec.cols != w || dec.rows != y1 - y0 || dec.channels() != c) {
+              errors[sidx] = "JPEG decoding failed";
+              continue;
+            }
+            if (c == 3)
+              cv::cvtColor(dec, m, cv::COLOR_BGR2RGB);  // writes into out.data
+            else
+              dec.copyTo(m);
+          } catch (const cv::Exception& e) {
+            errors[sidx] = std::string("OpenCV JPEG codec: ") + e.what();
+          }
+        }
+      }, strips);
+      for (const std::string& e : errors)
+        if (!e.empty()) throw RuntimeFailure("camera effects: " + e);
+    }});
+  }
+
+  try {
+    RunStages(stages, h, separate);
+  } catch (const cv::Exception& e) {
+    throw RuntimeFailure(std::string("camera effects: OpenCV: ") + e.what());
+  }
+  lin.data.swap(ws.lin);  // keep the buffers for the next frame
+  tmp.data.swap(ws.tmp);
+  t.total_ms = Ms(t_start, Clock::now());
+  if (timings) *timings = t;
+  return out;
+}
+
+}  // namespace preflight

@@ -1,0 +1,177 @@
+// `preflight demo`: the main job on the built-in A320, written to an output folder with a
+// report.html a person opens. Today: the generated model (nominal and all-irregular exports),
+// the catalog, checkpoints, measured dimensions vs the published figures, and the blind
+// pointing table for every item and checkpoint. Later issues add renders, scans and verdicts.
+#include <chrono>
+#include <filesystem>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "assets/a320.h"
+#include "assets/mesh_io.h"
+#include "assets/model_measure.h"
+#include "sim/files.h"
+#include "sim/frames.h"
+#include "sim/ptz_camera.h"
+#include "sim/version.h"
+#include "tools/cli_util.h"
+#include "tools/command.h"
+#include "tools/html.h"
+#include "tools/model_report.h"
+
+namespace preflight::cli {
+namespace {
+using nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+std::string Fx(double v, int prec) {
+  std::ostringstream ss;
+  ss << std::fixed << std::setprecision(prec) << v;
+  return ss.str();
+}
+
+// Every item in its first irregular state: the world the report contrasts with the nominal one.
+ItemStates AllIrregular() {
+  ItemStates s;
+  for (const auto& id : BuiltinItemIds()) {
+    const ItemType t = BuiltinItemType(id);
+    for (const auto& spec : StatesOf(t))
+      if (!spec.regular) {
+        s[id] = MakeItemState(t, spec.name, {});
+        break;
+      }
+  }
+  return s;
+}
+
+int RunDemo(const std::string& out_dir, bool timings) {
+  std::vector<std::pair<std::string, double>> stage_s;
+  auto t = Clock::now();
+  auto lap = [&](const std::string& name) {
+    const auto now = Clock::now();
+    stage_s.emplace_back(name, std::chrono::duration<double>(now - t).count());
+    t = now;
+  };
+
+  StagedDir out(out_dir);
+  const Aircraft ac = BuildA320();
+  lap("build nominal model");
+  const Aircraft irregular = BuildA320({}, AllIrregular());
+  lap("build irregular model");
+  ExportModel(ac.model, out.Path("a320_nominal.glb"));
+  ExportModel(irregular.model, out.Path("a320_irregular.glb"));
+  lap("export glb");
+  out.Write("catalog.json", CatalogToJson(ac.catalog));
+  out.Write("model_info.json", ModelInfoJson(ac, stage_s.front().second).dump(2) + "\n");
+
+  const PtzCameraConfig cam = BuiltinPtzCamera();
+  ordered_json pointing = ordered_json::array();
+  std::vector<std::vector<std::string>> point_rows;
+  for (const auto& it : ac.catalog.items)
+    for (const auto& cpid : it.checkpoints) {
+      const ordered_json j = PointingJson(cam, ac.catalog.GetCheckpoint(cpid), it, it.zoom);
+      const auto& px = j["pixel"];
+      const double du = px.empty() ? NAN : px[0].get<double>() - j["principal_point"][0].get<double>();
+      const double dv = px.empty() ? NAN : px[1].get<double>() - j["principal_point"][1].get<double>();
+      point_rows.push_back({it.id, cpid, Fx(j["distance_m"], 2), Fx(j["pan_deg"], 3), Fx(j["tilt_deg"], 3),
+                            Fx(j["zoom"], 1), px.empty() ? "behind" : Fx(px[0], 1) + ", " + Fx(px[1], 1),
+                            Fx(std::hypot(du, dv), 2), j["reachable"].get<bool>() ? "yes" : "NO"});
+      pointing.push_back(j);
+    }
+  out.Write("pointing.json", pointing.dump(2) + "\n");
+  lap("pointing table");
+
+  // --- report ---
+  std::ostringstream b;
+  b << "<p>preflight <code>" << HtmlEscape(VersionString()) << "</code>; built with";
+  for (const auto& [n, v] : DependencyVersions()) b << " " << HtmlEscape(n) << " " << HtmlEscape(v) << ";";
+  b << "</p>\n";
+  b << "<p>Files: <a href='a320_nominal.glb'>a320_nominal.glb</a> (every item regular), "
+       "<a href='a320_irregular.glb'>a320_irregular.glb</a> (every item in its first irregular state), "
+       "<a href='catalog.json'>catalog.json</a> (the robot's prior), <a href='pointing.json'>pointing.json</a>, "
+       "<a href='model_info.json'>model_info.json</a>. Open the .glb files in any glTF viewer.</p>\n";
+
+  const ModelDimensions d = MeasureAircraft(ac);
+  struct Row {
+    const char* name;
+    double measured, published, tol;
+  };
+  const Row dims[] = {{"length (m)", d.length_m, 37.57, 0.38},
+                      {"wingspan (m)", d.wingspan_m, 34.1, 0.34},
+                      {"height (m)", d.height_m, 11.76, 0.12},
+                      {"fuselage width (m)", d.fuselage_width_m, 3.95, 0.03},
+                      {"fuselage height (m)", d.fuselage_height_m, 4.14, 0.03},
+                      {"fuselage axis above ground (m)", d.fuselage_axis_z_m, 3.90, 0.05},
+                      {"main gear track (m)", d.main_gear_track_m, 7.59, 0.03},
+                      {"wheelbase (m)", d.wheelbase_m, 12.64, 0.03}};
+  std::vector<std::vector<std::string>> dim_rows;
+  for (const auto& r : dims) {
+    dim_rows.push_back({r.name, Fx(r.measured, 3), Fx(r.published, 3), "±" + Fx(r.tol, 2),
+                        std::abs(r.measured - r.published) <= r.tol ? "ok" : "OUT"});
+  }
+  b << "<h2>The built-in A320: measured on the generated mesh vs published figures</h2>\n"
+    << HtmlTable({"dimension", "measured", "published", "tolerance", ""}, dim_rows);
+  b << "<p>" << ac.model.TriangleCount() << " triangles in " << ac.model.parts.size() << " parts, generated in "
+    << Fx(stage_s.front().second, 3) << " s.</p>\n";
+  b << "<h2>Plan view: checkpoints (green, arrow = robot heading), items (orange)</h2>\n" << SvgView(ac, true, 1100);
+  b << "<h2>Side view</h2>\n" << SvgView(ac, false, 1100);
+
+  std::vector<std::vector<std::string>> item_rows;
+  for (const auto& it : ac.catalog.items) {
+    std::string ver, cps;
+    for (auto v : it.verifications) ver += (ver.empty() ? "" : ", ") + ToString(v);
+    for (const auto& c : it.checkpoints) cps += (cps.empty() ? "" : ", ") + c;
+    item_rows.push_back({it.id, ToString(it.type), ver, ToString(it.strategy),
+                         Fx(it.p_AI.x(), 3) + ", " + Fx(it.p_AI.y(), 3) + ", " + Fx(it.p_AI.z(), 3),
+                         Fx(it.size_m, 3), Fx(it.zoom, 1), cps, it.in_cad_prior ? "yes" : "no",
+                         irregular.states.at(it.id).ToString()});
+  }
+  b << "<h2>Item catalog (the robot's prior knowledge)</h2>\n"
+    << HtmlTable({"item", "type", "verifications", "strategy", "p_AI (m)", "size (m)", "zoom", "checkpoints",
+                  "in CAD prior", "irregular state exported"},
+                 item_rows);
+  std::vector<std::vector<std::string>> cp_rows;
+  for (const auto& cp : ac.catalog.checkpoints) {
+    std::string items;
+    for (const auto& id : cp.items) items += (items.empty() ? "" : ", ") + id;
+    cp_rows.push_back({cp.id, Fx(cp.x, 2), Fx(cp.y, 2), Fx(cp.heading * kRadToDeg, 1), items, cp.note});
+  }
+  b << "<h2>Walk-around checkpoints</h2>\n"
+    << HtmlTable({"id", "x (m)", "y (m)", "heading (deg)", "items", "note"}, cp_rows);
+  b << "<h2>Blind pointing (thesis §2.5) from the believed pose = the checkpoint</h2>\n"
+    << "<p>Commanded pan/tilt after the camera's quantization; the last columns give where the item's centre "
+       "of gravity projects and its distance from the principal point.</p>\n"
+    << HtmlTable({"item", "checkpoint", "distance (m)", "pan (deg)", "tilt (deg)", "zoom", "pixel",
+                  "off centre (px)", "reachable"},
+                 point_rows);
+  std::vector<std::vector<std::string>> part_rows;
+  for (const auto& p : ac.model.parts)
+    part_rows.push_back({p.name, p.material, p.item_id, std::to_string(p.mesh.TriangleCount())});
+  b << "<h2>Parts</h2>\n" << HtmlTable({"part", "material", "item", "triangles"}, part_rows);
+  lap("report");
+  std::vector<std::vector<std::string>> t_rows;
+  for (const auto& [n, s] : stage_s) t_rows.push_back({n, Fx(s * 1000.0, 1)});
+  b << "<h2>Timings</h2>\n" << HtmlTable({"stage", "ms"}, t_rows);
+  out.Write("report.html", HtmlPage("preflight demo — built-in A320", b.str()));
+  out.Commit();
+  if (timings)
+    for (const auto& [n, s] : stage_s) PrintOut("  " + n + ": " + Fx(s * 1000.0, 1) + " ms");
+  PrintOut("report: " + (std::filesystem::absolute(out_dir) / "report.html").string());
+  return 0;
+}
+
+void SetupDemo(CLI::App& root, int* exit_code) {
+  auto* demo = root.add_subcommand("demo", "Run the main job on the built-in A320 and write a report");
+  auto out = std::make_shared<std::string>("out/demo");
+  auto timings = std::make_shared<bool>(false);
+  demo->add_option("--out", *out, "Output folder (report.html inside)")->default_val("out/demo");
+  demo->add_flag("--timings", *timings, "Print the time of each stage");
+  demo->callback([=] { *exit_code = RunDemo(*out, *timings); });
+}
+
+}  // namespace
+
+PREFLIGHT_COMMAND(1, "demo", SetupDemo);
+
+}  // namespace preflight::cli
