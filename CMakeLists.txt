@@ -36,6 +36,13 @@ endif()
 if(PREFLIGHT_BUILD_BENCH)
   find_package(benchmark REQUIRED)
 endif()
+# Mesa's own version (OSMesa's pkg-config version is its API version, 8.0.0).
+set(MESA_VERSION "osmesa ${OSMESA_VERSION}")
+execute_process(COMMAND dpkg-query -W -f=\${Version} libosmesa6 OUTPUT_VARIABLE _mesa_pkg ERROR_QUIET
+                OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(_mesa_pkg)
+  set(MESA_VERSION "${_mesa_pkg} (osmesa ${OSMESA_VERSION})")
+endif()
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/cmake/preflight_deps.h.in
                ${PROJECT_BINARY_DIR}/generated/preflight_deps.h @ONLY)
 

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -23,7 +24,7 @@ std::string JoinChoices(const std::initializer_list<std::string>& choices) {
 }
 
 static std::string UniqueSuffix() {
-  static uint64_t counter = 0;
+  static std::atomic<uint64_t> counter{0};  // thread-safe: writers may run concurrently
   return std::to_string(::getpid()) + "-" + std::to_string(++counter);
 }
 
@@ -93,6 +94,16 @@ void StagedDir::Write(const fs::path& relative, std::string_view contents) const
 
 void StagedDir::Commit() {
   std::error_code ec;
+  // Fast path: a new output folder is the staging folder renamed (one atomic rename, whatever
+  // the number of files, e.g. 10 000 case records).
+  if (!fs::exists(final_dir_, ec)) {
+    fs::rename(staging_, final_dir_, ec);
+    if (!ec) {
+      committed_ = true;
+      return;
+    }
+    ec.clear();
+  }
   fs::create_directories(final_dir_, ec);
   if (ec) throw InputError("cannot create output folder '" + final_dir_.string() + "': " + ec.message());
   for (auto it = fs::recursive_directory_iterator(staging_); it != fs::recursive_directory_iterator(); ++it) {

@@ -62,6 +62,9 @@ foreach(dir ${_test_dirs})
                           nlohmann_json::nlohmann_json yaml-cpp)
     target_compile_definitions(${exe} PRIVATE PREFLIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                PREFLIGHT_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    if(module STREQUAL "tools")
+      add_dependencies(${exe} preflight)  # the CLI tests run the built binary
+    endif()
     gtest_discover_tests(${exe} TEST_PREFIX "${module}/" DISCOVERY_TIMEOUT 60
                          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   endforeach()

@@ -2,6 +2,10 @@
 
 #include <iostream>
 
+#include "sim/files.h"
+
+#include "assets/external_model.h"
+#include "assets/mesh_io.h"
 #include "sim/error.h"
 
 namespace preflight::cli {
@@ -12,6 +16,10 @@ void WorldOptions::Add(CLI::App* cmd, bool with_states) {
                     "Item state, repeatable: ITEM=STATE[:key=value,...] e.g. oxygen_bay=open:open_angle_deg=5 "
                     "(see `preflight catalog` for items and states)");
   }
+  cmd->add_option("--model", model_path, "External model (glTF/GLB, OBJ, STL, PLY, AC3D ...) instead of the built-in A320; needs --catalog");
+  cmd->add_option("--catalog", catalog_path, "Catalog JSON of the external model (format of `preflight catalog --json`)");
+  cmd->add_option("--model-scale", model_scale, "External model units to metres (0.001 for millimetres)")->default_val(1.0);
+  cmd->add_flag("--y-up", y_up, "External model is Y-up (rotate to the Z-up aircraft frame)");
   cmd->add_option("--height-offset", height_offset_m, "Airframe raised (+) / lowered (-) in metres, -0.5..0.5")
       ->default_val(0.0);
   cmd->add_option("--tessellation", tessellation, "Tessellation multiplier 1..3")->default_val(1);
@@ -42,6 +50,25 @@ A320Params WorldOptions::Params() const {
   std::string err;
   if (!p.IsValid(&err)) throw InputError(err);
   return p;
+}
+
+Aircraft WorldOptions::Load() const {
+  if (model_path.empty()) {
+    if (!catalog_path.empty()) throw InputError("--catalog '" + catalog_path + "' needs --model FILE (the mesh it describes)");
+    return BuildA320(Params(), ParseStates());
+  }
+  if (catalog_path.empty()) throw InputError("--model '" + model_path + "' needs --catalog FILE (its item catalog)");
+  if (!states.empty()) throw InputError("--state applies to the built-in A320 only, not to --model '" + model_path + "'");
+  ImportOptions io;
+  io.scale = model_scale;
+  io.up_axis = y_up ? UpAxis::kY : UpAxis::kZ;
+  return LoadExternalAircraft(model_path, catalog_path, io);
+}
+
+Catalog WorldOptions::LoadCatalog() const {
+  if (!catalog_path.empty() && model_path.empty()) return CatalogFromJson(ReadFile(catalog_path), catalog_path);
+  if (!model_path.empty()) return Load().catalog;
+  return BuildA320Catalog(Params());
 }
 
 void PrintOut(const std::string& text) {

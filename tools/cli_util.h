@@ -9,16 +9,27 @@
 
 namespace preflight::cli {
 
-/// Options that select the world: --state ITEM=STATE (repeatable), --height-offset.
+/// Options that select the world: the built-in A320 (--state ITEM=STATE repeatable,
+/// --height-offset, --tessellation) or an external model (--model FILE --catalog FILE,
+/// --model-scale, --y-up).
 struct WorldOptions {
   std::vector<std::string> states;  ///< "oxygen_bay=open:open_angle_deg=5"
   double height_offset_m = 0.0;
   int tessellation = 1;
+  std::string model_path;    ///< external mesh (glTF/OBJ/STL/PLY/AC3D ...), with catalog_path
+  std::string catalog_path;  ///< external catalog JSON
+  double model_scale = 1.0;  ///< file units -> metres (0.001 for a CAD in millimetres)
+  bool y_up = false;         ///< the file is Y-up (glTF convention): rotate to Z-up
 
   void Add(CLI::App* cmd, bool with_states = true);
   /// Parsed item states. @throws InputError naming the bad argument and valid choices.
   ItemStates ParseStates() const;
   A320Params Params() const;
+  /// The selected aircraft: external when --model is given, else the built-in A320.
+  /// @throws InputError for bad options or files.
+  Aircraft Load() const;
+  /// The selected catalog: --catalog FILE when given, else the built-in one.
+  Catalog LoadCatalog() const;
 };
 
 /// Prints `text` to stdout (with a trailing newline when missing).

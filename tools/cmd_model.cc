@@ -9,6 +9,7 @@
 #include "assets/mesh_io.h"
 #include "assets/model_measure.h"
 #include "sim/error.h"
+#include "sim/files.h"
 #include "sim/frames.h"
 #include "sim/pointing.h"
 #include "sim/ptz_camera.h"
@@ -39,7 +40,7 @@ void SetupModel(CLI::App& root, int* exit_code) {
     info->add_flag("--json", *json, "Machine-readable JSON");
     info->callback([opts, json, exit_code] {
       const auto t0 = std::chrono::steady_clock::now();
-      const Aircraft ac = BuildA320(opts->Params(), opts->ParseStates());
+      const Aircraft ac = opts->Load();
       const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const ordered_json j = ModelInfoJson(ac, build_s);
       if (*json) {
@@ -57,7 +58,7 @@ void SetupModel(CLI::App& root, int* exit_code) {
     exp->add_option("--out", *out, "Output file (.glb, .gltf, .obj, .ply, .stl)")->required();
     opts->Add(exp);
     exp->callback([opts, out, exit_code] {
-      const Aircraft ac = BuildA320(opts->Params(), opts->ParseStates());
+      const Aircraft ac = opts->Load();
       ExportModel(ac.model, *out);
       PrintOut("wrote " + *out + " (" + std::to_string(ac.model.parts.size()) + " parts, " +
                std::to_string(ac.model.TriangleCount()) + " triangles)");
@@ -73,7 +74,7 @@ void SetupCatalog(CLI::App& root, int* exit_code) {
   cat->add_flag("--json", *json, "Machine-readable JSON (the catalog file format)");
   opts->Add(cat, /*with_states=*/false);
   cat->callback([json, opts, exit_code] {
-    const Catalog c = BuildA320Catalog(opts->Params());
+    const Catalog c = opts->LoadCatalog();
     if (*json) {
       PrintOut(CatalogToJson(c));
     } else {
@@ -90,13 +91,15 @@ void SetupPoint(CLI::App& root, int* exit_code) {
   auto zoom = std::make_shared<double>(0.0);
   auto json = std::make_shared<bool>(false);
   auto camera = std::make_shared<std::string>();
+  auto catalog = std::make_shared<std::string>();
+  pt->add_option("--catalog", *catalog, "Catalog JSON (default: the built-in A320's)");
   pt->add_option("--checkpoint", *cp, "Checkpoint id (P1 ...)")->required();
   pt->add_option("--item", *item, "Item id (see `preflight catalog`)")->required();
   pt->add_option("--zoom", *zoom, "Zoom 1..20 (default: the catalog's zoom for the item)");
   pt->add_option("--camera", *camera, "PTZ calibration YAML (default: the built-in AXIS Q6045-E class camera)");
   pt->add_flag("--json", *json, "Machine-readable JSON");
   pt->callback([=] {
-    const Catalog c = BuildA320Catalog();
+    const Catalog c = catalog->empty() ? BuildA320Catalog() : CatalogFromJson(ReadFile(*catalog), *catalog);
     const Checkpoint& checkpoint = c.GetCheckpoint(*cp);
     const CatalogItem& it = c.Item(*item);
     const PtzCameraConfig cam = camera->empty() ? BuiltinPtzCamera() : LoadPtzCamera(*camera);

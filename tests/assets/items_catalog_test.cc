@@ -42,7 +42,9 @@ TEST(ItemStates, ToStringRoundTrips) {
       // through MakeItemState for those.
       bool has_choice = false;
       for (const auto& p : spec.params) has_choice |= !p.choices.empty();
-      if (!has_choice) EXPECT_EQ(ParseItemState(t, s.ToString()), s) << s.ToString();
+      if (!has_choice) {
+        EXPECT_EQ(ParseItemState(t, s.ToString()), s) << s.ToString();
+      }
     }
 }
 

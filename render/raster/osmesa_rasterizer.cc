@@ -1,0 +1,1340 @@
+// OSMesa (llvmpipe) backend of the rasterizer: GL 3.3 core, off-screen FBOs, no display.
+//
+// Pipeline per frame (SPEC §5, issue 4):
+//  1. sun shadow maps: a global map fitted to the aircraft bounds (cached while the model, the
+//     environment and the sun do not change) and a view-fitted detail cascade covering the near
+//     part of the view frustum inside the aircraft bounds, so open doors and vents shadow their
+//     cavities at high zoom;
+//  2. RGB pass (MSAA when msaa_samples > 1), front-to-back, sky last where nothing was drawn;
+//  3. ground-truth pass (single-sample, pixel centres): instance id (R16UI) and z_C (R32F)
+//     written as an attribute (exact, not linearized from the depth buffer); with
+//     msaa_samples == 1 this is the same pass as 2 (MRT);
+//  4. read back, flip GL's bottom-left origin, crop or remap with the lens distortion
+//     (RGB bilinear, ids/depth nearest);
+//  5. per part / item statistics, contours (cv::findContours) and occlusion by rendering each
+//     visible item alone (ids only).
+//
+// GL entry points: libOSMesa exports the GL 3.3 core functions directly (they dispatch to the
+// current context), so they are called through GL/glext.h prototypes; glClipControl (GL 4.5)
+// is fetched with OSMesaGetProcAddress and used for a reversed-Z float depth buffer when present.
+
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/osmesa.h>
+#include <GL/glext.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <unordered_map>
+
+#include "assets/materials.h"
+#include "render/raster/environment.h"
+#include "render/raster/rasterizer.h"
+#include "render/raster/shaders.h"
+#include "sim/error.h"
+
+namespace preflight {
+
+Rasterizer::~Rasterizer() = default;
+
+void Rasterizer::SetModel(const Model& model) {
+  if (model.parts.size() >= kClutterInstanceIdBase)
+    throw InputError("rasterizer model has " + std::to_string(model.parts.size()) + " parts: at most " +
+                     std::to_string(kClutterInstanceIdBase - 1) + " fit the 16-bit instance ids");
+  DoSetModel(model);
+}
+
+void Rasterizer::SetEnvironment(const RasterEnvironment& e) {
+  auto finite = [](double v) { return std::isfinite(v); };
+  if (!finite(e.sun_elevation_rad) || !finite(e.sun_azimuth_rad) || !finite(e.exposure) || e.exposure <= 0)
+    throw InputError("raster environment: sun_elevation_rad, sun_azimuth_rad must be finite and exposure > 0 (got " +
+                     std::to_string(e.sun_elevation_rad) + ", " + std::to_string(e.sun_azimuth_rad) + ", " +
+                     std::to_string(e.exposure) + ")");
+  if (!finite(e.clutter_density) || e.clutter_density < 0)
+    throw InputError("raster environment: clutter_density = " + std::to_string(e.clutter_density) +
+                     ", expected a finite value >= 0");
+  for (const SpotLight& s : e.spots)
+    if (!s.p_A.allFinite() || !s.direction_A.allFinite() || s.direction_A.norm() < 1e-9 || !(s.intensity >= 0) ||
+        !(s.cone_half_angle_rad > 0))
+      throw InputError("raster environment: spot light needs finite position, non-zero direction, intensity >= 0 "
+                       "and cone_half_angle_rad > 0");
+  DoSetEnvironment(e);
+}
+
+RasterFrame Rasterizer::Render(const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC) {
+  if (k.width <= 0 || k.height <= 0 || k.width > 8192 || k.height > 8192 || !(k.fx > 0) || !(k.fy > 0) ||
+      !std::isfinite(k.cx) || !std::isfinite(k.cy) || !std::isfinite(k.skew))
+    throw InputError("raster camera intrinsics: need 0 < width, height <= 8192 and fx, fy > 0 (got " +
+                     std::to_string(k.width) + "x" + std::to_string(k.height) + ", fx " + std::to_string(k.fx) +
+                     ", fy " + std::to_string(k.fy) + ")");
+  if (!X_AC.matrix().allFinite()) throw InputError("raster camera pose X_AC is not finite");
+  return DoRender(k, X_AC);
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+using Mat4f = Eigen::Matrix<float, 4, 4, Eigen::ColMajor>;
+
+// Frustum planes from a clip matrix (Gribb–Hartmann), for culling boxes in frame A.
+struct Frustum {
+  Eigen::Vector4d planes[6];
+  explicit Frustum(const Eigen::Matrix4d& M) {
+    for (int i = 0; i < 3; ++i) {
+      planes[2 * i] = (M.row(3) + M.row(i)).transpose();
+      planes[2 * i + 1] = (M.row(3) - M.row(i)).transpose();
+    }
+  }
+  // 0 outside, 1 intersecting, 2 inside.
+  int Classify(const Eigen::AlignedBox3f& b) const {
+    int result = 2;
+    for (const auto& p : planes) {
+      Eigen::Vector3d pv, nv;
+      for (int a = 0; a < 3; ++a) {
+        pv[a] = p[a] >= 0 ? b.max()[a] : b.min()[a];
+        nv[a] = p[a] >= 0 ? b.min()[a] : b.max()[a];
+      }
+      if (p.head<3>().dot(pv) + p[3] < 0) return 0;
+      if (p.head<3>().dot(nv) + p[3] < 0) result = 1;
+    }
+    return result;
+  }
+};
+
+struct Chunk {
+  GLuint first = 0;  // index offset (in indices)
+  GLsizei count = 0;
+  Eigen::AlignedBox3f box;
+};
+
+enum ShadeKind { kSurface = 0, kTarmac = 1, kHangarFloor = 2, kEmissive = 3 };
+
+struct GpuPart {
+  GLuint vao = 0, vbo = 0, ibo = 0;
+  std::vector<Chunk> chunks;
+  Eigen::AlignedBox3f box;
+  Material material{};
+  int kind = kSurface;
+  uint16_t id = 0;
+  bool casts = true;
+};
+
+// Splits a mesh into spatially coherent chunks (median kd split on triangle centroids) so that
+// frustum culling of zoomed views and shadow cascades skips most of a large part.
+constexpr size_t kChunkTriangles = 4096;
+void BuildChunks(const TriangleMesh& m, std::vector<uint32_t>* indices, std::vector<Chunk>* chunks) {
+  std::vector<int> tris(m.triangles.size());
+  for (size_t i = 0; i < tris.size(); ++i) tris[i] = static_cast<int>(i);
+  std::vector<Eigen::Vector3f> cen(m.triangles.size());
+  for (size_t i = 0; i < cen.size(); ++i) {
+    const auto& t = m.triangles[i];
+    cen[i] = (m.positions[t[0]] + m.positions[t[1]] + m.positions[t[2]]) / 3.0f;
+  }
+  struct Range { size_t a, b; };
+  std::vector<Range> stack{{0, tris.size()}};
+  while (!stack.empty()) {
+    const Range r = stack.back();
+    stack.pop_back();
+    if (r.b - r.a <= kChunkTriangles) {
+      Chunk c;
+      c.first = static_cast<GLuint>(indices->size());
+      for (size_t i = r.a; i < r.b; ++i)
+        for (int k = 0; k < 3; ++k) {
+          const int v = m.triangles[tris[i]][k];
+          indices->push_back(static_cast<uint32_t>(v));
+          c.box.extend(m.positions[v]);
+        }
+      c.count = static_cast<GLsizei>(indices->size() - c.first);
+      chunks->push_back(c);
+      continue;
+    }
+    Eigen::AlignedBox3f cb;
+    for (size_t i = r.a; i < r.b; ++i) cb.extend(cen[tris[i]]);
+    int axis;
+    cb.sizes().maxCoeff(&axis);
+    const size_t mid = (r.a + r.b) / 2;
+    std::nth_element(tris.begin() + r.a, tris.begin() + mid, tris.begin() + r.b, [&](int x, int y) {
+      return cen[x][axis] < cen[y][axis] || (cen[x][axis] == cen[y][axis] && x < y);
+    });
+    // Push the far half first so chunks come out in order a..b (deterministic either way).
+    stack.push_back({mid, r.b});
+    stack.push_back({r.a, mid});
+  }
+}
+
+// Lighting constants of one environment (see shaders.cc for the radiometric convention).
+struct Lighting {
+  Eigen::Vector3f sun_dir{0, 0, 1}, sun_e{0, 0, 0};
+  Eigen::Vector3f amb_top, amb_bottom, sky_zenith, sky_horizon, sky_below, sun_disc, sun_glow;
+  float exposure = 1, pcf_radius = 1.5f, env_blur = 0;
+  std::vector<SpotLight> spots;
+};
+
+Eigen::Vector3f Mix(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float t) { return a + (b - a) * t; }
+
+Lighting ComputeLighting(const RasterEnvironment& e, const Eigen::AlignedBox3d& bounds) {
+  Lighting l;
+  const double el = e.sun_elevation_rad, az = e.sun_azimuth_rad;
+  l.sun_dir = Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)).cast<float>();
+  const bool sun_up = el > 0;
+  // Warmer, weaker sun near the horizon (longer air path).
+  const float t = static_cast<float>(std::clamp(el / 0.6, 0.0, 1.0));
+  const Eigen::Vector3f sun_color = Mix({1.0f, 0.55f, 0.28f}, {1.0f, 0.96f, 0.90f}, t);
+  const float sun_strength = sun_up ? 0.35f + 0.65f * t : 0.0f;
+  const float ground = 0.12f;  // asphalt-ish bounce albedo
+  if (e.site == RasterSite::kHangar) {
+    // No sun, no sky: an overhead key light standing for the ceiling grid (soft shadows), a
+    // uniform ceiling/wall ambient and the ceiling spots.
+    l.sun_dir = Eigen::Vector3f(0.12f, 0.08f, 1.0f).normalized();
+    l.sun_e = Eigen::Vector3f(0.45f, 0.44f, 0.43f);
+    l.amb_top = Eigen::Vector3f(0.42f, 0.42f, 0.41f);
+    l.amb_bottom = Eigen::Vector3f(0.16f, 0.16f, 0.15f);
+    l.sky_zenith = l.sky_horizon = Eigen::Vector3f(0.45f, 0.45f, 0.44f);
+    l.sky_below = Eigen::Vector3f(0.12f, 0.12f, 0.12f);
+    l.sun_disc = l.sun_glow = Eigen::Vector3f::Zero();
+    l.exposure = 0.75f;
+    l.pcf_radius = 6.0f;
+    l.env_blur = 0.3f;
+  } else if (e.time == RasterTime::kNight) {
+    l.sun_e.setZero();
+    l.amb_top = Eigen::Vector3f(0.010f, 0.012f, 0.020f);
+    l.amb_bottom = Eigen::Vector3f(0.006f, 0.005f, 0.004f);
+    l.sky_zenith = Eigen::Vector3f(0.004f, 0.006f, 0.014f);
+    l.sky_horizon = Eigen::Vector3f(0.022f, 0.017f, 0.013f);  // light pollution glow
+    l.sky_below = l.amb_bottom;
+    l.sun_disc = l.sun_glow = Eigen::Vector3f::Zero();
+    l.exposure = 2.2f;
+  } else {
+    const bool overcast = e.sky == RasterSky::kOvercast;
+    const bool dusk = e.time == RasterTime::kDusk;
+    float sun = (dusk ? 1.1f : 2.3f) * sun_strength * (overcast ? 0.1f : 1.0f);
+    l.sun_e = sun_color * sun;
+    if (overcast) {
+      l.sky_zenith = Eigen::Vector3f(0.78f, 0.80f, 0.84f) * (dusk ? 0.25f : 1.0f);
+      l.sky_horizon = Eigen::Vector3f(0.62f, 0.64f, 0.67f) * (dusk ? 0.25f : 1.0f);
+      l.sun_glow = sun_color * (0.15f * sun_strength);
+      l.sun_disc.setZero();
+      l.pcf_radius = 5.0f;
+      l.env_blur = 0.35f;
+    } else if (dusk) {
+      l.sky_zenith = Eigen::Vector3f(0.07f, 0.10f, 0.22f);
+      l.sky_horizon = Eigen::Vector3f(0.55f, 0.30f, 0.14f);
+      l.sun_glow = sun_color * 0.8f;
+      l.sun_disc = sun_color * 40.0f;
+    } else {
+      l.sky_zenith = Eigen::Vector3f(0.18f, 0.33f, 0.72f);
+      l.sky_horizon = Eigen::Vector3f(0.62f, 0.70f, 0.82f);
+      l.sun_glow = sun_color * 0.5f;
+      l.sun_disc = sun_color * 60.0f;
+    }
+    // Hemispherical ambient: sky above; below, the sun- and sky-lit ground.
+    const Eigen::Vector3f sky_avg = 0.65f * l.sky_zenith + 0.35f * l.sky_horizon;
+    // Irradiance from the whole dome is less saturated than the zenith colour.
+    const Eigen::Vector3f sky_grey = Eigen::Vector3f::Constant(sky_avg.mean());
+    l.amb_top = Mix(sky_avg, sky_grey, 0.45f) * 0.85f + l.sun_glow * 0.2f;
+    l.amb_bottom = (l.sun_e * std::max(0.0f, l.sun_dir.z()) + sky_avg) * ground;
+    l.sky_below = l.amb_bottom;
+    l.exposure = dusk ? 1.4f : 1.0f;
+  }
+  l.exposure *= static_cast<float>(e.exposure);
+  l.spots = SiteLights(e, bounds);
+  for (size_t i = 0; i < e.spots.size() && i < 8; ++i) l.spots.push_back(e.spots[i]);
+  if (l.spots.size() > 20) l.spots.resize(20);
+  return l;
+}
+
+struct ShadowMap {
+  GLuint tex = 0, fbo = 0;
+  int size = 0;
+  Eigen::Matrix4d clip = Eigen::Matrix4d::Identity();  // A -> light clip
+  float texel_m = 0.01f;
+  bool valid = false;
+};
+
+void CheckGl(const char* where) {
+  const GLenum e = glGetError();
+  if (e != GL_NO_ERROR) throw RuntimeFailure(std::string("OSMesa/GL error 0x") + std::to_string(e) + " at " + where);
+}
+
+GLuint Compile(GLenum type, const std::string& src) {
+  const GLuint s = glCreateShader(type);
+  const char* p = src.c_str();
+  glShaderSource(s, 1, &p, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[4096];
+    glGetShaderInfoLog(s, sizeof(log), nullptr, log);
+    throw RuntimeFailure(std::string("rasterizer shader compile failed: ") + log);
+  }
+  return s;
+}
+
+std::string WithHeader(const char* src, bool gt) {
+  std::string s(src);
+  if (s.rfind("#version", 0) == 0) return s;
+  return std::string("#version 330 core\n") + (gt ? "#define WITH_GT\n" : "") + s;
+}
+
+struct Program {
+  GLuint id = 0;
+  std::unordered_map<std::string, GLint> locs;
+  GLint Loc(const std::string& name) {
+    auto it = locs.find(name);
+    if (it != locs.end()) return it->second;
+    const GLint l = glGetUniformLocation(id, name.c_str());
+    locs.emplace(name, l);
+    return l;
+  }
+  void Use() const { glUseProgram(id); }
+};
+
+Program Link(const std::string& vs, const std::string& fs) {
+  Program p;
+  p.id = glCreateProgram();
+  const GLuint v = Compile(GL_VERTEX_SHADER, vs), f = Compile(GL_FRAGMENT_SHADER, fs);
+  glAttachShader(p.id, v);
+  glAttachShader(p.id, f);
+  glLinkProgram(p.id);
+  GLint ok = 0;
+  glGetProgramiv(p.id, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[4096];
+    glGetProgramInfoLog(p.id, sizeof(log), nullptr, log);
+    throw RuntimeFailure(std::string("rasterizer shader link failed: ") + log);
+  }
+  glDeleteShader(v);
+  glDeleteShader(f);
+  return p;
+}
+
+std::mutex& ProcessMutex() {
+  static std::mutex m;
+  return m;
+}
+
+// Lens distortion maps from the final (distorted) image to the pinhole render (top-left origin).
+struct DistortionMaps {
+  bool computed = false;
+  CameraIntrinsics key;
+  int margin_x = 0, margin_y = 0;
+  cv::Mat map_x, map_y;          // CV_32F, for RGB bilinear
+  std::vector<int32_t> nearest;  // source pixel index in the pinhole render, -1 outside
+};
+
+bool SameIntrinsics(const CameraIntrinsics& a, const CameraIntrinsics& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy &&
+         a.skew == b.skew && a.k1 == b.k1 && a.k2 == b.k2 && a.p1 == b.p1 && a.p2 == b.p2 && a.k3 == b.k3;
+}
+
+class OsmesaRasterizer final : public Rasterizer {
+ public:
+  explicit OsmesaRasterizer(const RasterOptions& o) : options_(o) {
+    std::lock_guard<std::mutex> lock(ProcessMutex());
+    if (o.lp_num_threads > 0) setenv("LP_NUM_THREADS", std::to_string(o.lp_num_threads).c_str(), 1);
+    const int attribs[] = {OSMESA_FORMAT,
+                           OSMESA_RGBA,
+                           OSMESA_DEPTH_BITS,
+                           0,
+                           OSMESA_STENCIL_BITS,
+                           0,
+                           OSMESA_ACCUM_BITS,
+                           0,
+                           OSMESA_PROFILE,
+                           OSMESA_CORE_PROFILE,
+                           OSMESA_CONTEXT_MAJOR_VERSION,
+                           3,
+                           OSMESA_CONTEXT_MINOR_VERSION,
+                           3,
+                           0};
+    ctx_ = OSMesaCreateContextAttribs(attribs, nullptr);
+    if (!ctx_) throw RuntimeFailure("OSMesaCreateContextAttribs(GL 3.3 core) failed");
+    dummy_.assign(16 * 16 * 4, 0);
+    MakeCurrent();
+    auto clip_control = reinterpret_cast<void (*)(GLenum, GLenum)>(OSMesaGetProcAddress("glClipControl"));
+    GLint major = 0, minor = 0;
+    glGetIntegerv(GL_MAJOR_VERSION, &major);
+    glGetIntegerv(GL_MINOR_VERSION, &minor);
+    if (clip_control && (major > 4 || (major == 4 && minor >= 5))) {
+      clip_control(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+      reverse_z_ = true;
+    }
+    GLint max_samples = 1;
+    glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    samples_ = std::clamp(options_.msaa_samples, 1, std::max(1, static_cast<int>(max_samples)));
+    surface_ = Link(raster_internal::kMeshVertexShader, WithHeader(raster_internal::kSurfaceFragmentShader, false));
+    surface_gt_ = Link(raster_internal::kMeshVertexShader, WithHeader(raster_internal::kSurfaceFragmentShader, true));
+    gt_ = Link(raster_internal::kMeshVertexShader, raster_internal::kGroundTruthFragmentShader);
+    shadow_ = Link(raster_internal::kShadowVertexShader, raster_internal::kShadowFragmentShader);
+    sky_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, false));
+    sky_gt_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, true));
+    glGenVertexArrays(1, &empty_vao_);
+    BuildGround();
+    CheckGl("context setup");
+  }
+
+  ~OsmesaRasterizer() override {
+    MakeCurrent();
+    for (auto* list : {&parts_, &env_parts_})
+      for (GpuPart& p : *list) Free(&p);
+    Free(&ground_);
+    for (ShadowMap* s : {&global_shadow_, &detail_shadow_}) FreeShadow(s);
+    FreeTargets();
+    for (Program* p : {&surface_, &surface_gt_, &gt_, &shadow_, &sky_, &sky_gt_}) glDeleteProgram(p->id);
+    glDeleteVertexArrays(1, &empty_vao_);
+    OSMesaDestroyContext(ctx_);
+  }
+
+  const Model& EnvironmentModel() const override { return env_model_; }
+
+ protected:
+  void DoSetModel(const Model& model) override {
+    MakeCurrent();
+    for (GpuPart& p : parts_) Free(&p);
+    parts_.clear();
+    part_names_.clear();
+    part_items_.clear();
+    model_bounds_ = model.Bounds();
+    for (size_t i = 0; i < model.parts.size(); ++i) {
+      const Part& part = model.parts[i];
+      parts_.push_back(Upload(part.mesh, part.material, static_cast<uint16_t>(i + 1)));
+      part_names_.push_back(part.name);
+      part_items_.push_back(part.item_id);
+    }
+    RebuildEnvironment();
+    CheckGl("SetModel");
+  }
+
+  void DoSetEnvironment(const RasterEnvironment& e) override {
+    MakeCurrent();
+    env_ = e;
+    env_set_ = true;
+    RebuildEnvironment();
+    CheckGl("SetEnvironment");
+  }
+
+  RasterFrame DoRender(const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC) override {
+    MakeCurrent();
+    const auto t0 = Clock::now();
+    if (!env_set_) {
+      env_set_ = true;
+      RebuildEnvironment();
+    }
+    PrepareDistortion(k);
+    const int W = k.width + 2 * maps_.margin_x, H = k.height + 2 * maps_.margin_y;
+    EnsureTargets(W, H);
+
+    // Camera: pinhole of the render target (principal point shifted by the margins).
+    const double cx = k.cx + maps_.margin_x, cy = k.cy + maps_.margin_y;
+    const double n = options_.near_m, f = options_.far_m;
+    Eigen::Matrix4d P = Eigen::Matrix4d::Zero();
+    P(0, 0) = 2 * k.fx / W;
+    P(0, 1) = 2 * k.skew / W;
+    P(0, 2) = 2 * (cx + 0.5) / W - 1;  // OpenCV pixel centres at integers, GL at +0.5
+    P(1, 1) = -2 * k.fy / H;           // +y_C down, GL window y up
+    P(1, 2) = 1 - 2 * (cy + 0.5) / H;
+    if (reverse_z_) {  // depth = n / z in [0, 1], far plane at infinity, float precision
+      P(2, 3) = n;
+    } else {
+      P(2, 2) = (f + n) / (f - n);
+      P(2, 3) = -2 * f * n / (f - n);
+    }
+    P(3, 2) = 1;
+    const Eigen::Isometry3d X_CA = X_AC.inverse();
+    const Eigen::Matrix4d mvp = P * X_CA.matrix();
+    Eigen::Matrix4d cull_clip = mvp;
+    if (reverse_z_) {  // culling needs a finite far plane: use the standard matrix
+      Eigen::Matrix4d Pc = P;
+      Pc(2, 2) = (f + n) / (f - n);
+      Pc(2, 3) = -2 * f * n / (f - n);
+      cull_clip = Pc * X_CA.matrix();
+    }
+    const Frustum view(cull_clip);
+    const Eigen::Vector3d cam = X_AC.translation();
+
+    UpdateShadows(k, X_AC, W, H, cx, cy);
+
+    // Front-to-back order (early depth test saves shading in llvmpipe).
+    std::vector<const GpuPart*> order;
+    for (auto* list : {&parts_, &env_parts_})
+      for (const GpuPart& p : *list) order.push_back(&p);
+    std::vector<std::pair<double, size_t>> dist;
+    for (size_t i = 0; i < order.size(); ++i)
+      dist.emplace_back((order[i]->box.center().cast<double>() - cam).squaredNorm() -
+                            0.25 * order[i]->box.sizes().cast<double>().squaredNorm(),
+                        i);
+    std::sort(dist.begin(), dist.end());
+    std::vector<const GpuPart*> sorted;
+    for (const auto& d : dist) sorted.push_back(order[d.second]);
+    sorted.push_back(&ground_);
+
+    glViewport(0, 0, W, H);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(reverse_z_ ? GL_GREATER : GL_LESS);
+    glDisable(GL_CULL_FACE);
+    const float clear_depth = reverse_z_ ? 0.0f : 1.0f;
+    const bool single_pass = samples_ <= 1;
+
+    // RGB (and, single-sample, GT by MRT).
+    glBindFramebuffer(GL_FRAMEBUFFER, single_pass ? gt_fbo_ : msaa_fbo_);
+    if (single_pass) GtDrawBuffers(true);
+    const float black[4] = {0, 0, 0, 1};
+    glClearBufferfv(GL_COLOR, 0, black);
+    glClearBufferfv(GL_DEPTH, 0, &clear_depth);
+    if (single_pass) ClearGt(/*first_buffer=*/1);
+    Program& surf = single_pass ? surface_gt_ : surface_;
+    surf.Use();
+    SetViewUniforms(&surf, mvp, X_CA, cam);
+    SetLightUniforms(&surf);
+    for (const GpuPart* p : sorted) {
+      if (p == &ground_ && !env_.draw_ground) continue;
+      SetMaterial(&surf, *p, single_pass);
+      Draw(*p, view);
+    }
+    const bool sky = env_.site == RasterSite::kTarmac && env_.draw_sky;
+    if (sky) DrawSky(single_pass ? &sky_gt_ : &sky_, X_AC, k, W, H, cx, cy);
+    if (!single_pass) {
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, msaa_fbo_);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo_);
+      glBlitFramebuffer(0, 0, W, H, 0, 0, W, H, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+      // Exact ground truth at pixel centres, single-sample.
+      glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
+      GtDrawBuffers(false);
+      glClearBufferfv(GL_DEPTH, 0, &clear_depth);
+      ClearGt(1);
+      gt_.Use();
+      glUniformMatrix4fv(gt_.Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
+      SetZRow(&gt_, X_CA);
+      for (const GpuPart* p : sorted) {
+        if (p == &ground_ && !env_.draw_ground) continue;
+        glUniform1ui(gt_.Loc("u_id"), p->id);
+        Draw(*p, view);
+      }
+    }
+    CheckGl("render passes");
+
+    // Read back (GL rows bottom-up).
+    std::vector<uint8_t> rgba(static_cast<size_t>(W) * H * 4);
+    std::vector<uint16_t> ids(static_cast<size_t>(W) * H);
+    std::vector<float> depth(static_cast<size_t>(W) * H);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, single_pass ? gt_fbo_ : resolve_fbo_);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, W, H, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, gt_fbo_);
+    glReadBuffer(GL_COLOR_ATTACHMENT1);
+    glReadPixels(0, 0, W, H, GL_RED_INTEGER, GL_UNSIGNED_SHORT, ids.data());
+    glReadBuffer(GL_COLOR_ATTACHMENT2);
+    glReadPixels(0, 0, W, H, GL_RED, GL_FLOAT, depth.data());
+    CheckGl("read back");
+
+    RasterFrame frame;
+    frame.width = k.width;
+    frame.height = k.height;
+    Resample(k, W, H, rgba, ids, depth, &frame);
+    const auto t1 = Clock::now();
+    GroundTruth(k, W, H, view, mvp, X_CA, &frame);
+    const auto t2 = Clock::now();
+    frame.render_ms = Ms(t0, t1);
+    frame.ground_truth_ms = Ms(t1, t2);
+    return frame;
+  }
+
+ private:
+  void MakeCurrent() {
+    if (!OSMesaMakeCurrent(ctx_, dummy_.data(), GL_UNSIGNED_BYTE, 16, 16))
+      throw RuntimeFailure("OSMesaMakeCurrent failed");
+  }
+
+  GpuPart Upload(const TriangleMesh& mesh, const std::string& material, uint16_t id) {
+    GpuPart g;
+    g.id = id;
+    const Material* m = FindMaterial(material);
+    if (material == kEmissiveMaterial) {
+      g.kind = kEmissive;
+      g.casts = false;
+      m = FindMaterial("paint_white");
+    }
+    g.material = m ? *m : MaterialLibrary().front();
+    if (mesh.Empty()) return g;
+    std::vector<float> verts(mesh.positions.size() * 6);
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+      for (int a = 0; a < 3; ++a) {
+        verts[6 * i + a] = mesh.positions[i][a];
+        verts[6 * i + 3 + a] = i < mesh.normals.size() ? mesh.normals[i][a] : (a == 2 ? 1.0f : 0.0f);
+      }
+      g.box.extend(mesh.positions[i]);
+    }
+    std::vector<uint32_t> indices;
+    BuildChunks(mesh, &indices, &g.chunks);
+    glGenVertexArrays(1, &g.vao);
+    glBindVertexArray(g.vao);
+    glGenBuffers(1, &g.vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
+    glBufferData(GL_ARRAY_BUFFER, verts.size() * sizeof(float), verts.data(), GL_STATIC_DRAW);
+    glGenBuffers(1, &g.ibo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, indices.size() * sizeof(uint32_t), indices.data(), GL_STATIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+    glBindVertexArray(0);
+    return g;
+  }
+
+  void Free(GpuPart* p) {
+    if (p->vao) glDeleteVertexArrays(1, &p->vao);
+    if (p->vbo) glDeleteBuffers(1, &p->vbo);
+    if (p->ibo) glDeleteBuffers(1, &p->ibo);
+    *p = GpuPart{};
+  }
+
+  void BuildGround() {
+    // A 6 km square in 24x24 cells (small triangles keep the interpolated position precise).
+    TriangleMesh m;
+    const int cells = 24;
+    const double half = 3000;
+    for (int j = 0; j <= cells; ++j)
+      for (int i = 0; i <= cells; ++i)
+        m.AddVertex({-half + 2 * half * i / cells, -half + 2 * half * j / cells, 0}, {0, 0, 1});
+    for (int j = 0; j < cells; ++j)
+      for (int i = 0; i < cells; ++i) {
+        const int a = j * (cells + 1) + i;
+        m.AddTriangle(a, a + 1, a + cells + 2);
+        m.AddTriangle(a, a + cells + 2, a + cells + 1);
+      }
+    Free(&ground_);
+    ground_ = Upload(m, "tarmac_asphalt", kGroundInstanceId);
+    ground_.casts = false;
+  }
+
+  void RebuildEnvironment() {
+    for (GpuPart& p : env_parts_) Free(&p);
+    env_parts_.clear();
+    env_model_ = BuildEnvironmentClutter(env_, model_bounds_);
+    for (size_t i = 0; i < env_model_.parts.size() && i < 65535u - kClutterInstanceIdBase; ++i) {
+      const Part& part = env_model_.parts[i];
+      GpuPart g = Upload(part.mesh, part.material, static_cast<uint16_t>(kClutterInstanceIdBase + i));
+      // Hangar walls/roof would black out the overhead key light: they do not cast.
+      if (part.name.rfind("env/hangar_", 0) == 0) g.casts = false;
+      env_parts_.push_back(std::move(g));
+    }
+    const bool hangar = env_.site == RasterSite::kHangar;
+    ground_.material = *FindMaterial(hangar ? "hangar_concrete" : "tarmac_asphalt");
+    ground_.kind = hangar ? kHangarFloor : kTarmac;
+    lighting_ = ComputeLighting(env_, model_bounds_);
+    global_shadow_.valid = false;
+  }
+
+  void Draw(const GpuPart& p, const Frustum& f) const {
+    if (p.chunks.empty()) return;
+    const int c = f.Classify(p.box);
+    if (c == 0) return;
+    glBindVertexArray(p.vao);
+    if (c == 2) {
+      glDrawElements(GL_TRIANGLES, p.chunks.back().first + p.chunks.back().count, GL_UNSIGNED_INT, nullptr);
+      return;
+    }
+    size_t i = 0;
+    while (i < p.chunks.size()) {
+      if (f.Classify(p.chunks[i].box) == 0) {
+        ++i;
+        continue;
+      }
+      const GLuint first = p.chunks[i].first;
+      GLsizei count = 0;
+      while (i < p.chunks.size() && f.Classify(p.chunks[i].box) != 0) count += p.chunks[i++].count;
+      glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, reinterpret_cast<void*>(first * sizeof(uint32_t)));
+    }
+  }
+
+  // GT target draw buffers: colour + id + z (single-pass MRT) or id + z only.
+  void GtDrawBuffers(bool with_color) {
+    const GLenum bufs[3] = {with_color ? GLenum(GL_COLOR_ATTACHMENT0) : GLenum(GL_NONE), GL_COLOR_ATTACHMENT1,
+                            GL_COLOR_ATTACHMENT2};
+    glDrawBuffers(3, bufs);
+  }
+
+  void ClearGt(int first_buffer) {
+    const GLuint zero[4] = {0, 0, 0, 0};
+    const float inf[4] = {std::numeric_limits<float>::infinity(), 0, 0, 0};
+    glClearBufferuiv(GL_COLOR, first_buffer, zero);
+    glClearBufferfv(GL_COLOR, first_buffer + 1, inf);
+  }
+
+  void SetZRow(Program* p, const Eigen::Isometry3d& X_CA) {
+    const Eigen::Vector4f zrow = X_CA.matrix().row(2).transpose().cast<float>();
+    glUniform4fv(p->Loc("u_zrow"), 1, zrow.data());
+  }
+
+  void SetViewUniforms(Program* p, const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA,
+                       const Eigen::Vector3d& cam) {
+    glUniformMatrix4fv(p->Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
+    SetZRow(p, X_CA);
+    const Eigen::Vector3f c = cam.cast<float>();
+    glUniform3fv(p->Loc("u_cam"), 1, c.data());
+  }
+
+  void SetSkyUniforms(Program* p) {
+    const Lighting& l = lighting_;
+    glUniform3fv(p->Loc("u_sun_dir"), 1, l.sun_dir.data());
+    glUniform3fv(p->Loc("u_sky_zenith"), 1, l.sky_zenith.data());
+    glUniform3fv(p->Loc("u_sky_horizon"), 1, l.sky_horizon.data());
+    glUniform3fv(p->Loc("u_sky_below"), 1, l.sky_below.data());
+    glUniform3fv(p->Loc("u_sun_disc"), 1, l.sun_disc.data());
+    glUniform3fv(p->Loc("u_sun_glow"), 1, l.sun_glow.data());
+    glUniform1f(p->Loc("u_exposure"), l.exposure);
+  }
+
+  void SetLightUniforms(Program* p) {
+    const Lighting& l = lighting_;
+    SetSkyUniforms(p);
+    glUniform3fv(p->Loc("u_sun_e"), 1, l.sun_e.data());
+    glUniform3fv(p->Loc("u_amb_top"), 1, l.amb_top.data());
+    glUniform3fv(p->Loc("u_amb_bottom"), 1, l.amb_bottom.data());
+    glUniform1f(p->Loc("u_env_blur"), l.env_blur);
+    glUniform1f(p->Loc("u_pcf_radius"), l.pcf_radius);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, global_shadow_.tex);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, detail_shadow_.valid ? detail_shadow_.tex : global_shadow_.tex);
+    glActiveTexture(GL_TEXTURE0);
+    glUniform1i(p->Loc("u_shadow0"), 0);
+    glUniform1i(p->Loc("u_shadow1"), 1);
+    glUniformMatrix4fv(p->Loc("u_shadow_mat0"), 1, GL_FALSE, ShadowLookup(global_shadow_).data());
+    glUniformMatrix4fv(p->Loc("u_shadow_mat1"), 1, GL_FALSE, ShadowLookup(detail_shadow_).data());
+    glUniform1i(p->Loc("u_use_cascade1"), detail_shadow_.valid ? 1 : 0);
+    glUniform2f(p->Loc("u_shadow_texel"), global_shadow_.texel_m, detail_shadow_.texel_m);
+    const int ns = static_cast<int>(l.spots.size());
+    glUniform1i(p->Loc("u_num_spots"), ns);
+    for (int i = 0; i < ns; ++i) {
+      const SpotLight& s = l.spots[i];
+      const std::string idx = "[" + std::to_string(i) + "]";
+      const Eigen::Vector3f pos = s.p_A.cast<float>(), dir = s.direction_A.normalized().cast<float>();
+      const Eigen::Vector3f in = (s.color * s.intensity).cast<float>();
+      glUniform3fv(p->Loc("u_spot_pos" + idx), 1, pos.data());
+      glUniform3fv(p->Loc("u_spot_dir" + idx), 1, dir.data());
+      const double outer = s.cone_half_angle_rad, inner = std::max(0.0, outer - std::max(1e-3, s.softness_rad));
+      glUniform2f(p->Loc("u_spot_cos" + idx), static_cast<float>(std::cos(outer)), static_cast<float>(std::cos(inner)));
+      glUniform3fv(p->Loc("u_spot_i" + idx), 1, in.data());
+    }
+  }
+
+  void SetMaterial(Program* p, const GpuPart& g, bool with_id) {
+    const Material& m = g.material;
+    glUniform1i(p->Loc("u_kind"), g.kind);
+    glUniform3fv(p->Loc("u_albedo"), 1, m.albedo);
+    glUniform1f(p->Loc("u_rough"), m.roughness);
+    glUniform1f(p->Loc("u_metal"), m.metallic);
+    glUniform1f(p->Loc("u_spec"), m.specular);
+    if (with_id) glUniform1ui(p->Loc("u_id"), g.id);
+  }
+
+  static Mat4f ShadowLookup(const ShadowMap& s) {
+    Eigen::Matrix4d B = Eigen::Matrix4d::Identity() * 0.5;
+    B(3, 3) = 1;
+    B.block<3, 1>(0, 3) = Eigen::Vector3d::Constant(0.5);
+    return (B * s.clip).cast<float>();
+  }
+
+  void DrawSky(Program* p, const Eigen::Isometry3d& X_AC, const CameraIntrinsics& k, int W, int H, double cx,
+               double cy) {
+    p->Use();
+    SetSkyUniforms(p);
+    Eigen::Matrix3d Kp;
+    Kp << k.fx, k.skew, cx, 0, k.fy, cy, 0, 0, 1;
+    const Eigen::Matrix3f ray = (X_AC.linear() * Kp.inverse()).cast<float>();
+    glUniformMatrix3fv(p->Loc("u_ray"), 1, GL_FALSE, ray.data());
+    glUniform1f(p->Loc("u_height"), static_cast<float>(H));
+    glUniform1f(p->Loc("u_inf"), std::numeric_limits<float>::infinity());
+    // The triangle sits on the far plane; the depth test keeps it where nothing was drawn.
+    glDepthFunc(reverse_z_ ? GL_GEQUAL : GL_LEQUAL);
+    glDepthMask(GL_FALSE);
+    glBindVertexArray(empty_vao_);
+    if (reverse_z_) {
+      // gl_Position.z = w maps to depth 1 with ZERO_TO_ONE; the far plane is depth 0 here, so
+      // draw the sky with a depth range that puts it at 0.
+      glDepthRange(0.0, 0.0);
+    }
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDepthRange(0.0, 1.0);
+    glDepthMask(GL_TRUE);
+    glDepthFunc(reverse_z_ ? GL_GREATER : GL_LESS);
+  }
+
+  // ---- render targets ----
+  void FreeTargets() {
+    for (GLuint* f : {&msaa_fbo_, &resolve_fbo_, &gt_fbo_}) {
+      if (*f) glDeleteFramebuffers(1, f);
+      *f = 0;
+    }
+    for (GLuint* r : {&msaa_color_, &msaa_depth_, &gt_depth_}) {
+      if (*r) glDeleteRenderbuffers(1, r);
+      *r = 0;
+    }
+    for (GLuint* t : {&resolve_color_, &gt_color_, &gt_id_, &gt_z_}) {
+      if (*t) glDeleteTextures(1, t);
+      *t = 0;
+    }
+    target_w_ = target_h_ = 0;
+  }
+
+  static GLuint Tex(GLenum internal, GLenum format, GLenum type, int w, int h) {
+    GLuint t;
+    glGenTextures(1, &t);
+    glBindTexture(GL_TEXTURE_2D, t);
+    glTexImage2D(GL_TEXTURE_2D, 0, internal, w, h, 0, format, type, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    return t;
+  }
+
+  static void CheckFbo(const char* what) {
+    const GLenum s = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (s != GL_FRAMEBUFFER_COMPLETE)
+      throw RuntimeFailure(std::string("rasterizer framebuffer incomplete (") + what + "): 0x" + std::to_string(s));
+  }
+
+  void EnsureTargets(int W, int H) {
+    if (W == target_w_ && H == target_h_) return;
+    FreeTargets();
+    const GLenum depth_format = reverse_z_ ? GL_DEPTH_COMPONENT32F : GL_DEPTH_COMPONENT24;
+    // GT (and single-sample RGB) target: colour, id, z_C, depth.
+    glGenFramebuffers(1, &gt_fbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
+    gt_color_ = Tex(GL_RGBA8, GL_RGBA, GL_UNSIGNED_BYTE, W, H);
+    gt_id_ = Tex(GL_R16UI, GL_RED_INTEGER, GL_UNSIGNED_SHORT, W, H);
+    gt_z_ = Tex(GL_R32F, GL_RED, GL_FLOAT, W, H);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gt_color_, 0);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, gt_id_, 0);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_TEXTURE_2D, gt_z_, 0);
+    glGenRenderbuffers(1, &gt_depth_);
+    glBindRenderbuffer(GL_RENDERBUFFER, gt_depth_);
+    glRenderbufferStorage(GL_RENDERBUFFER, depth_format, W, H);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, gt_depth_);
+    CheckFbo("ground truth");
+    if (samples_ > 1) {
+      glGenFramebuffers(1, &msaa_fbo_);
+      glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo_);
+      glGenRenderbuffers(1, &msaa_color_);
+      glBindRenderbuffer(GL_RENDERBUFFER, msaa_color_);
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_, GL_RGBA8, W, H);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaa_color_);
+      glGenRenderbuffers(1, &msaa_depth_);
+      glBindRenderbuffer(GL_RENDERBUFFER, msaa_depth_);
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_, depth_format, W, H);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaa_depth_);
+      CheckFbo("msaa");
+      glGenFramebuffers(1, &resolve_fbo_);
+      glBindFramebuffer(GL_FRAMEBUFFER, resolve_fbo_);
+      resolve_color_ = Tex(GL_RGBA8, GL_RGBA, GL_UNSIGNED_BYTE, W, H);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, resolve_color_, 0);
+      CheckFbo("resolve");
+    }
+    target_w_ = W;
+    target_h_ = H;
+    CheckGl("render targets");
+  }
+
+  // ---- shadows ----
+  void FreeShadow(ShadowMap* s) {
+    if (s->fbo) glDeleteFramebuffers(1, &s->fbo);
+    if (s->tex) glDeleteTextures(1, &s->tex);
+    *s = ShadowMap{};
+  }
+
+  void EnsureShadow(ShadowMap* s, int size) {
+    if (s->tex && s->size == size) return;
+    FreeShadow(s);
+    s->size = size;
+    glGenTextures(1, &s->tex);
+    glBindTexture(GL_TEXTURE_2D, s->tex);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, size, size, 0, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+    glGenFramebuffers(1, &s->fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, s->fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, s->tex, 0);
+    glDrawBuffer(GL_NONE);
+    glReadBuffer(GL_NONE);
+    CheckFbo("shadow");
+  }
+
+  // Light frame: rows are the light's x, y axes and the direction towards the sun.
+  Eigen::Matrix3d LightRotation() const {
+    const Eigen::Vector3d z = lighting_.sun_dir.cast<double>().normalized();
+    const Eigen::Vector3d ref = std::abs(z.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d x = ref.cross(z).normalized();
+    const Eigen::Vector3d y = z.cross(x);
+    Eigen::Matrix3d R;
+    R.row(0) = x.transpose();
+    R.row(1) = y.transpose();
+    R.row(2) = z.transpose();
+    return R;
+  }
+
+  // Ortho light clip matrix covering the light-space xy box of `pts` and depths [d0, d1].
+  Eigen::Matrix4d LightClip(const std::vector<Eigen::Vector3d>& pts, double d0, double d1, float* texel, int size) const {
+    const Eigen::Matrix3d R = LightRotation();
+    Eigen::Vector2d lo(1e30, 1e30), hi(-1e30, -1e30);
+    for (const auto& p : pts) {
+      const Eigen::Vector3d q = R * p;
+      lo = lo.cwiseMin(q.head<2>());
+      hi = hi.cwiseMax(q.head<2>());
+    }
+    Eigen::Matrix4d V = Eigen::Matrix4d::Identity();
+    V.block<3, 3>(0, 0) = R;
+    Eigen::Matrix4d O = Eigen::Matrix4d::Identity();
+    O(0, 0) = 2 / (hi.x() - lo.x());
+    O(0, 3) = -(hi.x() + lo.x()) / (hi.x() - lo.x());
+    O(1, 1) = 2 / (hi.y() - lo.y());
+    O(1, 3) = -(hi.y() + lo.y()) / (hi.y() - lo.y());
+    // light-space z points to the sun; depth d = -z grows along the light's travel.
+    O(2, 2) = -2 / (d1 - d0);
+    O(2, 3) = -(d1 + d0) / (d1 - d0);
+    *texel = static_cast<float>(std::max(hi.x() - lo.x(), hi.y() - lo.y()) / size);
+    return O * V;
+  }
+
+  Eigen::AlignedBox3d ShadowBounds() const {
+    Eigen::AlignedBox3d b = model_bounds_;
+    if (b.isEmpty()) b = Eigen::AlignedBox3d(Eigen::Vector3d(-5, -5, 0), Eigen::Vector3d(5, 5, 3));
+    b.min().z() = std::min(b.min().z(), 0.0);
+    b.min() -= Eigen::Vector3d(1, 1, 0);
+    b.max() += Eigen::Vector3d(1, 1, 0.5);
+    return b;
+  }
+
+  void DepthRange(const Eigen::AlignedBox3d& b, double* d0, double* d1) const {
+    const Eigen::Matrix3d R = LightRotation();
+    *d0 = 1e30;
+    *d1 = -1e30;
+    for (int c = 0; c < 8; ++c) {
+      const double d = -(R * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c))).z();
+      *d0 = std::min(*d0, d);
+      *d1 = std::max(*d1, d);
+    }
+    *d0 -= 60;  // casters towards the sun outside the box (tall clutter)
+    *d1 += 1;
+  }
+
+  void RenderShadow(ShadowMap* s) {
+    glBindFramebuffer(GL_FRAMEBUFFER, s->fbo);
+    glViewport(0, 0, s->size, s->size);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glClearDepth(1.0);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_POLYGON_OFFSET_FILL);
+    glPolygonOffset(1.5f, 3.0f);
+    shadow_.Use();
+    glUniformMatrix4fv(shadow_.Loc("u_mvp"), 1, GL_FALSE, s->clip.cast<float>().eval().data());
+    const Frustum f(s->clip);
+    for (auto* list : {&parts_, &env_parts_})
+      for (const GpuPart& p : *list)
+        if (p.casts) Draw(p, f);
+    glDisable(GL_POLYGON_OFFSET_FILL);
+    s->valid = true;
+  }
+
+  void UpdateShadows(const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC, int W, int H, double cx, double cy) {
+    if (lighting_.sun_e.maxCoeff() <= 0) {
+      // No sun: bind something valid, sampling is skipped by the shader.
+      EnsureShadow(&global_shadow_, 16);
+      detail_shadow_.valid = false;
+      return;
+    }
+    const Eigen::AlignedBox3d b = ShadowBounds();
+    double d0, d1;
+    DepthRange(b, &d0, &d1);
+    if (!global_shadow_.valid) {
+      EnsureShadow(&global_shadow_, options_.shadow_map_size);
+      std::vector<Eigen::Vector3d> corners;
+      for (int c = 0; c < 8; ++c) corners.push_back(b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+      global_shadow_.clip = LightClip(corners, d0, d1, &global_shadow_.texel_m, global_shadow_.size);
+      RenderShadow(&global_shadow_);
+    }
+    detail_shadow_.valid = false;
+    if (options_.detail_shadow_map_size <= 0) return;
+    // Detail cascade: the frustum slice [z_a, z_b] where the view enters the aircraft bounds.
+    const Eigen::Isometry3d X_CA = X_AC.inverse();
+    double zmin = 1e30, zmax = -1e30;
+    for (int c = 0; c < 8; ++c) {
+      const double z = (X_CA * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c))).z();
+      zmin = std::min(zmin, z);
+      zmax = std::max(zmax, z);
+    }
+    const double za = std::max(options_.near_m, zmin);
+    const double zb = std::min(zmax, 2.0 * za + 2.0);
+    if (zb <= za) return;
+    std::vector<Eigen::Vector3d> pts;
+    for (double z : {za, zb})
+      for (double u : {0.0, double(W)})
+        for (double v : {0.0, double(H)}) {
+          const double y = (v - cy) / k.fy, x = (u - cx - k.skew * y) / k.fx;
+          pts.push_back(X_AC * Eigen::Vector3d(x * z, y * z, z));
+        }
+    float texel;
+    const Eigen::Matrix4d clip = LightClip(pts, d0, d1, &texel, options_.detail_shadow_map_size);
+    if (texel > 0.5f * global_shadow_.texel_m) return;  // the global map is as good
+    EnsureShadow(&detail_shadow_, options_.detail_shadow_map_size);
+    detail_shadow_.clip = clip;
+    detail_shadow_.texel_m = texel;
+    RenderShadow(&detail_shadow_);
+  }
+
+  // ---- distortion / resampling ----
+  void PrepareDistortion(const CameraIntrinsics& k) {
+    if (maps_.computed && SameIntrinsics(maps_.key, k)) return;
+    maps_ = DistortionMaps{};
+    maps_.computed = true;
+    maps_.key = k;
+    if (!k.HasDistortion()) return;
+    // Pinhole extent needed by the distorted frame: undistort the border.
+    double umin = 0, umax = k.width - 1, vmin = 0, vmax = k.height - 1;
+    auto pinhole = [&](double u, double v) {
+      const double yd = (v - k.cy) / k.fy, xd = (u - k.cx - k.skew * yd) / k.fx;
+      const Eigen::Vector2d xn = k.Undistort(Eigen::Vector2d(xd, yd));
+      return Eigen::Vector2d(k.fx * xn.x() + k.skew * xn.y() + k.cx, k.fy * xn.y() + k.cy);
+    };
+    for (int i = 0; i <= 64; ++i) {
+      const double s = i / 64.0;
+      for (const Eigen::Vector2d& q : {pinhole(s * (k.width - 1), 0), pinhole(s * (k.width - 1), k.height - 1),
+                                        pinhole(0, s * (k.height - 1)), pinhole(k.width - 1, s * (k.height - 1))}) {
+        umin = std::min(umin, q.x());
+        umax = std::max(umax, q.x());
+        vmin = std::min(vmin, q.y());
+        vmax = std::max(vmax, q.y());
+      }
+    }
+    maps_.margin_x = std::min(k.width / 2, static_cast<int>(std::ceil(std::max(-umin, umax - (k.width - 1)))) + 2);
+    maps_.margin_y = std::min(k.height / 2, static_cast<int>(std::ceil(std::max(-vmin, vmax - (k.height - 1)))) + 2);
+    const int W = k.width + 2 * maps_.margin_x, H = k.height + 2 * maps_.margin_y;
+    maps_.map_x.create(k.height, k.width, CV_32F);
+    maps_.map_y.create(k.height, k.width, CV_32F);
+    maps_.nearest.assign(static_cast<size_t>(k.width) * k.height, -1);
+    for (int v = 0; v < k.height; ++v)
+      for (int u = 0; u < k.width; ++u) {
+        const Eigen::Vector2d q = pinhole(u, v) + Eigen::Vector2d(maps_.margin_x, maps_.margin_y);
+        maps_.map_x.at<float>(v, u) = static_cast<float>(q.x());
+        maps_.map_y.at<float>(v, u) = static_cast<float>(q.y());
+        const long su = std::lround(q.x()), sv = std::lround(q.y());
+        if (su >= 0 && su < W && sv >= 0 && sv < H) maps_.nearest[static_cast<size_t>(v) * k.width + u] = sv * W + su;
+      }
+  }
+
+  // Index into the GL (bottom-up) W x H buffers of the source of output pixel (u, v), or -1.
+  template <typename F>
+  void ForEachSource(const CameraIntrinsics& k, int W, int H, F&& f) const {
+    for (int v = 0; v < k.height; ++v)
+      for (int u = 0; u < k.width; ++u) {
+        long src;
+        if (maps_.nearest.empty()) {
+          src = static_cast<long>(H - 1 - (v + maps_.margin_y)) * W + (u + maps_.margin_x);
+        } else {
+          const int32_t s = maps_.nearest[static_cast<size_t>(v) * k.width + u];
+          src = s < 0 ? -1 : static_cast<long>(H - 1 - s / W) * W + s % W;
+        }
+        f(static_cast<size_t>(v) * k.width + u, src);
+      }
+  }
+
+  void Resample(const CameraIntrinsics& k, int W, int H, const std::vector<uint8_t>& rgba,
+                const std::vector<uint16_t>& ids, const std::vector<float>& depth, RasterFrame* fr) const {
+    const size_t n = static_cast<size_t>(k.width) * k.height;
+    fr->rgb.resize(n * 3);
+    fr->instance.resize(n);
+    fr->depth.resize(n);
+    ForEachSource(k, W, H, [&](size_t o, long s) {
+      if (s < 0) {
+        fr->instance[o] = 0;
+        fr->depth[o] = std::numeric_limits<float>::infinity();
+      } else {
+        fr->instance[o] = ids[s];
+        fr->depth[o] = depth[s];
+      }
+    });
+    if (!maps_.nearest.empty()) {
+      // Depth: bilinear where the 2x2 source neighbourhood is one surface (same id), so the
+      // value belongs to the output pixel's own ray; nearest at id edges (never blended).
+      for (int v = 0; v < k.height; ++v)
+        for (int u = 0; u < k.width; ++u) {
+          const size_t o = static_cast<size_t>(v) * k.width + u;
+          if (fr->instance[o] == 0) continue;
+          const float sx = maps_.map_x.at<float>(v, u), sy = maps_.map_y.at<float>(v, u);
+          const int x0 = static_cast<int>(std::floor(sx)), y0 = static_cast<int>(std::floor(sy));
+          if (x0 < 0 || y0 < 0 || x0 + 1 >= W || y0 + 1 >= H) continue;
+          const float ax = sx - x0, ay = sy - y0;
+          const size_t r0 = static_cast<size_t>(H - 1 - y0) * W, r1 = static_cast<size_t>(H - 2 - y0) * W;
+          const size_t q[4] = {r0 + x0, r0 + x0 + 1, r1 + x0, r1 + x0 + 1};
+          bool same = true;
+          for (size_t i : q) same = same && ids[i] == fr->instance[o];
+          if (!same) continue;
+          fr->depth[o] = (1 - ay) * ((1 - ax) * depth[q[0]] + ax * depth[q[1]]) + ay * ((1 - ax) * depth[q[2]] + ax * depth[q[3]]);
+        }
+    }
+    if (maps_.nearest.empty()) {
+      for (int v = 0; v < k.height; ++v) {
+        const uint8_t* src = &rgba[(static_cast<size_t>(H - 1 - (v + maps_.margin_y)) * W + maps_.margin_x) * 4];
+        uint8_t* dst = &fr->rgb[static_cast<size_t>(v) * k.width * 3];
+        for (int u = 0; u < k.width; ++u)
+          for (int c = 0; c < 3; ++c) dst[3 * u + c] = src[4 * u + c];
+      }
+      return;
+    }
+    cv::Mat gl(H, W, CV_8UC4, const_cast<uint8_t*>(rgba.data())), flipped, rgb, out;
+    cv::flip(gl, flipped, 0);
+    cv::cvtColor(flipped, rgb, cv::COLOR_RGBA2RGB);
+    cv::remap(rgb, out, maps_.map_x, maps_.map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    std::memcpy(fr->rgb.data(), out.data, n * 3);
+  }
+
+  // ---- ground truth ----
+  struct Stats {
+    int count = 0;
+    int x0 = 1 << 30, y0 = 1 << 30, x1 = -1, y1 = -1;
+    void Add(int x, int y) {
+      ++count;
+      x0 = std::min(x0, x);
+      y0 = std::min(y0, y);
+      x1 = std::max(x1, x);
+      y1 = std::max(y1, y);
+    }
+    void Merge(const Stats& o) {
+      count += o.count;
+      x0 = std::min(x0, o.x0);
+      y0 = std::min(y0, o.y0);
+      x1 = std::max(x1, o.x1);
+      y1 = std::max(y1, o.y1);
+    }
+  };
+
+  static void Contours(const std::vector<uint16_t>& inst, int width, const Stats& s,
+                       const std::vector<uint8_t>& member, VisibleObject* o) {
+    // ROI with a 1-pixel frame so contours along the ROI edge close properly.
+    const int w = s.x1 - s.x0 + 3, h = s.y1 - s.y0 + 3;
+    cv::Mat mask = cv::Mat::zeros(h, w, CV_8U);
+    for (int y = s.y0; y <= s.y1; ++y) {
+      const uint16_t* row = &inst[static_cast<size_t>(y) * width];
+      uint8_t* m = mask.ptr<uint8_t>(y - s.y0 + 1);
+      for (int x = s.x0; x <= s.x1; ++x) m[x - s.x0 + 1] = member[row[x]] ? 255 : 0;
+    }
+    std::vector<std::vector<cv::Point>> cs;
+    cv::findContours(mask, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE, cv::Point(s.x0 - 1, s.y0 - 1));
+    std::vector<std::pair<double, size_t>> order;
+    for (size_t i = 0; i < cs.size(); ++i) order.emplace_back(-cv::contourArea(cs[i]) - 1e-9 * cs[i].size(), i);
+    std::stable_sort(order.begin(), order.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& oi : order) {
+      std::vector<std::array<int, 2>> poly;
+      for (const cv::Point& p : cs[oi.second]) poly.push_back({p.x, p.y});
+      o->contours.push_back(std::move(poly));
+    }
+  }
+
+  static bool TouchesBorder(const Stats& s, int width, int height) {
+    return s.count > 0 && (s.x0 == 0 || s.y0 == 0 || s.x1 == width - 1 || s.y1 == height - 1);
+  }
+
+  std::string NameOf(uint16_t id) const {
+    if (id == kGroundInstanceId) return "ground";
+    if (id >= kClutterInstanceIdBase) {
+      const size_t i = id - kClutterInstanceIdBase;
+      return i < env_model_.parts.size() ? env_model_.parts[i].name : "env/?";
+    }
+    return id >= 1 && id - 1u < part_names_.size() ? part_names_[id - 1] : "?";
+  }
+
+  // GL window rect covering the projection of the parts' boxes (whole target if any corner is
+  // behind the camera).
+  void ProjectedRect(const std::vector<uint16_t>& ids, const Eigen::Matrix4d& mvp, int W, int H, int* x0, int* y0,
+                     int* x1, int* y1) const {
+    double lx = 1e30, ly = 1e30, hx = -1e30, hy = -1e30;
+    for (uint16_t id : ids) {
+      const Eigen::AlignedBox3f& b = parts_[id - 1].box;
+      if (b.isEmpty()) continue;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector4d q = mvp * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>().homogeneous();
+        if (q.w() <= options_.near_m * 0.5) return;  // keep the full target
+        const double x = (q.x() / q.w() + 1) * 0.5 * W, y = (q.y() / q.w() + 1) * 0.5 * H;
+        lx = std::min(lx, x);
+        ly = std::min(ly, y);
+        hx = std::max(hx, x);
+        hy = std::max(hy, y);
+      }
+    }
+    if (lx > hx) return;
+    *x0 = std::clamp(static_cast<int>(std::floor(lx)) - 2, 0, W);
+    *y0 = std::clamp(static_cast<int>(std::floor(ly)) - 2, 0, H);
+    *x1 = std::clamp(static_cast<int>(std::ceil(hx)) + 2, *x0, W);
+    *y1 = std::clamp(static_cast<int>(std::ceil(hy)) + 2, *y0, H);
+  }
+
+  void GroundTruth(const CameraIntrinsics& k, int W, int H, const Frustum& view, const Eigen::Matrix4d& mvp,
+                   const Eigen::Isometry3d& X_CA, RasterFrame* fr) {
+    const int w = k.width, h = k.height;
+    std::vector<Stats> stats(65536);
+    for (int y = 0; y < h; ++y) {
+      const uint16_t* row = &fr->instance[static_cast<size_t>(y) * w];
+      for (int x = 0; x < w; ++x)
+        if (row[x]) stats[row[x]].Add(x, y);
+    }
+    std::map<uint16_t, Stats> per_id;
+    for (size_t id = 1; id < stats.size(); ++id)
+      if (stats[id].count) per_id.emplace(static_cast<uint16_t>(id), stats[id]);
+    std::vector<uint8_t> member(65536, 0);
+    for (const auto& [id, s] : per_id) {
+      VisibleObject o;
+      o.instance_id = id;
+      o.name = NameOf(id);
+      if (id >= 1 && id - 1u < part_items_.size()) o.item_id = part_items_[id - 1];
+      o.pixel_count = s.count;
+      o.bbox = {s.x0, s.y0, s.x1, s.y1};
+      o.cut_by_border = TouchesBorder(s, w, h);
+      member[id] = 1;
+      Contours(fr->instance, w, s, member, &o);
+      member[id] = 0;
+      fr->parts.push_back(std::move(o));
+    }
+    // Items: union of their parts.
+    std::map<std::string, std::vector<uint16_t>> item_parts;
+    for (size_t i = 0; i < part_items_.size(); ++i)
+      if (!part_items_[i].empty()) item_parts[part_items_[i]].push_back(static_cast<uint16_t>(i + 1));
+    std::vector<uint16_t> alone(static_cast<size_t>(W) * H);
+    for (const auto& [item, ids] : item_parts) {
+      Stats s;
+      for (uint16_t id : ids) {
+        auto it = per_id.find(id);
+        if (it != per_id.end()) s.Merge(it->second);
+      }
+      if (s.count == 0) continue;
+      VisibleObject o;
+      o.name = item;
+      o.item_id = item;
+      o.instance_id = ids.front();
+      o.pixel_count = s.count;
+      o.bbox = {s.x0, s.y0, s.x1, s.y1};
+      for (uint16_t id : ids) member[id] = 1;
+      Contours(fr->instance, w, s, member, &o);
+      for (uint16_t id : ids) member[id] = 0;
+      o.cut_by_border = TouchesBorder(s, w, h);
+      if (options_.compute_occlusion) {
+        // Occlusion GT: the item drawn alone (ids only), resampled like the frame.
+        // Only the item's projected box is cleared, drawn and read back (scissor).
+        int rx0 = 0, ry0 = 0, rx1 = W, ry1 = H;  // GL window rect [x0, x1) x [y0, y1)
+        ProjectedRect(ids, mvp, W, H, &rx0, &ry0, &rx1, &ry1);
+        glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
+        GtDrawBuffers(false);
+        glViewport(0, 0, W, H);
+        glEnable(GL_SCISSOR_TEST);
+        glScissor(rx0, ry0, rx1 - rx0, ry1 - ry0);
+        const float clear_depth = reverse_z_ ? 0.0f : 1.0f;
+        glClearBufferfv(GL_DEPTH, 0, &clear_depth);
+        ClearGt(1);
+        gt_.Use();
+        glUniformMatrix4fv(gt_.Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
+        SetZRow(&gt_, X_CA);
+        for (uint16_t id : ids) {
+          glUniform1ui(gt_.Loc("u_id"), id);
+          Draw(parts_[id - 1], view);
+        }
+        glDisable(GL_SCISSOR_TEST);
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, gt_fbo_);
+        glReadBuffer(GL_COLOR_ATTACHMENT1);
+        std::fill(alone.begin(), alone.end(), 0);
+        const int rw = rx1 - rx0;
+        std::vector<uint16_t> rect(static_cast<size_t>(rw) * (ry1 - ry0));
+        if (!rect.empty()) glReadPixels(rx0, ry0, rw, ry1 - ry0, GL_RED_INTEGER, GL_UNSIGNED_SHORT, rect.data());
+        for (int y = ry0; y < ry1; ++y)
+          std::memcpy(&alone[static_cast<size_t>(y) * W + rx0], &rect[static_cast<size_t>(y - ry0) * rw], rw * 2);
+        Stats a;
+        if (maps_.nearest.empty()) {
+          // Output rows/cols covered by the rect only.
+          const int v0 = std::max(0, H - ry1 - maps_.margin_y), v1 = std::min(h, H - ry0 - maps_.margin_y);
+          const int u0 = std::max(0, rx0 - maps_.margin_x), u1 = std::min(w, rx1 - maps_.margin_x);
+          for (int v = v0; v < v1; ++v)
+            for (int u = u0; u < u1; ++u)
+              if (alone[static_cast<size_t>(H - 1 - (v + maps_.margin_y)) * W + u + maps_.margin_x]) a.Add(u, v);
+        } else {
+          ForEachSource(k, W, H, [&](size_t out, long src) {
+            if (src >= 0 && alone[src]) a.Add(static_cast<int>(out % w), static_cast<int>(out / w));
+          });
+        }
+        o.unoccluded_pixel_count = std::max(a.count, s.count);
+        o.occluded_fraction = 1.0 - static_cast<double>(s.count) / o.unoccluded_pixel_count;
+        o.cut_by_border = o.cut_by_border || TouchesBorder(a, w, h);
+      }
+      fr->items.push_back(std::move(o));
+    }
+    CheckGl("ground truth");
+  }
+
+  RasterOptions options_;
+  OSMesaContext ctx_ = nullptr;
+  std::vector<uint8_t> dummy_;
+  bool reverse_z_ = false;
+  int samples_ = 1;
+  Program surface_, surface_gt_, gt_, shadow_, sky_, sky_gt_;
+  GLuint empty_vao_ = 0;
+  std::vector<GpuPart> parts_, env_parts_;
+  GpuPart ground_;
+  std::vector<std::string> part_names_, part_items_;
+  Eigen::AlignedBox3d model_bounds_;
+  RasterEnvironment env_;
+  bool env_set_ = false;
+  Model env_model_;
+  Lighting lighting_;
+  ShadowMap global_shadow_, detail_shadow_;
+  DistortionMaps maps_;
+  int target_w_ = 0, target_h_ = 0;
+  GLuint msaa_fbo_ = 0, resolve_fbo_ = 0, gt_fbo_ = 0;
+  GLuint msaa_color_ = 0, msaa_depth_ = 0, gt_depth_ = 0;
+  GLuint resolve_color_ = 0, gt_color_ = 0, gt_id_ = 0, gt_z_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Rasterizer> MakeRasterizer(const RasterOptions& options) {
+  if (options.msaa_samples < 1 || options.msaa_samples > 16)
+    throw InputError("raster option msaa_samples = " + std::to_string(options.msaa_samples) + ": expected 1..16");
+  if (options.shadow_map_size < 16 || options.shadow_map_size > 16384 || options.detail_shadow_map_size < 0 ||
+      options.detail_shadow_map_size > 16384)
+    throw InputError("raster option shadow_map_size must be in 16..16384 and detail_shadow_map_size in 0..16384");
+  if (!(options.near_m > 0) || !(options.far_m > options.near_m))
+    throw InputError("raster options: need 0 < near_m < far_m (got " + std::to_string(options.near_m) + ", " +
+                     std::to_string(options.far_m) + ")");
+  return std::make_unique<OsmesaRasterizer>(options);
+}
+
+void WriteRasterPng(const std::string& path, int width, int height, const uint8_t* data, int channels) {
+  if (channels != 1 && channels != 3) throw RuntimeFailure("WriteRasterPng: channels must be 1 or 3");
+  cv::Mat m(height, width, channels == 3 ? CV_8UC3 : CV_8UC1, const_cast<uint8_t*>(data)), out;
+  if (channels == 3)
+    cv::cvtColor(m, out, cv::COLOR_RGB2BGR);
+  else
+    out = m;
+  if (!cv::imwrite(path, out)) throw RuntimeFailure("cannot write PNG " + path);
+}
+
+void WriteRasterPng16(const std::string& path, int width, int height, const uint16_t* data) {
+  cv::Mat m(height, width, CV_16UC1, const_cast<uint16_t*>(data));
+  if (!cv::imwrite(path, m)) throw RuntimeFailure("cannot write PNG " + path);
+}
+
+}  // namespace preflight

@@ -1,0 +1,305 @@
+#include "scenarios/case_record.h"
+
+#include <nlohmann/json.hpp>
+
+#include <set>
+
+#include "scenarios/schema_traits.h"
+#include "sim/error.h"
+#include "sim/files.h"
+#include "sim/rng.h"
+
+namespace preflight {
+namespace {
+
+using json = nlohmann::ordered_json;
+using schema::IsOptional;
+using schema::IsSection;
+using schema::IsVector;
+
+std::string Join(const std::string& parent, const char* key) {
+  return parent.empty() ? std::string(key) : parent + "." + key;
+}
+std::string Index(const std::string& path, size_t i) { return path + "[" + std::to_string(i) + "]"; }
+
+// --- writing ---------------------------------------------------------------------------------
+
+struct Writer {
+  json* obj;
+  template <class A>
+  void operator()(const char* key, const FieldSpec&, const A& a) {
+    if constexpr (IsOptional<A>::value) {
+      if (a) (*obj)[key] = Value(*a);
+    } else {
+      (*obj)[key] = Value(a);
+    }
+  }
+  template <class A>
+  static json Value(const A& a) {
+    if constexpr (IsSection<A>::value) {
+      json o = json::object();
+      Writer w{&o};
+      A::Fields(w, a);
+      return o;
+    } else if constexpr (IsVector<A>::value) {
+      json arr = json::array();
+      for (const auto& x : a) arr.push_back(Value(x));
+      return arr;
+    } else {
+      return json(a);  // double, int64_t, bool, string, std::array
+    }
+  }
+};
+
+json SampledJson(const std::vector<SampledValue>& v) {
+  json o = json::object();
+  for (const auto& s : v) {
+    if (s.is_text) o[s.path] = s.text;
+    else o[s.path] = s.number;
+  }
+  return o;
+}
+
+json WorldJson(const ResolvedWorld& w) {
+  json j = json::object();
+  j["version"] = w.version;
+  j["description"] = w.description;
+  j["aircraft"] = Writer::Value(w.aircraft);
+  json items = json::object();
+  for (const auto& [id, st] : w.items) {
+    json it = json::object();
+    it["type"] = ToString(w.item_types.at(id));
+    it["state"] = st.name;
+    json params = json::object();
+    for (const auto& [k, v] : st.params) params[k] = v;
+    it["params"] = params;
+    items[id] = it;
+  }
+  j["items"] = items;
+  j["skin"] = Writer::Value(w.skin);
+  j["environment"] = Writer::Value(w.environment);
+  j["robot"] = Writer::Value(w.robot);
+  j["camera"] = Writer::Value(w.camera);
+  j["scanner"] = Writer::Value(w.scanner);
+  j["stations"] = Writer::Value(w.stations);
+  return j;
+}
+
+// --- reading ---------------------------------------------------------------------------------
+
+struct In {
+  const std::string& file;
+  [[noreturn]] void Fail(const std::string& path, const std::string& msg) const {
+    throw InputError(file + ": " + path + ": " + msg);
+  }
+  const json& Obj(const json& j, const std::string& path) const {
+    if (!j.is_object()) Fail(path, "expected an object");
+    return j;
+  }
+  const json& Key(const json& j, const std::string& path, const char* key) const {
+    auto it = j.find(key);
+    if (it == j.end()) Fail(Join(path, key), "missing key");
+    return *it;
+  }
+  void OnlyKeys(const json& j, const std::string& path, const std::vector<std::string>& keys) const {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      bool known = false;
+      for (const auto& k : keys) known = known || k == it.key();
+      if (!known) Fail(Join(path, it.key().c_str()), "unknown key '" + it.key() + "'");
+    }
+  }
+  template <class A>
+  void Value(const json& j, const std::string& path, A& a) const {
+    if constexpr (std::is_same_v<A, double>) {
+      if (!j.is_number()) Fail(path, "expected a number");
+      a = j.get<double>();
+    } else if constexpr (std::is_same_v<A, int64_t>) {
+      if (!j.is_number_integer()) Fail(path, "expected an integer");
+      a = j.get<int64_t>();
+    } else if constexpr (std::is_same_v<A, uint64_t>) {
+      if (!j.is_number_unsigned()) Fail(path, "expected a non-negative integer");
+      a = j.get<uint64_t>();
+    } else if constexpr (std::is_same_v<A, bool>) {
+      if (!j.is_boolean()) Fail(path, "expected true or false");
+      a = j.get<bool>();
+    } else if constexpr (std::is_same_v<A, std::string>) {
+      if (!j.is_string()) Fail(path, "expected a string");
+      a = j.get<std::string>();
+    } else if constexpr (std::is_same_v<A, Vec2> || std::is_same_v<A, Vec3>) {
+      if (!j.is_array() || j.size() != a.size()) Fail(path, "expected " + std::to_string(a.size()) + " numbers");
+      for (size_t i = 0; i < a.size(); ++i) Value(j[i], Index(path, i), a[i]);
+    } else if constexpr (IsVector<A>::value) {
+      if (!j.is_array()) Fail(path, "expected a list");
+      a.assign(j.size(), typename A::value_type{});
+      for (size_t i = 0; i < j.size(); ++i) Value(j[i], Index(path, i), a[i]);
+    } else if constexpr (IsSection<A>::value) {
+      Obj(j, path);
+      SectionIn r{*this, j, path, {}};
+      A::Fields(r, a);
+      OnlyKeys(j, path, r.keys);
+    } else {
+      static_assert(sizeof(A) == 0, "no JSON reader for this type");
+    }
+  }
+  struct SectionIn {
+    const In& in;
+    const json& j;
+    const std::string& path;
+    std::vector<std::string> keys;
+    template <class A>
+    void operator()(const char* key, const FieldSpec&, A& a) {
+      keys.push_back(key);
+      if constexpr (IsOptional<A>::value) {
+        auto it = j.find(key);
+        if (it == j.end()) {
+          a.reset();
+          return;
+        }
+        a.emplace();
+        in.Value(*it, Join(path, key), *a);
+      } else {
+        in.Value(in.Key(j, path, key), Join(path, key), a);
+      }
+    }
+  };
+
+  std::vector<SampledValue> Sampled(const json& j, const std::string& path) const {
+    Obj(j, path);
+    std::vector<SampledValue> out;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      SampledValue s;
+      s.path = it.key();
+      if (it->is_string()) {
+        s.is_text = true;
+        s.text = it->get<std::string>();
+      } else if (it->is_number()) {
+        s.number = it->get<double>();
+      } else {
+        Fail(Join(path, it.key().c_str()), "expected a number or a string");
+      }
+      out.push_back(s);
+    }
+    return out;
+  }
+
+  void World(const json& j, const std::string& path, ResolvedWorld& w) const {
+    Obj(j, path);
+    OnlyKeys(j, path, {"version", "description", "aircraft", "items", "skin", "environment", "robot", "camera",
+                       "scanner", "stations"});
+    Value(Key(j, path, "version"), Join(path, "version"), w.version);
+    Value(Key(j, path, "description"), Join(path, "description"), w.description);
+    Value(Key(j, path, "aircraft"), Join(path, "aircraft"), w.aircraft);
+    const std::string ipath = Join(path, "items");
+    const json& items = Obj(Key(j, path, "items"), ipath);
+    for (auto it = items.begin(); it != items.end(); ++it) {
+      const std::string p = Join(ipath, it.key().c_str());
+      Obj(*it, p);
+      OnlyKeys(*it, p, {"type", "state", "params"});
+      std::string type_name, state;
+      Value(Key(*it, p, "type"), Join(p, "type"), type_name);
+      Value(Key(*it, p, "state"), Join(p, "state"), state);
+      const json& params = Obj(Key(*it, p, "params"), Join(p, "params"));
+      std::map<std::string, double> pm;
+      for (auto pit = params.begin(); pit != params.end(); ++pit)
+        Value(*pit, Join(Join(p, "params"), pit.key().c_str()), pm[pit.key()]);
+      try {
+        const ItemType type = ItemTypeFromString(type_name);
+        ItemState st = MakeItemState(type, state, pm);
+        if (st.params.size() != pm.size()) Fail(Join(p, "params"), "missing parameters of state '" + state + "'");
+        w.items[it.key()] = st;
+        w.item_types[it.key()] = type;
+      } catch (const InputError& e) {
+        Fail(p, e.what());
+      }
+    }
+    Value(Key(j, path, "skin"), Join(path, "skin"), w.skin);
+    Value(Key(j, path, "environment"), Join(path, "environment"), w.environment);
+    Value(Key(j, path, "robot"), Join(path, "robot"), w.robot);
+    Value(Key(j, path, "camera"), Join(path, "camera"), w.camera);
+    Value(Key(j, path, "scanner"), Join(path, "scanner"), w.scanner);
+    Value(Key(j, path, "stations"), Join(path, "stations"), w.stations);
+  }
+};
+
+}  // namespace
+
+bool CaseRecord::operator==(const CaseRecord& o) const {
+  return format == o.format && preflight_version == o.preflight_version && dependencies == o.dependencies &&
+         sources == o.sources && source_hash == o.source_hash && sweep_seed == o.sweep_seed &&
+         sample_index == o.sample_index && seed == o.seed && sweep_point == o.sweep_point && sampled == o.sampled &&
+         world == o.world;
+}
+
+std::string CombinedSourceHash(const std::vector<SourceFile>& sources) {
+  std::string all;
+  for (const auto& s : sources) all += s.hash;
+  return Hex64(HashBytes(all));
+}
+
+std::string CaseToJson(const CaseRecord& c) {
+  json j = json::object();
+  j["format"] = c.format;
+  j["preflight_version"] = c.preflight_version;
+  json deps = json::object();
+  for (const auto& [n, v] : c.dependencies) deps[n] = v;
+  j["dependencies"] = deps;
+  json src = json::array();
+  for (const auto& s : c.sources) src.push_back(json{{"role", s.role}, {"path", s.path}, {"hash", s.hash}});
+  j["sources"] = src;
+  j["source_hash"] = c.source_hash;
+  j["sweep_seed"] = c.sweep_seed;
+  j["sample_index"] = c.sample_index;
+  j["seed"] = c.seed;
+  j["sweep_point"] = SampledJson(c.sweep_point);
+  j["sampled"] = SampledJson(c.sampled);
+  j["world"] = WorldJson(c.world);
+  // Strings from scenario files are validated UTF-8; file paths are replaced where they are not.
+  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+}
+
+CaseRecord CaseFromJson(const std::string& text, const std::string& file_name) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError(file_name + ": malformed JSON: " + e.what());
+  }
+  In in{file_name};
+  CaseRecord c;
+  in.Obj(j, "case");
+  in.OnlyKeys(j, "case", {"format", "preflight_version", "dependencies", "sources", "source_hash", "sweep_seed",
+                          "sample_index", "seed", "sweep_point", "sampled", "world"});
+  in.Value(in.Key(j, "", "format"), "format", c.format);
+  if (c.format != kCaseFormat) in.Fail("format", "unsupported format '" + c.format + "' (valid: " + kCaseFormat + ")");
+  in.Value(in.Key(j, "", "preflight_version"), "preflight_version", c.preflight_version);
+  const json& deps = in.Obj(in.Key(j, "", "dependencies"), "dependencies");
+  for (auto it = deps.begin(); it != deps.end(); ++it) {
+    std::string v;
+    in.Value(*it, Join("dependencies", it.key().c_str()), v);
+    c.dependencies.emplace_back(it.key(), v);
+  }
+  const json& src = in.Key(j, "", "sources");
+  if (!src.is_array()) in.Fail("sources", "expected a list");
+  for (size_t i = 0; i < src.size(); ++i) {
+    const std::string p = Index("sources", i);
+    in.Obj(src[i], p);
+    in.OnlyKeys(src[i], p, {"role", "path", "hash"});
+    SourceFile s;
+    in.Value(in.Key(src[i], p, "role"), Join(p, "role"), s.role);
+    in.Value(in.Key(src[i], p, "path"), Join(p, "path"), s.path);
+    in.Value(in.Key(src[i], p, "hash"), Join(p, "hash"), s.hash);
+    c.sources.push_back(s);
+  }
+  in.Value(in.Key(j, "", "source_hash"), "source_hash", c.source_hash);
+  in.Value(in.Key(j, "", "sweep_seed"), "sweep_seed", c.sweep_seed);
+  in.Value(in.Key(j, "", "sample_index"), "sample_index", c.sample_index);
+  in.Value(in.Key(j, "", "seed"), "seed", c.seed);
+  c.sweep_point = in.Sampled(in.Key(j, "", "sweep_point"), "sweep_point");
+  c.sampled = in.Sampled(in.Key(j, "", "sampled"), "sampled");
+  in.World(in.Key(j, "", "world"), "world", c.world);
+  return c;
+}
+
+CaseRecord LoadCase(const std::string& path) { return CaseFromJson(ReadFile(path), path); }
+
+}  // namespace preflight

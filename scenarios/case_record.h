@@ -1,0 +1,53 @@
+#pragma once
+/// @file Case records (SPEC §7, issue 3): one self-contained JSON per sample — the fully resolved
+/// world (no distributions left), the derived seed, the sample index, the source files and their
+/// hashes, the preflight and dependency versions. A case is the unit later stages render, scan,
+/// inspect, score and replay.
+///
+/// Format: nlohmann ordered_json dumped with 2-space indentation and a trailing newline; keys in
+/// the schema's order; doubles written in their shortest round-trip form, so
+/// CaseFromJson(CaseToJson(c)) == c exactly.
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "scenarios/scenario.h"
+
+namespace preflight {
+
+/// The format tag written as "format".
+inline constexpr const char* kCaseFormat = "preflight-case/1";
+
+struct CaseRecord {
+  std::string format = kCaseFormat;
+  std::string preflight_version;                                   ///< sim/version.h
+  std::vector<std::pair<std::string, std::string>> dependencies;  ///< (name, version)
+  std::vector<SourceFile> sources;  ///< scenario, sweep, model, catalog files with hashes
+  std::string source_hash;          ///< Hex64 of HashBytes over the sources' hashes, in order
+  uint64_t sweep_seed = 0;          ///< the sweep's (or plain scenario's) seed
+  int64_t sample_index = 0;         ///< k
+  uint64_t seed = 0;                ///< DeriveSeed(sweep_seed, k): the seed Resolve() used
+  std::vector<SampledValue> sweep_point;  ///< grid axes of this sample: key path -> value
+  std::vector<SampledValue> sampled;      ///< every distribution drawn: key path -> value
+  ResolvedWorld world;
+
+  bool operator==(const CaseRecord& o) const;
+};
+
+/// The JSON text of a case (stable formatting, trailing newline).
+std::string CaseToJson(const CaseRecord& c);
+
+/// Parses a case JSON. Strict: every key is required (except absent optional locations), unknown
+/// keys and wrong types are errors, item states are validated with MakeItemState.
+/// @throws InputError "file: key.path: problem".
+CaseRecord CaseFromJson(const std::string& text, const std::string& file_name);
+
+/// Reads and parses a case file. @throws InputError (also for a missing file).
+CaseRecord LoadCase(const std::string& path);
+
+/// Combined hash of source files: Hex64(HashBytes(hash1 + hash2 + ...)).
+std::string CombinedSourceHash(const std::vector<SourceFile>& sources);
+
+}  // namespace preflight

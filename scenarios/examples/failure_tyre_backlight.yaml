@@ -1,0 +1,20 @@
+# Field failure (thesis §3.7.2.3): strong backlight when the robot is placed under the fuselage
+# made tyre inspection hard. The robot stands under the fuselage looking aft-left at the left
+# main gear with a low sun straight ahead (azimuth 0 = sun towards +X_A, aft).
+version: 1
+description: backlit tyres seen from under the fuselage
+seed: 44
+robot:
+  poses:
+    - {id: under_fuselage, x_m: 14.0, y_m: -1.0, heading_deg: -40}
+  checkpoints: [P7]
+  pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}
+items:
+  tyre_main_left_outer: {state: {choice: [new, worn]}, tread_depth_fraction: 0.1}
+  tyre_main_left_inner: new
+environment:
+  site: tarmac
+  time: day
+  sky: clear
+  sun_elevation_deg: {uniform: [5, 15]}
+  sun_azimuth_deg: {uniform: [350, 360]}

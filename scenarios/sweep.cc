@@ -1,0 +1,306 @@
+#include "scenarios/sweep.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <stdexcept>
+
+#include "scenarios/scenario_yaml.h"
+#include "sim/error.h"
+#include "sim/files.h"
+#include "sim/rng.h"
+#include "sim/version.h"
+
+namespace preflight {
+namespace fs = std::filesystem;
+using scenario_yaml::OverrideSource;
+using scenario_yaml::Where;
+
+namespace {
+
+[[noreturn]] void Fail(const std::string& file, const YAML::Node& n, const std::string& path, const std::string& msg) {
+  throw InputError(Where(file, n.IsDefined() ? n.Mark() : YAML::Mark::null_mark()) + (path.empty() ? "" : path + ": ") + msg);
+}
+
+SampledValue ValueOf(const std::string& path, const YAML::Node& n) {
+  SampledValue v;
+  v.path = path;
+  if (n.IsScalar()) {
+    char* end = nullptr;
+    const std::string& s = n.Scalar();
+    const double x = std::strtod(s.c_str(), &end);
+    if (!s.empty() && end == s.c_str() + s.size() && std::isfinite(x) && n.Tag() != "!") {
+      v.number = x;
+      return v;
+    }
+    v.is_text = true;
+    v.text = s;
+    return v;
+  }
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  v.is_text = true;
+  v.text = e.c_str();
+  return v;
+}
+
+// Puts `value` at key path `path` ("a.b[2].c") in `root`, creating mappings on the way. An item
+// given by its state name alone ("items.x: open") becomes {state: open} when a parameter of it is
+// overridden.
+void SetAtPath(YAML::Node root, const std::string& path, const YAML::Node& value, const std::string& file,
+               const YAML::Node& where) {
+  std::vector<std::string> segs;
+  size_t start = 0;
+  while (start <= path.size()) {
+    const size_t dot = path.find('.', start);
+    segs.push_back(path.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  YAML::Node cur = root;
+  std::string done;
+  for (size_t i = 0; i < segs.size(); ++i) {
+    std::string seg = segs[i];
+    std::vector<size_t> indices;
+    const size_t br = seg.find('[');
+    if (br != std::string::npos) {
+      std::string rest = seg.substr(br);
+      seg = seg.substr(0, br);
+      while (!rest.empty()) {
+        const size_t close = rest.find(']');
+        if (rest[0] != '[' || close == std::string::npos || close == 1) Fail(file, where, path, "malformed key path");
+        const std::string num = rest.substr(1, close - 1);
+        if (num.find_first_not_of("0123456789") != std::string::npos || num.size() > 9) {
+          Fail(file, where, path, "malformed key path");
+        }
+        indices.push_back(std::stoul(num));
+        rest = rest.substr(close + 1);
+      }
+    }
+    if (seg.empty()) Fail(file, where, path, "malformed key path (empty segment)");
+    if (cur.IsScalar() && done.rfind("items.", 0) == 0 && std::count(done.begin(), done.end(), '.') == 1) {
+      YAML::Node m(YAML::NodeType::Map);
+      m["state"] = cur.Scalar();
+      cur = m;
+    }
+    if (!cur.IsMap() && !cur.IsNull() && cur.IsDefined()) {
+      Fail(file, where, path, "'" + done + "' is not a section, cannot set '" + seg + "' in it");
+    }
+    const bool last = i + 1 == segs.size() && indices.empty();
+    if (last) {
+      cur[seg] = value;
+      return;
+    }
+    cur.reset(cur[seg]);
+    done += (done.empty() ? "" : ".") + seg;
+    for (size_t k = 0; k < indices.size(); ++k) {
+      if (!cur.IsSequence() || indices[k] >= cur.size()) {
+        Fail(file, where, path, "'" + done + "' has no element [" + std::to_string(indices[k]) + "]");
+      }
+      done += "[" + std::to_string(indices[k]) + "]";
+      if (i + 1 == segs.size() && k + 1 == indices.size()) {
+        cur[indices[k]] = value;
+        return;
+      }
+      cur.reset(cur[indices[k]]);
+    }
+  }
+}
+
+}  // namespace
+
+Shard Shard::Parse(const std::string& text) {
+  const size_t slash = text.find('/');
+  auto bad = [&]() -> Shard {
+    throw InputError("--shard '" + text + "': expected i/n with 0 <= i < n (e.g. 0/4)");
+  };
+  if (slash == std::string::npos || slash == 0 || slash + 1 == text.size()) return bad();
+  const std::string a = text.substr(0, slash), b = text.substr(slash + 1);
+  if (a.find_first_not_of("0123456789") != std::string::npos || b.find_first_not_of("0123456789") != std::string::npos ||
+      a.size() > 12 || b.size() > 12) {
+    return bad();
+  }
+  Shard s{std::stoll(a), std::stoll(b)};
+  if (s.count < 1 || s.index >= s.count) return bad();
+  return s;
+}
+
+std::vector<int64_t> ShardIndices(int64_t total, const Shard& shard) {
+  std::vector<int64_t> v;
+  for (int64_t k = shard.index; k < total; k += shard.count) v.push_back(k);
+  return v;
+}
+
+namespace {
+Sweep LoadSweepImpl(const std::string& path, std::optional<int64_t> count) {
+  Sweep sw;
+  sw.file = path;
+  sw.preflight_version = VersionString();
+  sw.dependencies = DependencyVersions();
+  const std::string text = ReadFile(path);
+  const YAML::Node root = scenario_yaml::LoadYaml(text, path);
+  const fs::path p(path);
+  const std::string dir = p.has_parent_path() ? p.parent_path().string() : ".";
+  if (count && (*count < 1 || *count > 100000000)) {
+    throw InputError("--count " + std::to_string(*count) + ": expected 1 .. 100000000");
+  }
+
+  if (!root.IsMap() || !root["base"].IsDefined()) {
+    // A plain scenario: a sweep of `count` samples without axes.
+    ScenarioSpec spec = scenario_yaml::ParseScenario(root, path, dir);
+    spec.sources.insert(spec.sources.begin(), SourceFile{"scenario", path, Hex64(HashBytes(text))});
+    sw.seed = spec.seed;
+    sw.samples = count.value_or(1);
+    sw.sources = spec.sources;
+    sw.grid_points.emplace_back();
+    sw.specs.push_back(std::move(spec));
+    return sw;
+  }
+
+  sw.is_sweep = true;
+  static const std::vector<std::string> kKeys = {"version", "description", "base", "seed", "samples", "set", "grid", "random"};
+  for (const auto& kv : root) {
+    const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+    bool known = false;
+    for (const auto& x : kKeys) known = known || x == k;
+    if (!known) {
+      std::string valid;
+      for (const auto& x : kKeys) valid += (valid.empty() ? "" : ", ") + x;
+      Fail(path, kv.first, k, "unknown key '" + k + "' (valid: " + valid + ")");
+    }
+  }
+  const YAML::Node version = root["version"];
+  if (!version.IsDefined() || !version.IsScalar() || version.Scalar() != "1") {
+    Fail(path, version.IsDefined() ? version : root, "version", "expected version: 1");
+  }
+  const YAML::Node base = root["base"];
+  if (!base.IsScalar()) Fail(path, base, "base", "expected the path of the base scenario");
+  const fs::path base_path = (fs::path(base.Scalar()).is_absolute() ? fs::path(base.Scalar()) : fs::path(dir) / base.Scalar()).lexically_normal();
+  std::error_code ec;
+  if (!fs::is_regular_file(base_path, ec)) {
+    Fail(path, base, "base", "file '" + base.Scalar() + "' not found (looked for '" + base_path.string() + "')");
+  }
+  const std::string base_text = ReadFile(base_path);
+  const std::string base_file = base_path.string();
+  const std::string base_dir = base_path.has_parent_path() ? base_path.parent_path().string() : ".";
+  if (const YAML::Node s = root["seed"]; s.IsDefined()) {
+    if (!s.IsScalar() || s.Scalar().empty() || s.Scalar().size() > 20 ||
+        s.Scalar().find_first_not_of("0123456789") != std::string::npos) {
+      Fail(path, s, "seed", "expected a non-negative integer seed");
+    }
+    errno = 0;
+    sw.seed = std::strtoull(s.Scalar().c_str(), nullptr, 10);
+    if (errno == ERANGE) Fail(path, s, "seed", "seed does not fit in 64 bits");
+  }
+  if (const YAML::Node s = root["samples"]; s.IsDefined()) {
+    if (!s.IsScalar() || s.Scalar().empty() || s.Scalar().size() > 9 ||
+        s.Scalar().find_first_not_of("0123456789") != std::string::npos || std::stoll(s.Scalar()) < 1) {
+      Fail(path, s, "samples", "expected an integer 1 .. 100000000");
+    }
+    sw.samples = std::stoll(s.Scalar());
+  }
+  if (count) sw.samples = *count;
+
+  std::vector<std::vector<YAML::Node>> grid_values;
+  std::vector<OverrideSource> overrides;
+  std::set<std::string> used;
+  if (const YAML::Node g = root["grid"]; g.IsDefined() && !g.IsNull()) {
+    if (!g.IsMap()) Fail(path, g, "grid", "expected a mapping of key path to a list of values");
+    for (const auto& kv : g) {
+      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+      if (!kv.second.IsSequence() || kv.second.size() == 0) {
+        Fail(path, kv.second, "grid." + k, "expected a non-empty list of values");
+      }
+      if (!used.insert(k).second) Fail(path, kv.first, "grid." + k, "key path used twice");
+      sw.grid_paths.push_back(k);
+      sw.grid_sizes.push_back(kv.second.size());
+      grid_values.emplace_back(kv.second.begin(), kv.second.end());
+      overrides.push_back({k, path});
+    }
+  }
+  std::vector<std::pair<std::string, YAML::Node>> random;  // `set` (fixed) and `random` overrides
+  if (const YAML::Node r = root["set"]; r.IsDefined() && !r.IsNull()) {
+    if (!r.IsMap()) Fail(path, r, "set", "expected a mapping of key path to a value");
+    for (const auto& kv : r) {
+      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+      if (!used.insert(k).second) Fail(path, kv.first, "set." + k, "key path already used by another axis");
+      random.emplace_back(k, kv.second);
+      overrides.push_back({k, path});
+    }
+  }
+  if (const YAML::Node r = root["random"]; r.IsDefined() && !r.IsNull()) {
+    if (!r.IsMap()) Fail(path, r, "random", "expected a mapping of key path to a distribution");
+    for (const auto& kv : r) {
+      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+      if (!used.insert(k).second) Fail(path, kv.first, "random." + k, "key path already used by another axis");
+      sw.random_paths.push_back(k);
+      random.emplace_back(k, kv.second);
+      overrides.push_back({k, path});
+    }
+  }
+  size_t points = 1;
+  for (size_t n : sw.grid_sizes) {
+    points *= n;
+    if (points > 1000000) Fail(path, root["grid"], "grid", "more than 1000000 grid points");
+  }
+  if (static_cast<double>(points) * static_cast<double>(sw.samples) > 1e9) {
+    Fail(path, root, "samples", "grid points × samples exceeds 1e9");
+  }
+
+  sw.sources.push_back({"sweep", path, Hex64(HashBytes(text))});
+  sw.sources.push_back({"scenario", base_file, Hex64(HashBytes(base_text))});
+  for (size_t g = 0; g < points; ++g) {
+    // The base is re-parsed per point (a YAML::Clone would drop the line:column marks).
+    YAML::Node doc = scenario_yaml::LoadYaml(base_text, base_file);
+    if (!doc.IsMap()) Fail(base_file, doc, "", "a scenario must be a mapping of sections");
+    std::vector<SampledValue> point;
+    size_t rem = g;
+    std::vector<size_t> idx(sw.grid_sizes.size());
+    for (size_t a = sw.grid_sizes.size(); a-- > 0;) {
+      idx[a] = rem % sw.grid_sizes[a];
+      rem /= sw.grid_sizes[a];
+    }
+    for (size_t a = 0; a < idx.size(); ++a) {
+      const YAML::Node& v = grid_values[a][idx[a]];
+      SetAtPath(doc, sw.grid_paths[a], v, path, v);
+      point.push_back(ValueOf(sw.grid_paths[a], v));
+    }
+    for (const auto& [k, v] : random) SetAtPath(doc, k, v, path, v);
+    ScenarioSpec spec = scenario_yaml::ParseScenario(doc, base_file, base_dir, overrides);
+    if (g == 0)
+      for (const auto& s : spec.sources) sw.sources.push_back(s);
+    sw.grid_points.push_back(std::move(point));
+    sw.specs.push_back(std::move(spec));
+  }
+  return sw;
+}
+
+}  // namespace
+
+Sweep LoadSweep(const std::string& path, std::optional<int64_t> count) {
+  try {
+    return LoadSweepImpl(path, count);
+  } catch (const YAML::Exception& e) {
+    // yaml-cpp errors not anticipated above (third-party errors are converted at the wrapper).
+    throw InputError(Where(path, e.mark) + "invalid YAML: " + e.msg);
+  }
+}
+
+CaseRecord SampleCase(const Sweep& sweep, int64_t k) {
+  if (k < 0 || k >= sweep.Count()) throw std::out_of_range("sample index " + std::to_string(k) + " out of range");
+  const size_t point = static_cast<size_t>(k / sweep.samples);
+  CaseRecord c;
+  c.preflight_version = sweep.preflight_version;
+  c.dependencies = sweep.dependencies;
+  c.sources = sweep.sources;
+  c.source_hash = CombinedSourceHash(sweep.sources);
+  c.sweep_seed = sweep.seed;
+  c.sample_index = k;
+  c.seed = DeriveSeed(sweep.seed, static_cast<uint64_t>(k));
+  c.sweep_point = sweep.grid_points[point];
+  c.world = Resolve(sweep.specs[point], c.seed, &c.sampled);
+  return c;
+}
+
+}  // namespace preflight

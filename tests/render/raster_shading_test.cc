@@ -1,0 +1,287 @@
+// Shading of the rasterizer: shadows, visible state changes, materials, lighting conditions,
+// environment clutter. Every test writes its frames to /tmp/raster_*.png for inspection.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "render/raster/environment.h"
+#include "sim/error.h"
+#include "render/raster/rasterizer.h"
+#include "tests/render/raster_test_scenes.h"
+
+namespace preflight {
+namespace {
+
+using raster_test::At;
+using raster_test::Dump;
+using raster_test::LookAt;
+using raster_test::Luma;
+
+// Point in A seen at output pixel i (from the GT depth and the camera ray).
+Eigen::Vector3d PointAt(const RasterFrame& f, const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC, size_t i) {
+  const Eigen::Vector3d ray = k.Ray(Eigen::Vector2d(double(i % f.width), double(i / f.width)));
+  return X_AC * (ray * (f.depth[i] / ray.z()));
+}
+
+TEST(RasterShading, OccluderShadowDarkensPredictedGroundRegion) {
+  // A 2 x 2 m slab 3 m above the ground; sun 60 deg up from +X: the shadow is the slab shifted
+  // by -3 / tan(60 deg) along X.
+  Model m;
+  Part& slab = m.AddPart("slab", "paint_white");
+  const Eigen::Vector3d c(12, 0, 3);
+  AddBox(&slab.mesh, {1.0, 1.0, 0.05}, At(c.x(), c.y(), c.z()));
+  RasterEnvironment env;
+  env.clutter_density = 0;
+  env.sun_elevation_rad = 60 * kDegToRad;
+  env.sun_azimuth_rad = 0;
+  auto r = MakeRasterizer();
+  r->SetModel(m);
+  r->SetEnvironment(env);
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  const Eigen::Isometry3d X_AC = LookAt({2, -6, 6}, {11, 0, 0});
+  const RasterFrame f = r->Render(k, X_AC);
+  Dump(f, "raster_shadow");
+  const double shift = -c.z() / std::tan(env.sun_elevation_rad);
+  const Eigen::Vector2d sc(c.x() + shift, c.y());
+  double in_sum = 0, out_sum = 0;
+  int in_n = 0, out_n = 0;
+  for (size_t i = 0; i < f.instance.size(); ++i) {
+    if (f.instance[i] != kGroundInstanceId) continue;
+    const Eigen::Vector3d p = PointAt(f, k, X_AC, i);
+    const double dx = std::abs(p.x() - sc.x()), dy = std::abs(p.y() - sc.y());
+    // Margins: PCF penumbra + texel size (~2 cm), well inside 0.2 m.
+    if (dx < 0.8 && dy < 0.8) {
+      in_sum += Luma(f, i);
+      ++in_n;
+    } else if (std::max(dx, dy) > 1.3 && std::max(dx, dy) < 2.5) {
+      out_sum += Luma(f, i);
+      ++out_n;
+    }
+  }
+  ASSERT_GT(in_n, 500);
+  ASSERT_GT(out_n, 500);
+  const double in_mean = in_sum / in_n, out_mean = out_sum / out_n;
+  // Clear day: sun ~4x the sky ambient on the ground, so a real shadow is far below 0.6.
+  EXPECT_LT(in_mean, 0.6 * out_mean) << "in " << in_mean << " out " << out_mean;
+}
+
+TEST(RasterShading, OpenDoorDiffersFromClosedInsideItsMask) {
+  RasterEnvironment env;
+  env.clutter_density = 0;
+  env.sun_elevation_rad = 35 * kDegToRad;
+  env.sun_azimuth_rad = M_PI + 0.6;  // sun behind the camera, to the side: the door shadows the bay
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  const Eigen::Isometry3d X_AC = LookAt({3.2, -0.8, 1.4}, {6.0, 0.0, 1.5});
+  auto r = MakeRasterizer();
+  r->SetEnvironment(env);
+  r->SetModel(raster_test::DoorScene(0.0));
+  const RasterFrame closed = r->Render(k, X_AC);
+  r->SetModel(raster_test::DoorScene(75 * kDegToRad));
+  const RasterFrame open = r->Render(k, X_AC);
+  Dump(closed, "raster_door_closed");
+  Dump(open, "raster_door_open");
+  // Door part is index 2 -> id 3 (wall 1, cavity 2).
+  double diff = 0;
+  int n = 0;
+  for (size_t i = 0; i < closed.instance.size(); ++i)
+    if (closed.instance[i] == 3) {
+      diff += std::abs(Luma(closed, i) - Luma(open, i));
+      ++n;
+    }
+  ASSERT_GT(n, 2000);
+  // Open: the dark cavity (albedo 0.04) replaces white paint (0.8): a huge luminance change.
+  EXPECT_GT(diff / n, 60.0);
+  const VisibleObject* bay = raster_test::FindObject(open.items, "bay");
+  ASSERT_NE(bay, nullptr);
+  EXPECT_GT(bay->pixel_count, n / 2);
+}
+
+TEST(RasterShading, RedMaterialChangesHueStatistics) {
+  RasterEnvironment env;
+  env.clutter_density = 0;
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  const Eigen::Isometry3d X_AC = LookAt({0, -2, 2}, {6, 0, 1});
+  double red_fraction[2];
+  for (int red = 0; red < 2; ++red) {
+    Model m;
+    Part& p = m.AddPart("probe_cover", red ? "cover_red" : "paint_white", "cover");
+    AddCylinder(&p.mesh, 0.3, 1.2, 32, At(5.4, 0, 1.0));
+    auto r = MakeRasterizer();
+    r->SetModel(m);
+    r->SetEnvironment(env);
+    const RasterFrame f = r->Render(k, X_AC);
+    Dump(f, red ? "raster_red" : "raster_white");
+    int n = 0, reddish = 0;
+    for (size_t i = 0; i < f.instance.size(); ++i)
+      if (f.instance[i] == 1) {
+        ++n;
+        const int R = f.rgb[3 * i], G = f.rgb[3 * i + 1], B = f.rgb[3 * i + 2];
+        reddish += (R > 1.6 * G + 10 && R > 1.6 * B + 10) ? 1 : 0;
+      }
+    ASSERT_GT(n, 1000);
+    red_fraction[red] = double(reddish) / n;
+  }
+  EXPECT_LT(red_fraction[0], 0.02);
+  EXPECT_GT(red_fraction[1], 0.8);
+}
+
+TEST(RasterShading, NightSpotSaturatesPaintAndDayIsBrighter) {
+  Model m;
+  Part& p = m.AddPart("panel", "paint_white");
+  AddBox(&p.mesh, {0.1, 2, 1.5}, At(6, 0, 1.6));
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  const Eigen::Isometry3d X_AC = LookAt({0, 0, 1.5}, {6, 0, 1.5});
+  auto mean_and_saturated = [&](const RasterEnvironment& env, const char* name, double* mean, double* sat) {
+    auto r = MakeRasterizer();
+    r->SetModel(m);
+    r->SetEnvironment(env);
+    const RasterFrame f = r->Render(k, X_AC);
+    Dump(f, name);
+    double s = 0;
+    int n = 0, saturated = 0;
+    for (size_t i = 0; i < f.instance.size(); ++i)
+      if (f.instance[i] == 1) {
+        s += Luma(f, i);
+        ++n;
+        saturated += f.rgb[3 * i] == 255 && f.rgb[3 * i + 1] >= 250 ? 1 : 0;
+      }
+    *mean = s / std::max(n, 1);
+    *sat = double(saturated) / std::max(n, 1);
+  };
+  RasterEnvironment day;
+  day.clutter_density = 0;
+  day.sun_azimuth_rad = M_PI;  // sun behind the camera
+  RasterEnvironment night = day;
+  night.time = RasterTime::kNight;
+  double day_mean, day_sat, night_mean, night_sat, spot_mean, spot_sat;
+  mean_and_saturated(day, "raster_day", &day_mean, &day_sat);
+  mean_and_saturated(night, "raster_night", &night_mean, &night_sat);
+  SpotLight lamp;  // a lamp 1 m from the panel, like the robot's torch at a static port
+  lamp.p_A = {4.9, 0.3, 1.7};
+  lamp.direction_A = {1, 0, 0};
+  lamp.cone_half_angle_rad = 0.35;
+  lamp.intensity = 60;
+  night.spots.push_back(lamp);
+  mean_and_saturated(night, "raster_night_spot", &spot_mean, &spot_sat);
+  EXPECT_GT(day_mean, 1.5 * night_mean);
+  EXPECT_LT(night_sat, 0.001);
+  EXPECT_GT(spot_sat, 0.02);  // the lamp's hot spot clips
+}
+
+TEST(RasterShading, OvercastHasSofterShadowsThanClearSky) {
+  Model m;
+  Part& slab = m.AddPart("slab", "paint_white");
+  AddBox(&slab.mesh, {1.0, 1.0, 0.05}, At(12, 0, 3));
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  const Eigen::Isometry3d X_AC = LookAt({2, -6, 6}, {11, 0, 0});
+  double contrast[2];
+  for (int overcast = 0; overcast < 2; ++overcast) {
+    RasterEnvironment env;
+    env.clutter_density = 0;
+    env.sun_elevation_rad = 60 * kDegToRad;
+    env.sun_azimuth_rad = 0;
+    env.sky = overcast ? RasterSky::kOvercast : RasterSky::kClear;
+    auto r = MakeRasterizer();
+    r->SetModel(m);
+    r->SetEnvironment(env);
+    const RasterFrame f = r->Render(k, X_AC);
+    Dump(f, overcast ? "raster_overcast" : "raster_clear");
+    double in = 0, out = 0;
+    int ni = 0, no = 0;
+    for (size_t i = 0; i < f.instance.size(); ++i) {
+      if (f.instance[i] != kGroundInstanceId) continue;
+      const Eigen::Vector3d p = PointAt(f, k, X_AC, i);
+      const double d = std::max(std::abs(p.x() - (12 - 3 / std::tan(env.sun_elevation_rad))), std::abs(p.y()));
+      if (d < 0.8) in += Luma(f, i), ++ni;
+      if (d > 1.3 && d < 2.5) out += Luma(f, i), ++no;
+    }
+    contrast[overcast] = (out / no) / std::max(1e-9, in / ni);
+  }
+  EXPECT_GT(contrast[0], 1.8);
+  EXPECT_LT(contrast[1], 0.8 * contrast[0]);
+}
+
+TEST(RasterEnvironmentClutter, SeededAndScaledByDensity) {
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(0, -17, 0), Eigen::Vector3d(38, 17, 12));
+  RasterEnvironment e;
+  e.seed = 42;
+  const Model a = BuildEnvironmentClutter(e, box), b = BuildEnvironmentClutter(e, box);
+  ASSERT_EQ(a.parts.size(), b.parts.size());
+  for (size_t i = 0; i < a.parts.size(); ++i) {
+    EXPECT_EQ(a.parts[i].name, b.parts[i].name);
+    ASSERT_EQ(a.parts[i].mesh.positions.size(), b.parts[i].mesh.positions.size());
+    EXPECT_TRUE(a.parts[i].mesh.positions == b.parts[i].mesh.positions);
+  }
+  e.seed = 43;
+  const Model c = BuildEnvironmentClutter(e, box);
+  EXPECT_FALSE(c.parts.size() == a.parts.size() && c.Bounds().isApprox(a.Bounds()));
+  e.clutter_density = 0;
+  EXPECT_TRUE(BuildEnvironmentClutter(e, box).parts.empty());
+  e.clutter_density = 2;
+  EXPECT_GT(BuildEnvironmentClutter(e, box).parts.size(), a.parts.size());
+  // Nothing movable intrudes into the robot lane around the aircraft.
+  e.clutter_density = 3;
+  for (const Part& p : BuildEnvironmentClutter(e, box).parts) {
+    if (p.name.find("building") != std::string::npos || p.name.find("cone") != std::string::npos) continue;
+    const Eigen::AlignedBox3d pb = p.mesh.Bounds();
+    const Eigen::Vector3d cc = pb.center();
+    EXPECT_FALSE(cc.x() > -8 && cc.x() < 46 && cc.y() > -25 && cc.y() < 25) << p.name;
+  }
+  e.site = RasterSite::kHangar;
+  e.clutter_density = 0;
+  const Model h = BuildEnvironmentClutter(e, box);
+  EXPECT_NE(h.FindPart("env/hangar_0/walls"), nullptr);
+  EXPECT_EQ(SiteLights(e, box).size(), 12u);
+  e.clutter_density = -1;
+  try {
+    BuildEnvironmentClutter(e, box);
+    FAIL() << "negative density accepted";
+  } catch (const InputError& err) {
+    EXPECT_NE(std::string(err.what()).find("clutter_density"), std::string::npos);
+  }
+}
+
+TEST(RasterShading, HangarAndTarmacScenesRender) {
+  // A mock aircraft nose for eyeballing both sites: fuselage cylinder, dark windows, red decal,
+  // black tyre, with environment clutter.
+  Model m;
+  Part& fus = m.AddPart("fuselage", "paint_white");
+  AddRevolution(&fus.mesh, {{0, 0}, {0.3, 0.9}, {1.5, 1.8}, {3.5, 2.0}, {20, 2.0}, {20, 0}}, 64,
+                At(0, 0, 3.9));
+  Part& belly = m.AddPart("belly", "paint_grey_belly");
+  AddBox(&belly.mesh, {8, 1.2, 0.2}, At(11, 0, 2.05));
+  Part& win = m.AddPart("cockpit_window", "glass_dark");
+  AddBox(&win.mesh, {0.4, 0.05, 0.25}, At(3.2, -1.98, 4.7));
+  Part& decal = m.AddPart("static_port/frame", "decal_red", "static_port");
+  AddBox(&decal.mesh, {0.15, 0.02, 0.15}, At(6.0, -1.99, 3.3));
+  Part& tyre = m.AddPart("nose_tyre", "rubber_black", "tyre");
+  Eigen::Isometry3d T = At(5.07, -0.36, 0.381);
+  T.linear() = RotZ(M_PI / 2);
+  AddCylinder(&tyre.mesh, 0.381, 0.22, 48, T);
+  Part& leg = m.AddPart("nose_leg", "gear_grey");
+  Eigen::Isometry3d L = At(5.07, 0, 0.38);
+  L.linear() = RotY(-M_PI / 2);
+  AddCylinder(&leg.mesh, 0.09, 1.8, 24, L);
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  const Eigen::Isometry3d X_AC = LookAt({-2.5, -7.5, 1.4}, {6, 0, 2.5});
+  for (int site = 0; site < 2; ++site) {
+    RasterEnvironment env;
+    env.site = site ? RasterSite::kHangar : RasterSite::kTarmac;
+    env.sun_azimuth_rad = -2.2;
+    env.seed = 5;
+    env.clutter_density = 2;
+    auto r = MakeRasterizer();
+    r->SetModel(m);
+    r->SetEnvironment(env);
+    const RasterFrame f = r->Render(k, X_AC);
+    Dump(f, site ? "raster_hangar" : "raster_tarmac");
+    EXPECT_NE(raster_test::FindObject(f.items, "static_port"), nullptr);
+    EXPECT_NE(raster_test::FindObject(f.items, "tyre"), nullptr);
+    int clutter = 0;
+    for (const auto& p : f.parts) clutter += p.instance_id >= kClutterInstanceIdBase && p.instance_id != kGroundInstanceId;
+    EXPECT_GT(clutter, 0) << "no background clutter in view";
+  }
+}
+
+}  // namespace
+}  // namespace preflight

@@ -1,0 +1,98 @@
+#pragma once
+// Small analytic scenes and helpers for the rasterizer tests (tests/render/raster_*_test.cc).
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "assets/mesh_builder.h"
+#include "render/raster/rasterizer.h"
+#include "sim/camera.h"
+#include "sim/frames.h"
+
+namespace preflight::raster_test {
+
+/// Camera optical frame C at `eye` looking at `target` (up = +Z_A): X_AC.
+inline Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
+  const Eigen::Vector3d z = (target - eye).normalized();
+  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY().cross(z);
+  x.normalize();
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = y;
+  R.col(2) = z;
+  return MakePose(R, eye);
+}
+
+/// A small PTZ-like camera (fast tests): 640x360, ~60 deg horizontal FOV.
+inline CameraIntrinsics SmallCamera() {
+  CameraIntrinsics k;
+  k.width = 640;
+  k.height = 360;
+  k.fx = k.fy = 550;
+  k.cx = 319.5;
+  k.cy = 179.5;
+  return k;
+}
+
+inline Eigen::Isometry3d At(double x, double y, double z) {
+  return Eigen::Isometry3d(Eigen::Translation3d(x, y, z));
+}
+
+/// Door-in-a-wall test object: a wall plate (YZ plane, facing -X) at x = wall_x with a
+/// 0.6 x 0.6 m opening around (y, z) = (0, 1.5), a dark cavity box 0.35 m deep behind it and a
+/// door panel hinged on its +Y edge, opened by `open_rad` (0 = flush, closed).
+inline Model DoorScene(double open_rad, double wall_x = 6.0) {
+  Model m;
+  const double t = 0.04;  // wall thickness
+  const double hw = 0.3;  // opening half width
+  Part& wall = m.AddPart("wall", "paint_white");
+  // Four plates framing the opening (wall is 3 m wide, 3 m high from z = 0).
+  AddBox(&wall.mesh, {t, 1.5, 0.5 * (1.5 - hw)}, At(wall_x, 0, 0.5 * (1.5 - hw)));
+  AddBox(&wall.mesh, {t, 1.5, 0.5 * (1.5 - hw)}, At(wall_x, 0, 3.0 - 0.5 * (1.5 - hw)));
+  AddBox(&wall.mesh, {t, 0.5 * (1.5 - hw), hw}, At(wall_x, -0.5 * (1.5 + hw), 1.5));
+  AddBox(&wall.mesh, {t, 0.5 * (1.5 - hw), hw}, At(wall_x, 0.5 * (1.5 + hw), 1.5));
+  Part& cavity = m.AddPart("bay/cavity", "cavity_dark", "bay");
+  // Back and side walls of the cavity (open towards -X).
+  AddBox(&cavity.mesh, {0.01, hw, hw}, At(wall_x + 0.35, 0, 1.5));
+  AddBox(&cavity.mesh, {0.175, 0.01, hw}, At(wall_x + 0.175, -hw, 1.5));
+  AddBox(&cavity.mesh, {0.175, 0.01, hw}, At(wall_x + 0.175, hw, 1.5));
+  AddBox(&cavity.mesh, {0.175, hw, 0.01}, At(wall_x + 0.175, 0, 1.5 - hw));
+  AddBox(&cavity.mesh, {0.175, hw, 0.01}, At(wall_x + 0.175, 0, 1.5 + hw));
+  Part& door = m.AddPart("bay/door", "paint_white", "bay");
+  // Hinge line: x = wall_x - t, y = +hw; the panel swings outwards (towards -X).
+  Eigen::Isometry3d X = At(wall_x - t, hw, 1.5) * Eigen::AngleAxisd(-open_rad, Eigen::Vector3d::UnitZ()) *
+                        Eigen::Translation3d(0.0, -hw + 0.005, 0.0);
+  AddBox(&door.mesh, {0.012, hw - 0.006, hw - 0.006}, X);
+  return m;
+}
+
+/// Pixel luminance (Rec. 601) of an RGB frame at index i.
+inline double Luma(const RasterFrame& f, size_t i) {
+  return 0.299 * f.rgb[3 * i] + 0.587 * f.rgb[3 * i + 1] + 0.114 * f.rgb[3 * i + 2];
+}
+
+inline const VisibleObject* FindObject(const std::vector<VisibleObject>& v, const std::string& name) {
+  for (const auto& o : v)
+    if (o.name == name) return &o;
+  return nullptr;
+}
+
+/// Writes RGB and a false-colour instance PNG for eyeballing.
+inline void Dump(const RasterFrame& f, const std::string& stem) {
+  WriteRasterPng("/tmp/" + stem + ".png", f.width, f.height, f.rgb.data(), 3);
+  std::vector<uint8_t> ids(f.rgb.size());
+  for (size_t i = 0; i < f.instance.size(); ++i) {
+    const uint32_t h = f.instance[i] * 2654435761u;
+    ids[3 * i] = f.instance[i] ? 60 + (h >> 24) % 196 : 0;
+    ids[3 * i + 1] = f.instance[i] ? 60 + (h >> 16) % 196 : 0;
+    ids[3 * i + 2] = f.instance[i] ? 60 + (h >> 8) % 196 : 0;
+  }
+  WriteRasterPng("/tmp/" + stem + "_ids.png", f.width, f.height, ids.data(), 3);
+}
+
+}  // namespace preflight::raster_test

@@ -1,0 +1,178 @@
+// The CLI contract other tools and tests rely on (issue: foundation): outputs parse, errors are
+// one clear line naming the bad value and the valid choices, exit codes are as documented.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "assets/a320.h"
+#include "assets/catalog.h"
+#include "sim/files.h"
+
+namespace preflight {
+namespace {
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+// Runs the built `preflight` with `args`; stdout and stderr captured separately.
+CliRun Preflight(const std::string& args) {
+  const fs::path dir = fs::temp_directory_path() / ("preflight_cli_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string err_file = (dir / "stderr.txt").string();
+  const std::string cmd = std::string(PREFLIGHT_BINARY_DIR) + "/tools/preflight " + args + " 2>" + err_file;
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = ReadFile(err_file);
+  return r;
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("preflight_cli_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+size_t Lines(const std::string& s) { return static_cast<size_t>(std::count(s.begin(), s.end(), '\n')); }
+
+TEST(Cli, VersionNamesPreflightAndDependencies) {
+  const CliRun r = Preflight("--version");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("preflight 0.", 0), 0u) << r.out;
+  for (const char* dep : {"opencv", "pcl", "embree", "mesa", "assimp"})
+    EXPECT_NE(r.out.find(std::string("  ") + dep + " "), std::string::npos) << dep << " missing in " << r.out;
+}
+
+TEST(Cli, EverySubcommandHasHelp) {
+  for (const char* sub : {"demo", "model info", "model export", "catalog", "point"}) {
+    const CliRun r = Preflight(std::string(sub) + " --help");
+    EXPECT_EQ(r.code, 0) << sub;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << sub;
+  }
+}
+
+TEST(Cli, ModelInfoJsonHasDimensionsPartsItemsCheckpoints) {
+  const CliRun r = Preflight("model info --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["length_m"].get<double>(), 37.57, 0.4);
+  EXPECT_NEAR(j["wingspan_m"].get<double>(), 34.1, 0.35);
+  EXPECT_NEAR(j["fuselage_width_m"].get<double>(), 3.95, 0.03);
+  EXPECT_NEAR(j["fuselage_height_m"].get<double>(), 4.14, 0.03);
+  size_t tris = 0;
+  for (const auto& p : j["parts"]) {
+    EXPECT_FALSE(p["material"].get<std::string>().empty());
+    tris += p["triangles"].get<size_t>();
+  }
+  EXPECT_EQ(tris, j["triangles"].get<size_t>());
+  EXPECT_EQ(j["items"].size(), BuiltinItemIds().size());
+  EXPECT_GE(j["checkpoints"].size(), 12u);
+}
+
+TEST(Cli, CatalogJsonIsTheCatalogFileFormat) {
+  const CliRun r = Preflight("catalog --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Catalog c = CatalogFromJson(r.out, "stdout");
+  EXPECT_EQ(CatalogToJson(c), CatalogToJson(BuildA320Catalog()));
+}
+
+TEST(Cli, PointCentresTheItem) {
+  const CliRun r = Preflight("point --checkpoint P3 --item oxygen_bay --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["reachable"].get<bool>());
+  // Within the pointing quantization (0.1 deg) at the item's zoom: fx * tan(0.05 deg) per axis.
+  const double fx_bound = 1920.0 / (2 * std::tan(0.5 * 55.8 * M_PI / 180)) * j["zoom"].get<double>() *
+                          std::tan(0.05 * M_PI / 180) + 1.0;
+  EXPECT_NEAR(j["pixel"][0].get<double>(), j["principal_point"][0].get<double>(), fx_bound);
+  EXPECT_NEAR(j["pixel"][1].get<double>(), j["principal_point"][1].get<double>(), fx_bound);
+}
+
+TEST(Cli, ExportWithStateWritesTheFileAtomically) {
+  const fs::path dir = TempDir("export");
+  const fs::path out = dir / "open_door.glb";
+  const CliRun r = Preflight("model export --out " + out.string() + " --state oxygen_bay=open:open_angle_deg=30");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_GT(fs::file_size(out), 1000000u);
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1u) << "temporary files left behind";
+}
+
+TEST(Cli, ExternalModelWithCatalog) {
+  const std::string src = PREFLIGHT_SOURCE_DIR;
+  const CliRun r = Preflight("model info --json --model " + src + "/assets/examples/box_fuselage.obj --catalog " + src +
+                          "/assets/examples/box_catalog.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["items"].size(), 1u);
+  EXPECT_EQ(j["items"][0]["id"], "probe_left");
+}
+
+// Errors: exit code 2, exactly one line on stderr, naming the bad value and the valid choices.
+struct ErrorCase {
+  std::string args;
+  std::string expected;  // substring of the one stderr line
+};
+
+TEST(Cli, BadInputIsOneClearLineAndExitCodeTwo) {
+  const std::string src = PREFLIGHT_SOURCE_DIR;
+  const std::vector<ErrorCase> cases = {
+      {"point --checkpoint P3 --item pitot_middle", "unknown item 'pitot_middle' (valid: radome_latch_left, "},
+      {"point --checkpoint P99 --item oxygen_bay", "unknown checkpoint 'P99' (valid: P1, P2, "},
+      {"point --checkpoint P3 --item oxygen_bay --zoom 40", "--zoom 40.000 is out of range (valid: 1 .. 20)"},
+      {"model export --out /tmp/x.glb --state oxygen_bay=ajar",
+       "unknown state 'ajar' for oxygen_bay (valid: closed_latched, closed_unlatched, open)"},
+      {"model export --out /tmp/x.glb --state oxygen_bay", "--state 'oxygen_bay': expected ITEM=STATE"},
+      {"model export --out /tmp/x.glb --state nose=open", "unknown item 'nose' (valid: "},
+      {"model export --out /tmp/x.abc", "'.abc'"},
+      {"model export --out /proc/preflight/x.glb", "/proc/preflight/x.glb"},
+      {"model info --height-offset 0.9", "aircraft parameter 'height_offset_m' = 0.9"},
+      {"model info --model " + src + "/assets/examples/box_fuselage.obj", "needs --catalog FILE"},
+      {"model info --model /nonexistent.obj --catalog " + src + "/assets/examples/box_catalog.json", "/nonexistent.obj"},
+      {"point --checkpoint P3 --item oxygen_bay --camera /nonexistent.yaml", "/nonexistent.yaml"},
+  };
+  for (const auto& c : cases) {
+    const CliRun r = Preflight(c.args);
+    EXPECT_EQ(r.code, 2) << c.args << "\n" << r.err;
+    EXPECT_EQ(Lines(r.err), 1u) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.args << "\nstderr: " << r.err;
+  }
+  // Unknown options and sub-commands are parse errors (exit 2, pointing at --help).
+  const CliRun r = Preflight("model info --colour red");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--colour"), std::string::npos) << r.err;
+}
+
+TEST(Cli, DemoWritesAReport) {
+  const fs::path dir = TempDir("demo");
+  const CliRun r = Preflight("demo --out " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string html = ReadFile(dir / "report.html");
+  EXPECT_NE(html.find("Item catalog"), std::string::npos);
+  EXPECT_NE(html.find("Blind pointing"), std::string::npos);
+  for (const char* f : {"a320_nominal.glb", "a320_irregular.glb", "catalog.json", "pointing.json"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  // The pointing table covers every item at each of its checkpoints.
+  const auto pointing = nlohmann::json::parse(ReadFile(dir / "pointing.json"));
+  size_t pairs = 0;
+  for (const auto& it : BuildA320Catalog().items) pairs += it.checkpoints.size();
+  EXPECT_EQ(pointing.size(), pairs);
+}
+
+}  // namespace
+}  // namespace preflight
