@@ -12,5 +12,8 @@ foreach(lib preflight_render preflight_scenarios preflight_inspect)
 endforeach()
 target_link_libraries(preflight_cli_lib PUBLIC ${_cli_libs} CLI11::CLI11 nlohmann_json::nlohmann_json
                       yaml-cpp Threads::Threads PRIVATE preflight_warnings)
+# OpenCV for image encoding in the report (headers stay in tools/*.cc).
+target_include_directories(preflight_cli_lib SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(preflight_cli_lib PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
 add_executable(preflight main.cc)
 target_link_libraries(preflight PRIVATE preflight_cli_lib preflight_warnings)

@@ -8,7 +8,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "assets/a320.h"
+#include "render/raster/rasterizer.h"
+#include "sim/pointing.h"
 #include "assets/mesh_io.h"
 #include "assets/model_measure.h"
 #include "sim/files.h"
@@ -82,6 +87,40 @@ int RunDemo(const std::string& out_dir, bool timings) {
   out.Write("pointing.json", pointing.dump(2) + "\n");
   lap("pointing table");
 
+  // PTZ views (issue 4): one item of each type from its first checkpoint, blind-pointed from the
+  // believed pose (= the checkpoint, no pose error here), nominal and irregular side by side.
+  std::vector<const CatalogItem*> picks;
+  for (ItemType type : AllItemTypes())
+    for (const auto& it : ac.catalog.items)
+      if (it.type == type && !it.checkpoints.empty()) {
+        picks.push_back(&it);
+        break;
+      }
+  {
+    RasterOptions ro;
+    ro.msaa_samples = 2;
+    ro.compute_occlusion = false;
+    auto raster = MakeRasterizer(ro);
+    raster->SetEnvironment(RasterEnvironment{});
+    for (const Aircraft* world : {&ac, &irregular}) {
+      raster->SetModel(world->model);
+      const std::string tag = world == &ac ? "nominal" : "irregular";
+      for (const CatalogItem* it : picks) {
+        const Checkpoint& cp = ac.catalog.GetCheckpoint(it->checkpoints.front());
+        const Eigen::Isometry3d X_AR = PlanarPose(cp.x, cp.y, cp.heading);
+        const PtzCommandResult cmd = Command(cam, BlindPoint(cam, X_AR, it->p_AI, it->zoom), nullptr);
+        const RasterFrame f = raster->Render(cam.IntrinsicsAt(cmd.state.zoom), X_AC(cam, X_AR, cmd.state));
+        cv::Mat rgb(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())), bgr, small;
+        cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+        cv::resize(bgr, small, cv::Size(f.width / 2, f.height / 2), 0, 0, cv::INTER_AREA);
+        std::vector<uchar> jpg;
+        cv::imencode(".jpg", small, jpg, {cv::IMWRITE_JPEG_QUALITY, 90});
+        out.Write("views/" + it->id + "_" + tag + ".jpg", std::string(jpg.begin(), jpg.end()));
+      }
+    }
+  }
+  lap("render PTZ views");
+
   // --- report ---
   std::ostringstream b;
   b << "<p>preflight <code>" << HtmlEscape(VersionString()) << "</code>; built with";
@@ -116,6 +155,18 @@ int RunDemo(const std::string& out_dir, bool timings) {
     << Fx(stage_s.front().second, 3) << " s.</p>\n";
   b << "<h2>Plan view: checkpoints (green, arrow = robot heading), items (orange)</h2>\n" << SvgView(ac, true, 1100);
   b << "<h2>Side view</h2>\n" << SvgView(ac, false, 1100);
+
+  b << "<h2>PTZ views: nominal vs irregular</h2>\n<p>One item of each type, seen from its first checkpoint "
+       "with blind pointing (thesis §2.5) at the catalog zoom, tarmac, day, clear sky, no pose error and no camera "
+       "effects (half resolution here; `preflight render` writes full 1920×1080 frames with ground truth).</p>\n"
+    << "<table><tr><th>item</th><th>nominal</th><th>irregular</th></tr>\n";
+  for (const CatalogItem* it : picks) {
+    b << "<tr><td>" << HtmlEscape(it->id) << "<br>from " << HtmlEscape(it->checkpoints.front()) << ", zoom "
+      << Fx(it->zoom, 1) << "<br><i>" << HtmlEscape(irregular.states.at(it->id).ToString()) << "</i></td>"
+      << "<td><img width='480' src='views/" << it->id << "_nominal.jpg'></td><td><img width='480' src='views/"
+      << it->id << "_irregular.jpg'></td></tr>\n";
+  }
+  b << "</table>\n";
 
   std::vector<std::vector<std::string>> item_rows;
   for (const auto& it : ac.catalog.items) {
