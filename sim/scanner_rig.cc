@@ -14,6 +14,7 @@
 
 #include "sim/error.h"
 #include "sim/files.h"
+#include "sim/yaml_strict.h"
 
 namespace preflight {
 namespace {
@@ -22,87 +23,15 @@ constexpr double kMmToM = 1e-3;
 constexpr int kRigFormatVersion = 1;
 
 // ---------------------------------------------------------------------------------------------
-// Strict YAML reading: a copy of the helper in sim/ptz_camera.cc (a shared sim/yaml_strict.h
-// would remove it). Errors read "file:line:column: key.path: message".
+// Strict YAML reading: the shared helpers of sim/yaml_strict.h. Errors read
+// "file:line:column: key.path: message".
 
-std::string Where(const std::string& source, const YAML::Mark& mark) {
-  if (mark.is_null()) return source;
-  return source + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
-}
-
-[[noreturn]] void Fail(const std::string& source, const YAML::Node& node, const std::string& path,
-                       const std::string& message) {
-  throw InputError(Where(source, node.Mark()) + ": " + path + ": " + message);
-}
-
-std::string Shown(const YAML::Node& node) {
-  if (node.IsScalar()) return "'" + node.Scalar() + "'";
-  if (node.IsSequence()) return "a sequence";
-  if (node.IsMap()) return "a mapping";
-  return "nothing";
-}
-
-class StrictMap {
- public:
-  StrictMap(const YAML::Node& node, std::string path, std::string source)
-      : node_(node), path_(std::move(path)), source_(std::move(source)) {
-    if (!node.IsMap()) Fail(source_, node, path_.empty() ? "(top level)" : path_, "expected a mapping, got " + Shown(node));
-    for (auto it = node.begin(); it != node.end(); ++it) {
-      const std::string key = it->first.Scalar();
-      if (!keys_.insert(key).second) Fail(source_, it->first, Child(key), "duplicate key");
-    }
-  }
-  std::string Child(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  YAML::Node Required(const std::string& key) {
-    expected_.push_back(key);
-    if (!keys_.count(key)) Fail(source_, node_, Child(key), "missing required key");
-    used_.insert(key);
-    return node_[key];
-  }
-  void Finish() const {
-    for (auto it = node_.begin(); it != node_.end(); ++it) {
-      const std::string key = it->first.Scalar();
-      if (used_.count(key)) continue;
-      std::string valid;
-      for (const auto& k : expected_) valid += (valid.empty() ? "" : ", ") + k;
-      Fail(source_, it->first, Child(key), "unknown key; valid keys here: " + valid);
-    }
-  }
-
- private:
-  YAML::Node node_;
-  std::string path_;
-  std::string source_;
-  std::set<std::string> keys_;
-  std::set<std::string> used_;
-  std::vector<std::string> expected_;
-};
-
-bool ParseNumber(const std::string& text, double* value) {
-  const char* begin = text.data();
-  const char* end = begin + text.size();
-  if (begin != end && *begin == '+') ++begin;
-  const auto res = std::from_chars(begin, end, *value);
-  return res.ec == std::errc() && res.ptr == end && std::isfinite(*value);
-}
-
-std::string FormatExact(double si, double scale = 1.0) {
-  const double file_value = si / scale;
-  char buf[64];
-  for (int precision = 1; precision <= 17; ++precision) {
-    // Round to `precision` significant digits, then print that value in its shortest form
-    // ("20", not "2e+01").
-    const auto res = std::to_chars(buf, buf + sizeof(buf), file_value, std::chars_format::general, precision);
-    double rounded = 0;
-    if (!ParseNumber(std::string(buf, res.ptr), &rounded)) continue;
-    const auto res2 = std::to_chars(buf, buf + sizeof(buf), rounded);
-    const std::string text(buf, res2.ptr);
-    double back = 0;
-    if (ParseNumber(text, &back) && back * scale == si) return text;
-  }
-  const auto res = std::to_chars(buf, buf + sizeof(buf), file_value);
-  return std::string(buf, res.ptr);
-}
+using strict_yaml::Fail;
+using strict_yaml::FormatExact;
+using strict_yaml::ParseNumber;
+using strict_yaml::Shown;
+using strict_yaml::StrictMap;
+using strict_yaml::Where;
 
 // Reads a number in file units, checks lo <= v <= hi (file units; open bounds when
 // lo_open/hi_open), returns SI (v * scale).

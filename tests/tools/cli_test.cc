@@ -13,41 +13,18 @@
 #include "assets/a320.h"
 #include "assets/catalog.h"
 #include "sim/files.h"
+#include "tests/tools/cli_runner.h"
 
 namespace preflight {
 namespace {
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
+using testing_cli::CliRun;
+using testing_cli::Lines;
 
-// Runs the built `preflight` with `args`; stdout and stderr captured separately.
-CliRun Preflight(const std::string& args) {
-  const fs::path dir = fs::temp_directory_path() / ("preflight_cli_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const std::string err_file = (dir / "stderr.txt").string();
-  const std::string cmd = std::string(PREFLIGHT_BINARY_DIR) + "/tools/preflight " + args + " 2>" + err_file;
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = ReadFile(err_file);
-  return r;
-}
+CliRun Preflight(const std::string& args) { return testing_cli::Preflight(args, "cli"); }
+std::filesystem::path TempDir(const std::string& name) { return testing_cli::TempDir("cli_" + name); }
 
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("preflight_cli_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
-
-size_t Lines(const std::string& s) { return static_cast<size_t>(std::count(s.begin(), s.end(), '\n')); }
 
 TEST(Cli, VersionNamesPreflightAndDependencies) {
   const CliRun r = Preflight("--version");
