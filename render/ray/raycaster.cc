@@ -17,6 +17,17 @@ namespace {
 
 constexpr size_t kBatchChunk = 1024;  // rays per work item (a multiple of every packet width)
 
+// Calls fn(begin, count) for fixed kBatchChunk-ray chunks of [0, total) on `threads` threads.
+// The chunking does not depend on the thread count, so batch results never do either.
+template <class Fn>
+void ForEachBatchChunk(size_t total, int threads, const Fn& fn) {
+  const size_t chunks = (total + kBatchChunk - 1) / kBatchChunk;
+  ray_internal::ParallelChunks(chunks, threads, [&](size_t c) {
+    const size_t b = c * kBatchChunk;
+    fn(b, std::min(kBatchChunk, total - b));
+  });
+}
+
 float F(double v) { return static_cast<float>(v); }
 
 }  // namespace
@@ -461,11 +472,8 @@ bool RayCaster::Occluded(const Ray& ray) const {
 
 void RayCaster::IntersectBatch(const std::vector<Ray>& rays, std::vector<RayHit>* hits, int num_threads) const {
   hits->resize(rays.size());
-  const size_t chunks = (rays.size() + kBatchChunk - 1) / kBatchChunk;
   const Impl& m = *impl_;
-  const int threads = num_threads > 0 ? num_threads : m.mesh->threads;
-  ray_internal::ParallelChunks(chunks, threads, [&](size_t c) {
-    const size_t b = c * kBatchChunk, n = std::min(kBatchChunk, rays.size() - b);
+  ForEachBatchChunk(rays.size(), num_threads > 0 ? num_threads : m.mesh->threads, [&](size_t b, size_t n) {
     std::vector<PatchHit> ph(m.patches.empty() ? 0 : n);
     m.TracePackets(rays.data() + b, n, ph.empty() ? nullptr : ph.data(), true,
                    [&](size_t k, unsigned geom, unsigned inst, unsigned prim, float t, const Eigen::Vector3f& ng) {
@@ -477,11 +485,8 @@ void RayCaster::IntersectBatch(const std::vector<Ray>& rays, std::vector<RayHit>
 
 void RayCaster::IntersectDistances(const std::vector<Ray>& rays, std::vector<float>* t, int num_threads) const {
   t->resize(rays.size());
-  const size_t chunks = (rays.size() + kBatchChunk - 1) / kBatchChunk;
   const Impl& m = *impl_;
-  const int threads = num_threads > 0 ? num_threads : m.mesh->threads;
-  ray_internal::ParallelChunks(chunks, threads, [&](size_t c) {
-    const size_t b = c * kBatchChunk, n = std::min(kBatchChunk, rays.size() - b);
+  ForEachBatchChunk(rays.size(), num_threads > 0 ? num_threads : m.mesh->threads, [&](size_t b, size_t n) {
     std::vector<PatchHit> ph(m.patches.empty() ? 0 : n);
     m.TracePackets(rays.data() + b, n, ph.empty() ? nullptr : ph.data(), true,
                    [&](size_t k, unsigned geom, unsigned inst, unsigned, float tf, const Eigen::Vector3f&) {
@@ -495,11 +500,8 @@ void RayCaster::IntersectDistances(const std::vector<Ray>& rays, std::vector<flo
 
 void RayCaster::OccludedBatch(const std::vector<Ray>& rays, std::vector<uint8_t>* occluded, int num_threads) const {
   occluded->resize(rays.size());
-  const size_t chunks = (rays.size() + kBatchChunk - 1) / kBatchChunk;
   const Impl& m = *impl_;
-  const int threads = num_threads > 0 ? num_threads : m.mesh->threads;
-  ray_internal::ParallelChunks(chunks, threads, [&](size_t c) {
-    const size_t b = c * kBatchChunk, n = std::min(kBatchChunk, rays.size() - b);
+  ForEachBatchChunk(rays.size(), num_threads > 0 ? num_threads : m.mesh->threads, [&](size_t b, size_t n) {
     if (m.mesh->packet == 16)
       m.OccludePacketsK<16>(rays.data() + b, n, occluded->data() + b);
     else
