@@ -3,10 +3,16 @@
 file(GLOB SCENARIOS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 if(SCENARIOS_SOURCES)
   set(_scen_public preflight_assets preflight_sim)
-  if(TARGET preflight_render)
-    list(APPEND _scen_public preflight_render)
-  endif()
+  # The closed-loop runner drives the systems under test (inspect/) with the harness's data;
+  # inspect/ itself never links scenarios/ (tests/layering.cmake).
+  foreach(lib preflight_render preflight_inspect)
+    if(TARGET ${lib})
+      list(APPEND _scen_public ${lib})
+    endif()
+  endforeach()
   preflight_library(preflight_scenarios SOURCES ${SCENARIOS_SOURCES}
     PUBLIC ${_scen_public}
-    PRIVATE yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+    PRIVATE yaml-cpp nlohmann_json::nlohmann_json Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)
+  # OpenCV (cloud pictures in reports) stays in .cc files.
+  target_include_directories(preflight_scenarios SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()

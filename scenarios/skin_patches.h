@@ -3,10 +3,11 @@
 /// skin (thesis §4.4) and where scenario files may put defects by (u, v) instead of a point in A.
 ///
 /// A patch frame P has its origin on the nominal skin surface, x_P along +X_A projected on the
-/// surface (u), y_P around the fuselage (v), z_P the outward normal. The fuselage is modelled
-/// here by its elliptical cross-section (A320Params width/height, axis height) and the radome by
-/// a paraboloid nose; the renderers project onto their own mesh, so these anchors are accurate
-/// to the mesh's tessellation, not to the millimetre.
+/// surface (u), y_P around the fuselage (v), z_P the outward normal. The surface is the exact
+/// analytic outer mould line (assets/fuselage_shape.h) that generates the skin mesh and the
+/// scanner's fine defect geometry, so anchors are exact on the scanned skin (u, v are on the
+/// tangent plane: 100 mm away on the 2 m fuselage radius that is 2.5 mm above the skin, which
+/// only the projection along the normal removes).
 
 #include <Eigen/Geometry>
 #include <string>

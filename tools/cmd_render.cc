@@ -31,6 +31,7 @@
 #include "sim/ptz_camera.h"
 #include "sim/rng.h"
 #include "sim/version.h"
+#include "tools/case_input.h"
 #include "tools/cli_util.h"
 #include "tools/command.h"
 
@@ -64,29 +65,8 @@ struct RenderArgs {
   bool has_pan = false, has_tilt = false, has_zoom = false, has_seed = false;
 };
 
-// The case to render: a case JSON as is, or a scenario resolved with the seed.
 CaseRecord LoadInput(const RenderArgs& a) {
-  std::error_code ec;
-  if (!fs::is_regular_file(a.file, ec))
-    throw InputError("cannot read '" + a.file +
-                     "': no such file or not a regular file (valid: a scenario .yaml or a case .json)");
-  const std::string ext = fs::path(a.file).extension().string();
-  if (ext == ".json") {
-    if (a.has_seed)
-      throw InputError("--seed " + std::to_string(a.seed) + " applies to scenario files only; the case '" + a.file +
-                       "' is rendered with its own seed");
-    return LoadCase(a.file);
-  }
-  const ScenarioSpec spec = LoadScenario(a.file);
-  CaseRecord c;
-  c.preflight_version = VersionString();
-  c.dependencies = DependencyVersions();
-  c.sources = spec.sources;
-  c.source_hash = CombinedSourceHash(spec.sources);
-  c.sweep_seed = c.seed = a.has_seed ? a.seed : spec.seed;
-  c.sample_index = 0;
-  c.world = Resolve(spec, c.seed, &c.sampled);
-  return c;
+  return LoadCaseOrScenario(a.file, a.has_seed ? std::optional<uint64_t>(a.seed) : std::nullopt);
 }
 
 // Baseline little-endian TIFF, one float32 channel (SampleFormat 3 = IEEE float), one strip,
@@ -249,7 +229,7 @@ int RunRender(const RenderArgs& a) {
   j["format"] = "preflight-frame/1";
   j["preflight_version"] = VersionString();
   j["input"] = a.file;
-  j["case_hash"] = Hex64(HashBytes(CaseToJson(rec)));
+  j["case_hash"] = CaseHash(rec);
   j["source_hash"] = rec.source_hash;
   j["seed"] = rec.seed;
   j["checkpoint"] = station.id;

@@ -255,6 +255,12 @@ void Characterize(const CloudInspectorOptions& o, const DetectionData& d, const 
       for (int i : same)
         if (cc.at<int>(pix(i)) == keep) pts.push_back(i);
     }
+    // A defect is a surface, not a spike: fewer points beyond the depth threshold than a blob
+    // may have is noise (typically at the cloud's ragged border, where MLS is one-sided).
+    if (static_cast<int>(pts.size()) < o.min_defect_points) {
+      t_c4 += Seconds(t4, Clock::now());
+      continue;
+    }
     Eigen::Vector2d mean2 = Eigen::Vector2d::Zero();
     Eigen::Vector3d mean3 = Eigen::Vector3d::Zero();
     for (int i : pts) {
@@ -324,6 +330,14 @@ void Characterize(const CloudInspectorOptions& o, const DetectionData& d, const 
       df.type = CloudDefectType::kScratch;
     else
       df.type = depth > 0 ? CloudDefectType::kDent : CloudDefectType::kProtrusion;
+    // E7: a doubler / repair patch is a plateau — most of its area stands at full height with
+    // steep edges — while an impact's profile is rounded (a spherical cap has 30 % of its area
+    // above 0.7 of its depth, a Gaussian or cosine profile less).
+    if (o.detect_plateaus && df.type == CloudDefectType::kProtrusion && std::min(df.length, df.width) >= o.plateau_min_size) {
+      int high = 0;
+      for (int i : pts) high += std::abs(ideal.Eval(s1[i].x(), s1[i].y()) - h[i]) >= 0.7 * std::abs(best);
+      if (high >= o.plateau_fraction * static_cast<double>(pts.size())) df.type = CloudDefectType::kFeature;
+    }
     df.direction_S = (R_SQ1 * Eigen::Vector3d(e1.x(), e1.y(), 0)).normalized();
     if (df.direction_S.dot(d.R_SQ.col(0)) < 0) df.direction_S = -df.direction_S;  // sign convention
     df.direction_A = X_AS.linear() * df.direction_S;

@@ -155,11 +155,14 @@ bool CloudInspectorOptions::IsValid(std::string* error) const {
                             Positive{"feature_max_depth", feature_max_depth},
                             Positive{"feature_line_tolerance", feature_line_tolerance},
                             Positive{"feature_spacing_tolerance", feature_spacing_tolerance},
+                            Positive{"plateau_min_size", plateau_min_size}, Positive{"plateau_fraction", plateau_fraction},
                             Positive{"residual_threshold", residual_threshold}}) {
     if (!std::isfinite(p.v) || p.v <= 0)
       return Fail(error, std::string(p.name) + " = " + Num(p.v) + ": must be finite and > 0");
   }
   for (const Positive& p : {Positive{"region_radius", region_radius}, Positive{"grid_cell", grid_cell},
+                            Positive{"min_radius_spacings", min_radius_spacings},
+                            Positive{"radius_noise_margin", radius_noise_margin},
                             Positive{"fit_exclusion_fraction", fit_exclusion_fraction}}) {
     if (!std::isfinite(p.v) || p.v < 0)
       return Fail(error, std::string(p.name) + " = " + Num(p.v) + ": must be finite and >= 0 (0 = automatic)");
@@ -221,6 +224,22 @@ double SuggestAngleThreshold(double d_min, double D_max, double sigma, double sp
   return std::max(0.5 * signal, 3 * sigma_diff);
 }
 
+namespace {
+
+// Largest neighbourhood radius the automatic rules may choose (m): beyond it the MLS would
+// flatten the smallest dents of interest (15 mm).
+constexpr double kMaxAutoRadius = 12.0e-3;
+
+// E3 applied to the radius (see SuggestAngleThreshold for the model): the neighbour-normal
+// difference noise is σ_Δ(r) = A / r^3.5 with A = (2√6 σ s² / π) · sqrt(8 · 1.6 s / π); the
+// smallest r with 3 σ_Δ(r) ≤ margin · αth.
+double NoiseFloorRadius(double sigma, double spacing, double alpha, double margin) {
+  const double A = 2.0 * std::sqrt(6.0) * sigma * spacing * spacing / M_PI * std::sqrt(8.0 * 1.6 * spacing / M_PI);
+  return std::pow(3.0 * A / (margin * alpha), 1.0 / 3.5);
+}
+
+}  // namespace
+
 FuselageInspector::FuselageInspector(CloudInspectorOptions options) : options_(std::move(options)) {}
 
 CloudInspectionResult FuselageInspector::Inspect(const std::vector<Eigen::Vector3d>& points_S,
@@ -235,7 +254,7 @@ CloudInspectionResult FuselageInspector::Inspect(const std::vector<Eigen::Vector
     result.reason = "invalid options: " + why;
     return result;
   }
-  const CloudInspectorOptions& o = options_;
+  CloudInspectorOptions o = options_;  // automatic values are resolved below
   auto finish = [&](CloudInspectionStatus status, const std::string& reason) {
     result.status = status;
     result.reason = reason;
@@ -279,6 +298,17 @@ CloudInspectionResult FuselageInspector::Inspect(const std::vector<Eigen::Vector
   for (size_t i = 0; i < pts.size(); ++i) d.raw_Q[i] = d.R_SQ.transpose() * (pts[i] - centroid);
   d.spacing = EstimateSpacing(d.raw_Q);
   result.spacing = d.spacing;
+  // Sparse (decimated) clouds: keep enough neighbours in the MLS / PCA neighbourhoods.
+  {
+    double r = o.min_radius_spacings * d.spacing;
+    if (o.radius_noise_margin > 0) r = std::max(r, NoiseFloorRadius(o.noise_sigma, d.spacing, o.angle_threshold,
+                                                                    o.radius_noise_margin));
+    r = std::min(r, kMaxAutoRadius);
+    o.mls_radius = std::max(o.mls_radius, r);
+    o.normal_radius = std::max(o.normal_radius, r);
+    result.options.mls_radius = o.mls_radius;
+    result.options.normal_radius = o.normal_radius;
+  }
   d.region_radius = o.region_radius > 0 ? o.region_radius : 1.6 * d.spacing;
   result.options.region_radius = d.region_radius;
   if (result.options.grid_cell <= 0) result.options.grid_cell = d.spacing;

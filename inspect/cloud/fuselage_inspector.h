@@ -11,7 +11,8 @@
 /// sees labels or the true defect list. No PCL/OpenCV type appears here (pImpl in the .cc files).
 ///
 /// Deliberate extensions beyond the thesis, each switchable by an option (see
-/// CloudInspectorOptions): E1 screw/rivet-row recognition (kFeature instead of dents), E2 higher
+/// CloudInspectorOptions): E1 screw/rivet-row recognition (kFeature instead of dents), E7
+/// repair-patch (plateau) recognition (kFeature instead of a protrusion), E2 higher
 /// order / CAD reference surface for strong curvature (radome), E3 a rule relating αth to the
 /// smallest defect (SuggestAngleThreshold), E4 residual-based candidate detection against a
 /// robust global surface (the thesis's local angle test cannot see wide shallow dents), E5 a
@@ -51,6 +52,15 @@ struct CloudInspectorOptions {
   int min_neighbors = 8;               ///< fewer neighbours: point left unsmoothed, never a seed
   // --- D2 normals and curvature (§4.5.1.2) ---
   double normal_radius = 3.0e-3;       ///< PCA neighbourhood radius (m)
+  /// Sparse (decimated) clouds: the MLS and PCA radii are raised to at least this many
+  /// estimated point spacings (a 30 000-point one-shot over 0.37 × 0.26 m has a 1.9 mm spacing,
+  /// so 3 mm would hold ~8 neighbours and normals noisier than αth). 0 = off.
+  double min_radius_spacings = 4.0;
+  /// E3 applied to the neighbourhood: the MLS / PCA radius is also raised until the expected
+  /// noise of neighbour-normal differences (3 σ_Δ, the model of SuggestAngleThreshold with
+  /// noise_sigma and the estimated spacing) is at most this fraction of αth, so the sound skin
+  /// does not fragment into thousands of regions (capped at 12 mm). 0 = off.
+  double radius_noise_margin = 0.6;
   // --- D3 region growing (§4.5.1.3, Algorithm 1) ---
   double angle_threshold = 0.25 * 0.017453292519943295;  ///< αth (rad), thesis 0.25°
   double curvature_threshold = 0.3;    ///< cth on σ = λ0/(λ0+λ1+λ2) (dimensionless, ≤ 1/3)
@@ -93,6 +103,12 @@ struct CloudInspectorOptions {
   int feature_min_count = 3;           ///< at least this many similar blobs on a line
   double feature_line_tolerance = 2.0e-3;  ///< distance of a blob centre to the row line (m)
   double feature_spacing_tolerance = 0.25; ///< max relative deviation of the spacing
+  // --- E7 repair patches (doublers) ---
+  /// A protrusion at least plateau_min_size wide whose points stand at ≥ 0.7 of its height
+  /// over at least plateau_fraction of its area is a doubler (kFeature), not an impact.
+  bool detect_plateaus = true;
+  double plateau_min_size = 20.0e-3;   ///< (m)
+  double plateau_fraction = 0.6;
   // --- noise and runtime ---
   double noise_sigma = 0.1e-3;         ///< scanner range noise σ (m), Artec Eva accuracy
   int num_threads = 2;                 ///< results identical for any value ≥ 1
@@ -115,6 +131,7 @@ CloudInspectorOptions OptionsForScanner(const ScannerRigConfig& scanner);
 /// the sound skin) before depths are computed.
 using ReferenceSurface = std::function<std::optional<double>(const Eigen::Vector3d& p_A)>;
 
+/// kFeature: a known non-defect structure (a screw/rivet row, E1; a doubler plateau, E7).
 enum class CloudDefectType { kDent, kProtrusion, kScratch, kFeature };
 
 /// "dent", "protrusion", "scratch", "feature".

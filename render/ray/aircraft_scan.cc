@@ -226,7 +226,8 @@ std::string ScanMetadataJson(const ScanMetadata& m) {
     << ", \"sigma_ref_range_m\": " << J(s.sigma_ref_range_m) << ", \"sigma_range_exponent\": " << J(s.sigma_range_exponent)
     << ", \"sigma_incidence_exponent\": " << J(s.sigma_incidence_exponent)
     << ", \"max_incidence_rad\": " << J(s.max_incidence_rad) << ", \"min_signal\": " << J(s.min_signal)
-    << ", \"full_signal\": " << J(s.full_signal) << ", \"target_points\": " << s.target_points
+    << ", \"full_signal\": " << J(s.full_signal) << ", \"random_dropout\": " << J(s.random_dropout)
+    << ", \"target_points\": " << s.target_points
     << ", \"p_SP\": " << JV(s.p_SP) << "},\n";
   if (m.mode == ScanMode::kScanning) {
     const SweepOptions& w = m.sweep;

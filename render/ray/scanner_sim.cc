@@ -218,6 +218,8 @@ bool ScannerModel::IsValid(std::string* error) const {
   if (!(max_incidence_rad > 0 && max_incidence_rad <= M_PI / 2))
     return fail("max_incidence_rad = " + Num(max_incidence_rad) + " must be in (0, pi/2]");
   if (!(full_signal > min_signal)) return fail("full_signal must be > min_signal");
+  if (!(random_dropout >= 0 && random_dropout < 1))
+    return fail("random_dropout = " + Num(random_dropout) + " must be in [0, 1)");
   if (target_points < 0) return fail("target_points = " + std::to_string(target_points) + " must be >= 0");
   if (probe_cols < 4 || probe_rows < 4) return fail("probe grid must be at least 4 x 4");
   if (!p_SP.allFinite()) return fail("p_SP must be finite");
@@ -235,7 +237,7 @@ double ScannerModel::RangeSigma(double depth_m, double incidence_rad) const {
 double ScannerModel::KeepProbability(double reflectance, double cos_projector, double depth_m) const {
   const double r = sigma_ref_range_m / depth_m;
   const double s = reflectance * cos_projector * r * r;
-  return std::clamp((s - min_signal) / (full_signal - min_signal), 0.0, 1.0);
+  return std::clamp((s - min_signal) / (full_signal - min_signal), 0.0, 1.0) * (1.0 - random_dropout);
 }
 
 ScannerModel ScannerModelFromRig(const ScannerRigConfig& rig) {

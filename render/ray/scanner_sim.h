@@ -49,6 +49,9 @@ struct ScannerModel {
   /// s ≤ min_signal always drop, s ≥ full_signal never; linear keep probability in between.
   double min_signal = 0.06;
   double full_signal = 0.25;
+  /// Fraction of points dropped at random on top of the signal model (specular glints, the
+  /// scanner's own outlier rejection): the keep probability is multiplied by 1 − random_dropout.
+  double random_dropout = 0.0;
   /// Output decimation target for one frame ('one shot' ≈ 30 000); 0 keeps the full lattice.
   int target_points = 30000;
   /// Projector centre in S: the rig's X_SL translation, (projector_baseline, 0, 0) = 85 mm

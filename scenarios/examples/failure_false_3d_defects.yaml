@@ -5,8 +5,9 @@ description: false 3D defects on screws and the textured static-port area
 seed: 45
 environment: {site: hangar, time: day, sky: overcast}
 robot:
-  poses:
-    - {id: H2, x_m: 6.0, y_m: -3.0, heading_deg: 90}
+  # No poses: each scan target gets a planned scan station (scenarios/scan_world.h) with
+  # the localization error of robot.pose_error.
+  pose_error: {shape: disk, disk_radius_m: 0.05, max_heading_deg: 1}
 skin:
   fasteners:
     - {kind: screw, patch: {name: static_port_area_left, u_mm: -200, v_mm: -120}, direction_deg: 0, count: 16, pitch_mm: 25, head_diameter_mm: 8, height_mm: {uniform: [0.1, 0.5]}}

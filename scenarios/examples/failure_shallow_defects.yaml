@@ -6,8 +6,9 @@ description: shallow dents that need a lower angle threshold
 seed: 46
 environment: {site: hangar, time: day, sky: overcast}
 robot:
-  poses:
-    - {id: H3, x_m: 7.5, y_m: -3.2, heading_deg: 90}
+  # No poses: each scan target gets a planned scan station (scenarios/scan_world.h) with
+  # the localization error of robot.pose_error.
+  pose_error: {shape: disk, disk_radius_m: 0.05, max_heading_deg: 1}
 skin:
   dents:
     - {patch: {name: forward_left, u_mm: 0, v_mm: 0}, depth_mm: {uniform: [0.1, 0.3]}, diameter_mm: {uniform: [80, 150]}, profile: cosine}

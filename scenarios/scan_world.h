@@ -1,0 +1,108 @@
+#pragma once
+/// @file The hangar half of the world mapping (issue 5): a ResolvedWorld's `skin:` section as
+/// SkinDefects on the true airframe, its `scanner:` section as a ScannerModel / SweepOptions, its
+/// scan targets, and the plan of one scan: the robot at a station aims the pantograph + PTU rig
+/// (sim/scanner_rig.h) at a target from its BELIEVED pose; the cloud is simulated from the TRUE
+/// pose (believed + the station's localization error), as on the real robot (thesis §4.4).
+///
+/// Frames: A aircraft (X aft, Y starboard, Z up), R robot, S scanner optical frame. SI units
+/// inside; the scenario's file units (mm, deg) are converted here.
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "render/ray/aircraft_scan.h"
+#include "render/ray/skin_defects.h"
+#include "scenarios/scenario.h"
+#include "sim/scanner_rig.h"
+
+namespace preflight {
+
+/// One skin feature of the world with the scenario key it came from ("skin.dents[0]").
+struct WorldSkinFeature {
+  SkinDefect defect;
+  std::string key;
+};
+
+/// Every `skin:` entry as a SkinDefect on the TRUE airframe (skin patches anchored on the
+/// analytic skin of WorldA320Params). Ids 1, 2, ... in the order dents, protrusions,
+/// scratches, holes, fasteners, repair patches; a riveted repair patch adds four rows of
+/// domed rivets (5 mm heads, 0.15 mm high, 25 mm pitch, 10 mm inside its edges) after it.
+/// Orientations are measured from +X_A projected on the skin's tangent plane at the feature
+/// (the x axis of every scan patch, render/ray/aircraft_scan.cc), scratch polylines are
+/// expressed in that frame. Profiles: spherical → spherical cap, gaussian, cosine.
+/// @throws InputError "skin.<list>[i]: ..." for an entry the scanner cannot represent
+/// (e.g. a scratch polyline of one point, a location farther than 0.5 m from the skin).
+std::vector<WorldSkinFeature> WorldSkinFeatures(const ResolvedWorld& world);
+
+/// The scanner of the world's `scanner:` section on the built-in Artec Eva rig:
+/// noise_sigma_mm → σ at the reference range, points → one-shot decimation target,
+/// dropouts.grazing_deg → max incidence, dropouts.dark_albedo → the signal below which no point
+/// is returned (min_signal), dropouts.random_fraction → random_dropout.
+/// @throws InputError "scanner.<key>: ..." when the mapped model is invalid.
+ScannerModel WorldScannerModel(const ResolvedWorld& world);
+
+/// Scanning-mode sweep of the world: sweep_pan_deg, frames, registration_error_mm (σ of the
+/// per-frame translation error per axis; the rotation σ keeps its default).
+SweepOptions WorldSweepOptions(const ResolvedWorld& world);
+
+/// Where the robot is asked to scan: a point on the skin of the airframe the robot ASSUMES
+/// (aircraft.prior.assumed_height_offset_m) and the outward normal there.
+struct WorldScanTarget {
+  std::string id;
+  Eigen::Vector3d p_A = Eigen::Vector3d::Zero();
+  Eigen::Vector3d n_A = Eigen::Vector3d::UnitZ();
+};
+
+/// The world's `scanner.targets` (in order). A `center_A` target is projected onto the skin.
+std::vector<WorldScanTarget> WorldScanTargets(const ResolvedWorld& world);
+
+/// The target with `id`. @throws InputError "unknown scan target 'x' (valid: S1, S2)".
+WorldScanTarget FindScanTarget(const ResolvedWorld& world, const std::string& id);
+
+/// A target at an arbitrary point of A (`--target X,Y,Z`), projected onto the assumed skin.
+/// @throws InputError when the point is farther than 1 m from the skin.
+WorldScanTarget ScanTargetAt(const ResolvedWorld& world, const Eigen::Vector3d& p_A, const std::string& id = "target");
+
+/// A planar robot pose on the ground (A): position and heading (rad, from +X_A towards +Y_A).
+struct StationPose {
+  double x_m = 0, y_m = 0, heading_rad = 0;
+};
+
+/// Where the robot parks to scan a target (the hangar's scan station): facing the skin along
+/// the ground projection of its normal (under the belly or the crown: on the target's side),
+/// at the distance (0.2–3.0 m, 2 cm steps) where the pantograph + PTU rig reaches the target
+/// on its axis at `standoff_m` with the smallest incidence (if no distance is reachable: the
+/// best effort, see ScannerAim). `aim` (optional) receives that aim.
+StationPose PlanScanStation(const WorldScanTarget& target, double standoff_m, ScannerAim* aim = nullptr);
+
+/// One scan, planned as the robot would: which station, the rig's joint state, and the request
+/// for AircraftScanner (poses, scanner model, sweep, defects, seed).
+struct ScanPlan {
+  WorldScanTarget target;
+  /// Station the robot scans from: a `robot.poses` entry whose id is the target's id, else
+  /// the planned scan station "scan/<target id>" (PlanScanStation) whose localization error is
+  /// drawn from robot.pose_error with DeriveSeed(seed, "robot.pose_error/scan/<target id>").
+  std::string station_id;
+  bool station_planned = true;
+  Eigen::Isometry3d X_AR_believed = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_AR_true = Eigen::Isometry3d::Identity();
+  ScannerAim aim;                  ///< the rig's aim from the believed pose
+  ScanRequest request;
+  /// X_AS_believed⁻¹ · X_AS_true: the scanner-frame pose error the robot does not know.
+  Eigen::Isometry3d pose_error = Eigen::Isometry3d::Identity();
+};
+
+/// Plans a scan of `target`. `mode` overrides the world's scanner.mode. The request's seed is
+/// DeriveSeed(seed, "scan/" + target.id); the features are WorldSkinFeatures(world).
+/// @throws InputError as WorldSkinFeatures / WorldScannerModel.
+ScanPlan PlanScan(const ResolvedWorld& world, uint64_t seed, const WorldScanTarget& target,
+                  std::optional<ScanMode> mode = std::nullopt);
+
+/// "one-shot" → kOneShot, "scanning" → kScanning. @throws InputError naming the valid values.
+ScanMode ParseScanMode(const std::string& text);
+
+}  // namespace preflight

@@ -1,0 +1,303 @@
+// `preflight run | sweep | reproduce` (issue 6): the closed loop — scan simulation, the fuselage
+// inspector as the robot runs it, scores against the truth — with metrics.json, junit.xml,
+// report.html and one failure record per failing scan (tools/run_report.h).
+//
+// Exit codes: 0 done (and the gate, if any, passed); 1 the gate failed (failing numbers printed);
+// 2 bad input; 3 environment failure. `reproduce` exits 1 when the replay differs from the record.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "scenarios/commands.h"
+#include "scenarios/runner.h"
+#include "scenarios/sweep.h"
+#include "sim/error.h"
+#include "sim/files.h"
+#include "sim/frames.h"
+#include "sim/version.h"
+#include "tools/case_input.h"
+#include "tools/cli_util.h"
+#include "tools/command.h"
+#include "tools/run_report.h"
+
+namespace preflight::cli {
+namespace {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string F(double v, int prec) {
+  if (!std::isfinite(v)) return "undefined";
+  std::ostringstream ss;
+  ss << std::fixed << std::setprecision(prec) << v;
+  return ss.str();
+}
+
+/// Options shared by the three commands.
+struct LoopArgs {
+  std::string file;
+  std::string out;
+  std::string mode;
+  std::string reference = "radome";
+  double alpha_deg = 0;
+  double depth_limit_pct = 10;
+  std::string gate;
+  bool timings = false;
+  bool has_alpha = false;
+  // run
+  std::string station;
+  uint64_t seed = 0;
+  bool has_seed = false;
+  bool no_alpha_study = false;
+  // sweep
+  std::string shard = "0/1";
+  int jobs = 1;
+  int64_t count = 0;
+  bool has_count = false;
+  bool all_scans = false;
+
+  void AddCommon(CLI::App* cmd) {
+    cmd->add_option("--out", out, "Output folder")->required();
+    cmd->add_option("--mode", mode, "one-shot or scanning (default: the scenario's scanner.mode)");
+    cmd->add_option("--reference", reference,
+                    "CAD reference surface for the inspector: never, radome (default: where the curvature is strong), "
+                    "always");
+    cmd->add_option("--alpha-deg", alpha_deg, "Angle threshold αth of region growing (default 0.25, thesis §4.6)");
+    cmd->add_option("--depth-limit-pct", depth_limit_pct,
+                    "A depth error above this is a failure with a case record (default 10)");
+    cmd->add_option("--gate", gate, "Pass/fail gate, e.g. \"fnr<=0,depth_err_max_pct<=10\" (exit 1 when it fails)");
+    cmd->add_flag("--timings", timings, "Print the per-stage timings");
+  }
+
+  RunOptions Options() const {
+    RunOptions o;
+    if (!mode.empty()) o.mode = ParseScanMode(mode);
+    o.reference = ParseReferencePolicy(reference);
+    if (has_alpha) {
+      if (!(alpha_deg > 0 && alpha_deg < 90))
+        throw InputError("--alpha-deg " + F(alpha_deg, 4) + " is out of range (valid: 0 < αth < 90 degrees)");
+      o.inspector.angle_threshold = alpha_deg * kDegToRad;
+    }
+    if (!(depth_limit_pct > 0 && std::isfinite(depth_limit_pct)))
+      throw InputError("--depth-limit-pct " + F(depth_limit_pct, 3) + " must be > 0");
+    o.depth_err_limit_pct = depth_limit_pct;
+    return o;
+  }
+};
+
+std::string CaseIdOf(const std::string& path) { return fs::path(path).stem().string(); }
+
+int Report(const RunCollector::Summary& s, const std::string& out, bool timings) {
+  const RunMetrics& m = s.metrics;
+  std::string msg = "wrote " + out + ": " + std::to_string(m.clouds) + " clouds, " + std::to_string(m.detected) + "/" +
+                    std::to_string(m.defects) + " defects found, " + std::to_string(m.false_defects) +
+                    " false defects, " + std::to_string(m.features_as_defects) + " features as defects, depth error " +
+                    F(m.depth_err_mean_pct, 2) + " % mean / " + F(m.depth_err_max_pct, 2) + " % max, " +
+                    std::to_string(s.failing_scans) + " failing scan(s)";
+  if (timings)
+    msg += "\ntimings per cloud: scan " + F(m.scan_mean_s * 1e3, 1) + " ms, inspect " + F(m.inspect_mean_s * 1e3, 1) +
+           " ms (D1 " + F(m.d1_mean_s * 1e3, 1) + ", D2 " + F(m.d2_mean_s * 1e3, 1) + ", D3 " + F(m.d3_mean_s * 1e3, 1) +
+           ", D4 " + F(m.d4_mean_s * 1e3, 1) + ", C1 " + F(m.c1_mean_s * 1e3, 1) + ", C2 " + F(m.c2_mean_s * 1e3, 1) +
+           ", C3 " + F(m.c3_mean_s * 1e3, 1) + ", C4 " + F(m.c4_mean_s * 1e3, 1) + ")";
+  PrintOut(msg);
+  if (!s.gate_passed) {
+    std::string g = "gate FAILED:";
+    for (const GateResult& r : s.gate)
+      if (!r.passed) g += " " + r.term.text + " (value " + F(r.value, 4) + ")";
+    PrintOut(g);
+    return 1;
+  }
+  if (!s.gate.empty()) PrintOut("gate passed");
+  return 0;
+}
+
+int RunRun(const LoopArgs& a) {
+  RunOptions o = a.Options();
+  if (!a.no_alpha_study) o.alpha_study_deg = {0.1, 0.15, 0.25, 0.5, 1.0};
+  const std::vector<GateTerm> gate = a.gate.empty() ? std::vector<GateTerm>{} : ParseGate(a.gate);
+  const CaseRecord rec = LoadCaseOrScenario(a.file, a.has_seed ? std::optional<uint64_t>(a.seed) : std::nullopt);
+  Runner runner(o);
+  const CaseOutcome outcome = runner.Run(rec, CaseIdOf(a.file), a.station);
+  if (outcome.scans.empty())
+    throw InputError("'" + a.file + "' has no scanner.targets: nothing to scan (valid: a hangar scenario)");
+  StagedDir dir(a.out);
+  RunOutputOptions ro;
+  ro.title = "preflight run: " + CaseIdOf(a.file);
+  ro.command = "preflight run " + a.file + " --out " + a.out;
+  RunCollector col(&dir, ro, o);
+  col.Add(0, outcome);
+  MetricsProvenance prov;
+  prov.preflight_version = VersionString();
+  prov.input = a.file;
+  prov.source_hash = rec.source_hash;
+  prov.seed = rec.seed;
+  const auto sum = col.Finish(prov, gate);
+  dir.Commit();
+  return Report(sum, a.out, a.timings);
+}
+
+int RunSweep(const LoopArgs& a) {
+  const RunOptions o = a.Options();
+  if (a.jobs < 1 || a.jobs > 64) throw InputError("--jobs " + std::to_string(a.jobs) + " is out of range (valid: 1 .. 64)");
+  if (a.has_count && a.count < 1) throw InputError("--count " + std::to_string(a.count) + " must be >= 1");
+  const std::vector<GateTerm> gate = a.gate.empty() ? std::vector<GateTerm>{} : ParseGate(a.gate);
+  const Shard shard = Shard::Parse(a.shard);
+  const Sweep sw = LoadSweep(a.file, a.has_count ? std::optional<int64_t>(a.count) : std::nullopt);
+  const std::vector<int64_t> ks = ShardIndices(sw.Count(), shard);
+  StagedDir dir(a.out);
+  RunOutputOptions ro;
+  ro.all_scans = a.all_scans;
+  ro.title = "preflight sweep: " + CaseIdOf(a.file) + " (shard " + a.shard + ")";
+  ro.command = "preflight sweep " + a.file + " --out " + a.out + " --shard " + a.shard;
+  RunCollector col(&dir, ro, o);
+  std::atomic<size_t> next{0};
+  std::mutex err_mutex;
+  std::exception_ptr error;
+  const int threads = static_cast<int>(std::min<size_t>(a.jobs, std::max<size_t>(1, ks.size())));
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  auto work = [&]() {
+    try {
+      RunOptions mine = o;
+      mine.scan_threads = static_cast<int>(std::max(1u, hw / static_cast<unsigned>(threads)));
+      mine.inspector.num_threads = mine.scan_threads;
+      Runner runner(mine);
+      for (size_t i = next++; i < ks.size(); i = next++) {
+        const CaseRecord c = SampleCase(sw, ks[i]);
+        const std::string id = fs::path(CaseFileName(ks[i])).stem().string();
+        col.Add(ks[i], runner.Run(c, id));
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(err_mutex);
+      if (!error) error = std::current_exception();
+      next = ks.size();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  MetricsProvenance prov;
+  prov.preflight_version = VersionString();
+  prov.input = a.file;
+  prov.source_hash = CombinedSourceHash(sw.sources);
+  prov.seed = sw.seed;
+  prov.shard = a.shard;
+  const auto sum = col.Finish(prov, gate);
+  dir.Commit();
+  return Report(sum, a.out, a.timings);
+}
+
+int RunReproduce(const LoopArgs& a) {
+  std::error_code ec;
+  if (!fs::is_regular_file(a.file, ec))
+    throw InputError("cannot read '" + a.file + "': no such file (valid: a failure record or a case .json)");
+  const std::string text = ReadFile(a.file);
+  nlohmann::ordered_json j;
+  try {
+    j = nlohmann::ordered_json::parse(text);
+  } catch (const std::exception& e) {
+    throw InputError(a.file + ": not JSON: " + e.what());
+  }
+  CaseRecord rec;
+  RunOptions o = a.Options();
+  std::string case_id = CaseIdOf(a.file), scan_id;
+  std::optional<ScanHashes> expected;
+  if (j.is_object() && j.value("format", "") == "preflight-failure/1") {
+    for (const char* k : {"case_id", "scan_id", "run_options", "expected", "case"})
+      if (!j.contains(k)) throw InputError(a.file + ": " + k + ": missing (a preflight-failure/1 record)");
+    rec = CaseFromJson(j["case"].dump(), a.file + ": case");
+    o = RunOptionsFromJson(j["run_options"].dump(), a.file);
+    case_id = j["case_id"].get<std::string>();
+    scan_id = j["scan_id"].get<std::string>();
+    expected = ScanHashes{j["expected"].value("cloud_pcd_hash", ""), j["expected"].value("verdict_hash", "")};
+  } else {
+    rec = CaseFromJson(text, a.file);
+  }
+  Runner runner(o);
+  const CaseOutcome outcome = runner.Run(rec, case_id, scan_id);
+  StagedDir dir(a.out);
+  RunOutputOptions ro;
+  ro.title = "preflight reproduce: " + case_id + (scan_id.empty() ? "" : " / " + scan_id);
+  ro.command = "preflight reproduce " + a.file + " --out " + a.out;
+  RunCollector col(&dir, ro, o);
+  col.Add(0, outcome);
+  MetricsProvenance prov;
+  prov.preflight_version = VersionString();
+  prov.input = a.file;
+  prov.source_hash = rec.source_hash;
+  prov.seed = rec.seed;
+  const auto sum = col.Finish(prov, {});
+  dir.Commit();
+  int code = Report(sum, a.out, a.timings);
+  if (expected && !outcome.scans.empty()) {
+    const ScanHashes got = HashesOf(outcome.scans.front());
+    const bool same = got.cloud == expected->cloud && got.verdict == expected->verdict;
+    PrintOut(same ? "reproduced: cloud " + got.cloud + " and verdict " + got.verdict + " are identical to the record"
+                  : "NOT reproduced: cloud " + got.cloud + " (recorded " + expected->cloud + "), verdict " + got.verdict +
+                        " (recorded " + expected->verdict + ")");
+    if (!same) code = 1;
+  }
+  return code;
+}
+
+void SetupRun(CLI::App& root, int* exit_code) {
+  auto a = std::make_shared<LoopArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "run", "Closed loop on one case or scenario: scan every target, inspect, score; DIR/metrics.json, junit.xml, "
+             "report.html, scans/, failures/");
+  cmd->add_option("CASE_OR_SCENARIO", a->file, "Case JSON or scenario YAML")->required();
+  cmd->add_option("--station", a->station, "Run only this scan target id");
+  auto* seed = cmd->add_option("--seed", a->seed, "Seed for resolving a scenario (default: the scenario's seed)");
+  a->AddCommon(cmd);
+  auto* alpha = cmd->get_option("--alpha-deg");
+  cmd->add_flag("--no-alpha-study", a->no_alpha_study, "Skip the report's αth study (5 extra inspector runs per cloud)");
+  cmd->callback([a, seed, alpha, exit_code] {
+    a->has_seed = seed->count() > 0;
+    a->has_alpha = alpha->count() > 0;
+    *exit_code = RunRun(*a);
+  });
+}
+
+void SetupSweep(CLI::App& root, int* exit_code) {
+  auto a = std::make_shared<LoopArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "sweep", "Closed loop over a sweep (or a scenario with --count): metrics, JUnit, report, failure records; "
+               "--gate fails the exit code");
+  cmd->add_option("SWEEP", a->file, "Sweep or scenario YAML")->required();
+  cmd->add_option("--shard", a->shard, "i/n: run the samples k with k mod n == i (default 0/1)");
+  cmd->add_option("--jobs", a->jobs, "Cases in parallel (outputs do not depend on it; default 1)");
+  auto* count = cmd->add_option("--count", a->count, "Samples (overrides the sweep's samples:)");
+  cmd->add_flag("--all-scans", a->all_scans, "Write scans/ for every scan (default: failing scans only)");
+  a->AddCommon(cmd);
+  auto* alpha = cmd->get_option("--alpha-deg");
+  cmd->callback([a, count, alpha, exit_code] {
+    a->has_count = count->count() > 0;
+    a->has_alpha = alpha->count() > 0;
+    *exit_code = RunSweep(*a);
+  });
+}
+
+void SetupReproduce(CLI::App& root, int* exit_code) {
+  auto a = std::make_shared<LoopArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "reproduce", "Replay a failure record (failures/*.json) or a case bit-for-bit: same cloud, same verdict");
+  cmd->add_option("CASE", a->file, "Failure record or case JSON")->required();
+  cmd->add_option("--out", a->out, "Output folder")->required();
+  cmd->add_flag("--timings", a->timings, "Print the per-stage timings");
+  cmd->callback([a, exit_code] { *exit_code = RunReproduce(*a); });
+}
+
+}  // namespace
+
+PREFLIGHT_COMMAND(50, "run", SetupRun);
+PREFLIGHT_COMMAND(51, "sweep", SetupSweep);
+PREFLIGHT_COMMAND(52, "reproduce", SetupReproduce);
+
+}  // namespace preflight::cli

@@ -1,0 +1,438 @@
+#include "tools/run_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "render/ray/cloud_io.h"
+#include "scenarios/scan_report.h"
+#include "sim/error.h"
+#include "sim/frames.h"
+#include "sim/rng.h"
+#include "tools/html.h"
+
+namespace preflight::cli {
+namespace {
+using nlohmann::ordered_json;
+
+std::string F(double v, int prec) {
+  if (!std::isfinite(v)) return "–";
+  std::ostringstream ss;
+  ss << std::fixed << std::setprecision(prec) << v;
+  return ss.str();
+}
+
+// Outlines of the inspector's reports in S: the oriented box (length × width about direction_S
+// in the plane of the mean normal), red for defects, dashed magenta for screw/rivet features.
+std::vector<CloudPictureMark> VerdictMarks(const CloudInspectionResult& v) {
+  std::vector<CloudPictureMark> marks;
+  const Eigen::Vector3d n = v.mean_normal_S.normalized();
+  int k = 0;
+  for (const CloudDefect& d : v.defects) {
+    ++k;
+    Eigen::Vector3d u = d.direction_S - d.direction_S.dot(n) * n;
+    if (u.norm() < 1e-9) u = Eigen::Vector3d::UnitX();
+    u.normalize();
+    const Eigen::Vector3d w = n.cross(u);
+    const double hl = 0.5 * std::max(d.length, 2e-3) + 2e-3, hw = 0.5 * std::max(d.width, 2e-3) + 2e-3;
+    CloudPictureMark m;
+    m.outline_S = {d.centre_S - hl * u - hw * w, d.centre_S + hl * u - hw * w, d.centre_S + hl * u + hw * w,
+                   d.centre_S - hl * u + hw * w};
+    const bool feature = d.type == CloudDefectType::kFeature;
+    m.rgb = feature ? std::array<uint8_t, 3>{230, 60, 230} : std::array<uint8_t, 3>{235, 30, 30};
+    m.dashed = feature;
+    m.thickness_px = feature ? 1 : 2;
+    m.label = "D" + std::to_string(k) + " " + ToString(d.type) + " " + F(std::abs(d.depth) * 1e3, 2) + " mm";
+    marks.push_back(std::move(m));
+  }
+  return marks;
+}
+
+std::string SafeName(std::string s) {
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
+  return s;
+}
+
+// ---- SVG plots ------------------------------------------------------------------------------
+
+struct PlotPoint {
+  double x, y;
+  std::string colour, title;
+};
+
+std::string SvgScatter(const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                       const std::vector<PlotPoint>& pts, const std::vector<std::pair<std::string, std::string>>& legend,
+                       bool lines = false, double y_ref = std::nan("")) {
+  const int W = 520, H = 300, L = 60, R = 20, T = 30, B = 45;
+  double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+  bool first = true;
+  for (const auto& p : pts) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+    if (first) x0 = x1 = p.x, y0 = y1 = p.y, first = false;
+    x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
+  }
+  if (std::isfinite(y_ref)) y0 = std::min(y0, y_ref), y1 = std::max(y1, y_ref);
+  if (x1 - x0 < 1e-9) x0 -= 1, x1 += 1;
+  if (y1 - y0 < 1e-9) y0 -= 1, y1 += 1;
+  const double px = 0.05 * (x1 - x0), py = 0.08 * (y1 - y0);
+  x0 -= px, x1 += px, y0 -= py, y1 += py;
+  auto X = [&](double x) { return L + (x - x0) / (x1 - x0) * (W - L - R); };
+  auto Y = [&](double y) { return H - B - (y - y0) / (y1 - y0) * (H - T - B); };
+  std::ostringstream s;
+  s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
+    << "' style='background:#fff;border:1px solid #ccc;margin:4px'>";
+  s << "<text x='" << W / 2 << "' y='18' text-anchor='middle' font-size='13' font-weight='bold'>" << HtmlEscape(title)
+    << "</text>";
+  s << "<line x1='" << L << "' y1='" << H - B << "' x2='" << W - R << "' y2='" << H - B << "' stroke='#333'/>";
+  s << "<line x1='" << L << "' y1='" << T << "' x2='" << L << "' y2='" << H - B << "' stroke='#333'/>";
+  for (int i = 0; i <= 4; ++i) {
+    const double xv = x0 + (x1 - x0) * i / 4, yv = y0 + (y1 - y0) * i / 4;
+    s << "<text x='" << X(xv) << "' y='" << H - B + 15 << "' text-anchor='middle' font-size='10'>" << F(xv, 2)
+      << "</text>";
+    s << "<text x='" << L - 5 << "' y='" << Y(yv) + 3 << "' text-anchor='end' font-size='10'>" << F(yv, 2) << "</text>";
+    s << "<line x1='" << L << "' y1='" << Y(yv) << "' x2='" << W - R << "' y2='" << Y(yv) << "' stroke='#eee'/>";
+  }
+  if (std::isfinite(y_ref))
+    s << "<line x1='" << L << "' y1='" << Y(y_ref) << "' x2='" << W - R << "' y2='" << Y(y_ref)
+      << "' stroke='#999' stroke-dasharray='4,3'/>";
+  s << "<text x='" << (L + W - R) / 2 << "' y='" << H - 8 << "' text-anchor='middle' font-size='11'>"
+    << HtmlEscape(xlabel) << "</text>";
+  s << "<text x='14' y='" << (T + H - B) / 2 << "' text-anchor='middle' font-size='11' transform='rotate(-90 14 "
+    << (T + H - B) / 2 << ")'>" << HtmlEscape(ylabel) << "</text>";
+  if (lines) {
+    std::map<std::string, std::vector<const PlotPoint*>> series;
+    for (const auto& p : pts)
+      if (std::isfinite(p.x) && std::isfinite(p.y)) series[p.colour].push_back(&p);
+    for (auto& [c, v] : series) {
+      s << "<polyline fill='none' stroke='" << c << "' stroke-width='1.5' points='";
+      for (const PlotPoint* p : v) s << X(p->x) << "," << Y(p->y) << " ";
+      s << "'/>";
+    }
+  }
+  for (const auto& p : pts) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+    s << "<circle cx='" << X(p.x) << "' cy='" << Y(p.y) << "' r='3.5' fill='" << p.colour
+      << "' fill-opacity='0.8'><title>" << HtmlEscape(p.title) << "</title></circle>";
+  }
+  int ly = T + 4;
+  for (const auto& [name, colour] : legend) {
+    s << "<circle cx='" << W - R - 110 << "' cy='" << ly << "' r='4' fill='" << colour << "'/><text x='"
+      << W - R - 102 << "' y='" << ly + 4 << "' font-size='10'>" << HtmlEscape(name) << "</text>";
+    ly += 14;
+  }
+  s << "</svg>";
+  return s.str();
+}
+
+const char* TypeColour(const std::string& type) {
+  if (type == "dent") return "#1f77b4";
+  if (type == "protrusion") return "#ff7f0e";
+  if (type == "scratch") return "#17becf";
+  return "#7f7f7f";
+}
+
+}  // namespace
+
+// ---- run options ------------------------------------------------------------------------------
+
+std::string RunOptionsJson(const RunOptions& o) {
+  ordered_json j;
+  j["mode"] = o.mode ? ordered_json(ScanModeName(*o.mode)) : ordered_json(nullptr);
+  j["reference"] = ReferencePolicyName(o.reference);
+  j["angle_threshold_deg"] = o.inspector.angle_threshold / kDegToRad;
+  j["depth_err_limit_pct"] = o.depth_err_limit_pct;
+  j["alpha_study_deg"] = o.alpha_study_deg;
+  return j.dump();
+}
+
+RunOptions RunOptionsFromJson(const std::string& text, const std::string& source) {
+  RunOptions o;
+  ordered_json j;
+  try {
+    j = ordered_json::parse(text);
+  } catch (const std::exception& e) {
+    throw InputError(source + ": run_options: not JSON: " + e.what());
+  }
+  const std::vector<std::string> keys = {"mode", "reference", "angle_threshold_deg", "depth_err_limit_pct",
+                                         "alpha_study_deg"};
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (std::find(keys.begin(), keys.end(), it.key()) == keys.end())
+      throw InputError(source + ": run_options." + it.key() +
+                       ": unknown key (valid: mode, reference, angle_threshold_deg, depth_err_limit_pct, alpha_study_deg)");
+  try {
+    for (const auto& k : keys)
+      if (!j.contains(k)) throw InputError(source + ": run_options." + k + ": missing");
+    if (!j["mode"].is_null()) o.mode = ParseScanMode(j["mode"].get<std::string>());
+    o.reference = ParseReferencePolicy(j["reference"].get<std::string>());
+    o.inspector.angle_threshold = j["angle_threshold_deg"].get<double>() * kDegToRad;
+    o.depth_err_limit_pct = j["depth_err_limit_pct"].get<double>();
+    o.alpha_study_deg = j["alpha_study_deg"].get<std::vector<double>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(source + ": run_options: wrong type: " + e.what());
+  }
+  std::string err;
+  if (!o.IsValid(&err)) throw InputError(source + ": run_options: " + err);
+  return o;
+}
+
+ScanHashes HashesOf(const ScanOutcome& s) {
+  return {Hex64(HashBytes(EncodePcd(s.scan.cloud, false))), Hex64(HashBytes(VerdictJson(s.verdict)))};
+}
+
+// ---- collector --------------------------------------------------------------------------------
+
+struct RunCollector::CaseRow {
+  std::string case_id, scan_id;
+  CloudScore score;
+  std::vector<DefectScore> defects;
+  std::vector<std::string> failures;
+  std::vector<ScanOutcome::AlphaPoint> alpha;
+  std::string picture;        // relative path, empty if none
+  std::string failure_record; // relative path, empty if none
+  std::string station;
+  double pose_error_mm = 0, pose_error_deg = 0;
+  bool aim_reachable = true;
+  std::string aim_reason;
+};
+
+RunCollector::RunCollector(StagedDir* dir, RunOutputOptions options, RunOptions run_options)
+    : dir_(dir), options_(std::move(options)), run_options_(std::move(run_options)) {}
+
+RunCollector::~RunCollector() = default;
+
+void RunCollector::Add(int64_t order, const CaseOutcome& c) {
+  std::vector<CaseRow> rows;
+  for (const ScanOutcome& s : c.scans) {
+    CaseRow r;
+    r.case_id = c.case_id;
+    r.scan_id = s.plan.target.id;
+    r.score = s.score;
+    r.defects = s.defects;
+    r.failures = s.failures;
+    r.alpha = s.alpha_study;
+    r.station = s.plan.station_id;
+    r.pose_error_mm = s.plan.pose_error.translation().norm() * 1e3;
+    r.pose_error_deg = Eigen::AngleAxisd(s.plan.pose_error.linear()).angle() / kDegToRad;
+    r.aim_reachable = s.plan.aim.reachable;
+    r.aim_reason = s.plan.aim.reason;
+    const bool failed = !s.failures.empty();
+    const std::string rel = "scans/" + SafeName(c.case_id) + "/" + SafeName(r.scan_id);
+    if (options_.all_scans || failed) {
+      std::filesystem::create_directories(dir_->Path(rel));
+      WritePcd(dir_->Path(rel + "/cloud.pcd"), s.scan.cloud, false);
+      WriteTruth(dir_->Path(rel + "/labels.bin"), s.scan.cloud);
+      dir_->Write(rel + "/scan.json", ScanRecordJson(c.record, s.plan, s.scan, c.case_id));
+      dir_->Write(rel + "/verdict.json", VerdictJson(s.verdict));
+      const std::string title = c.case_id + " / " + r.scan_id + ": " + std::to_string(s.score.detected_defects) + "/" +
+                                std::to_string(s.score.true_defects) + " found, " +
+                                std::to_string(s.score.false_defects + s.score.features_as_defects) + " false";
+      dir_->Write(rel + "/height.png", ScanHeightMapPng(s.plan, s.scan, title, VerdictMarks(s.verdict)));
+      r.picture = rel + "/height.png";
+    }
+    if (failed) {
+      const ScanHashes h = HashesOf(s);
+      ordered_json f;
+      f["format"] = "preflight-failure/1";
+      f["case_id"] = c.case_id;
+      f["scan_id"] = r.scan_id;
+      f["failures"] = s.failures;
+      f["run_options"] = ordered_json::parse(RunOptionsJson(run_options_));
+      f["expected"] = {{"cloud_pcd_hash", h.cloud}, {"verdict_hash", h.verdict}};
+      f["case"] = ordered_json::parse(CaseToJson(c.record));
+      r.failure_record = "failures/" + SafeName(c.case_id) + "__" + SafeName(r.scan_id) + ".json";
+      std::filesystem::create_directories(dir_->Path("failures"));
+      dir_->Write(r.failure_record, f.dump(2) + "\n");
+    }
+    rows.push_back(std::move(r));
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  rows_[order] = std::move(rows);
+}
+
+RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const std::vector<GateTerm>& gate) {
+  std::vector<CloudScore> clouds;
+  std::vector<DefectScore> defects;
+  std::vector<const CaseRow*> all;
+  int cases = 0;
+  for (const auto& [order, rows] : rows_) {
+    ++cases;
+    for (const CaseRow& r : rows) {
+      clouds.push_back(r.score);
+      defects.insert(defects.end(), r.defects.begin(), r.defects.end());
+      all.push_back(&r);
+    }
+  }
+  Summary sum;
+  sum.metrics = Aggregate(clouds, defects);
+  sum.metrics.cases = cases;
+  sum.gate = EvaluateGate(sum.metrics, gate);
+  for (const GateResult& g : sum.gate) sum.gate_passed &= g.passed;
+  sum.scans = static_cast<int>(all.size());
+  for (const CaseRow* r : all) sum.failing_scans += !r->failures.empty();
+
+  dir_->Write("metrics.json", MetricsJson(prov, sum.metrics, clouds, defects, sum.gate));
+  dir_->Write("junit.xml", JUnitXml(sum.metrics, clouds, defects, sum.gate, run_options_.depth_err_limit_pct));
+
+  // ---- report.html ----
+  const RunMetrics& m = sum.metrics;
+  std::ostringstream b;
+  b << "<h1>" << HtmlEscape(options_.title) << "</h1>";
+  b << "<p>preflight " << HtmlEscape(prov.preflight_version) << " · input <code>" << HtmlEscape(prov.input)
+    << "</code> · source hash <code>" << HtmlEscape(prov.source_hash) << "</code> · seed " << prov.seed << " · shard "
+    << HtmlEscape(prov.shard) << "</p>";
+  if (!options_.command.empty()) b << "<p>Command: <code>" << HtmlEscape(options_.command) << "</code></p>";
+  b << "<p>The fuselage inspector (thesis §4.5) sees only the cloud in the scanner frame, the robot's "
+       "<em>believed</em> scanner pose and the scanner datasheet"
+    << (run_options_.reference == ReferencePolicy::kNever ? "" : " (and the CAD skin as reference surface, policy '" +
+                                                                      std::string(ReferencePolicyName(run_options_.reference)) + "')")
+    << "; the harness scores it against the simulation's truth. αth = "
+    << F(run_options_.inspector.angle_threshold / kDegToRad, 3) << "°, cth = " << F(run_options_.inspector.curvature_threshold, 2)
+    << ".</p>";
+
+  b << "<h2>Totals</h2>";
+  b << HtmlTable({"cases", "clouds", "true defects", "detected", "missed", "false defects", "features as defects",
+                  "recall", "precision", "FNR", "false / cloud"},
+                 {{std::to_string(m.cases), std::to_string(m.clouds), std::to_string(m.defects),
+                   std::to_string(m.detected), std::to_string(m.missed), std::to_string(m.false_defects),
+                   std::to_string(m.features_as_defects), F(m.recall, 3), F(m.precision, 3), F(m.fnr, 3),
+                   F(m.fpr_per_cloud, 3)}});
+  b << HtmlTable({"depth err mean %", "depth err max %", "depth err mean mm", "depth err max mm",
+                  "scratch orientation err max °", "location err max mm", "not explained by pose, max mm",
+                  "dial gauge vs truth, mean %"},
+                 {{F(m.depth_err_mean_pct, 2), F(m.depth_err_max_pct, 2), F(m.depth_err_mean_mm, 3),
+                   F(m.depth_err_max_mm, 3), F(m.orientation_err_max_deg, 2), F(m.location_err_max_mm, 1),
+                   F(m.location_unexplained_max_mm, 1), F(m.dial_gauge_err_mean_pct, 1)}});
+  b << "<p>Mean time per cloud: scan simulation " << F(m.scan_mean_s * 1e3, 1) << " ms; inspector "
+    << F(m.inspect_mean_s * 1e3, 1) << " ms (max " << F(m.inspect_max_s * 1e3, 1) << " ms) = D1 smoothing "
+    << F(m.d1_mean_s * 1e3, 1) << " + D2 normals " << F(m.d2_mean_s * 1e3, 1) << " + D3 segmentation "
+    << F(m.d3_mean_s * 1e3, 1) << " + D4 labelling " << F(m.d4_mean_s * 1e3, 1) << " + C1 " << F(m.c1_mean_s * 1e3, 1)
+    << " + C2 " << F(m.c2_mean_s * 1e3, 1) << " + C3 " << F(m.c3_mean_s * 1e3, 1) << " + C4 " << F(m.c4_mean_s * 1e3, 1)
+    << " ms. (Thesis: 8–9 s detection + 2–3 s per defect.)</p>";
+
+  if (!sum.gate.empty()) {
+    b << "<h2>Gate: " << (sum.gate_passed ? "<span style='color:#080'>passed</span>" : "<span style='color:#c00'>FAILED</span>")
+      << "</h2>";
+    std::vector<std::vector<std::string>> rows;
+    for (const GateResult& g : sum.gate)
+      rows.push_back({g.term.text, F(g.value, 4), g.passed ? "pass" : "FAIL"});
+    b << HtmlTable({"term", "value", "result"}, rows);
+  }
+
+  // Table 4.1 analogue.
+  b << "<h2>Defects: measured vs truth vs dial gauge (cf. thesis Table 4.1)</h2>";
+  b << "<p>Depths in mm, positive magnitudes. The simulated dial gauge has the AIRBUS 34 mm measuring stand "
+       "(thesis §4.1.1): on defects wider than the stand it sinks in and under-reads.</p>";
+  {
+    std::vector<std::vector<std::string>> rows;
+    for (const DefectScore& d : defects) {
+      if (!d.is_defect) continue;
+      rows.push_back({d.case_id, d.scan_id, "#" + std::to_string(d.truth_id), d.type, F(d.true_size_mm, 1),
+                      F(std::abs(d.true_depth_mm), 3), d.detected ? F(std::abs(d.measured_depth_mm), 3) : "missed",
+                      F(d.depth_error_pct, 1), F(d.dial_gauge_depth_mm, 3),
+                      std::isfinite(d.dial_gauge_depth_mm) && d.true_depth_mm != 0
+                          ? F(100.0 * (d.dial_gauge_depth_mm - std::abs(d.true_depth_mm)) / std::abs(d.true_depth_mm), 1)
+                          : "–",
+                      F(d.orientation_error_deg, 1), F(d.location_error_mm, 1),
+                      F(d.pose_explained_location_error_mm, 1)});
+    }
+    b << HtmlTable({"case", "scan", "truth", "type", "size mm", "true depth", "measured", "err %", "dial gauge",
+                    "gauge err %", "orient. err °", "loc. err mm", "pose-explained mm"},
+                   rows);
+    std::vector<std::vector<std::string>> frows;
+    for (const DefectScore& d : defects)
+      if (!d.is_defect)
+        frows.push_back({d.case_id, d.scan_id, "#" + std::to_string(d.truth_id), d.type, F(d.true_size_mm, 1),
+                         F(d.true_depth_mm, 3), d.detected ? "REPORTED AS DEFECT" : (d.reported_as_feature ? "feature" : "ignored")});
+    if (!frows.empty()) {
+      b << "<h3>Non-defects (screws, rivets, repair patches)</h3>";
+      b << HtmlTable({"case", "scan", "truth", "type", "size mm", "height mm", "inspector"}, frows);
+    }
+  }
+
+  // Plots.
+  {
+    std::vector<PlotPoint> pts, gauge;
+    for (const DefectScore& d : defects) {
+      if (!d.is_defect || !d.detected) continue;
+      pts.push_back({d.true_size_mm, d.depth_error_pct, TypeColour(d.type),
+                     d.case_id + "/" + d.scan_id + " #" + std::to_string(d.truth_id) + " " + d.type});
+      if (std::isfinite(d.dial_gauge_depth_mm) && d.true_depth_mm != 0)
+        gauge.push_back({d.true_size_mm, 100.0 * (d.dial_gauge_depth_mm - std::abs(d.true_depth_mm)) / std::abs(d.true_depth_mm),
+                         "#2ca02c", "gauge " + d.case_id + " #" + std::to_string(d.truth_id)});
+    }
+    auto both = pts;
+    both.insert(both.end(), gauge.begin(), gauge.end());
+    b << "<h2>Plots</h2>";
+    b << SvgScatter("Depth error vs defect size", "defect size (mm)", "depth error (%)", both,
+                    {{"dent", TypeColour("dent")}, {"protrusion", TypeColour("protrusion")},
+                     {"scratch", TypeColour("scratch")}, {"dial gauge", "#2ca02c"}},
+                    false, 0.0);
+    std::map<double, std::array<double, 4>> alpha;  // detected, defects, false, err sum (n)
+    std::map<double, int> alpha_n;
+    for (const CaseRow* r : all)
+      for (const auto& a : r->alpha) {
+        auto& v = alpha[a.alpha_deg];
+        v[0] += a.detected, v[1] += a.defects, v[2] += a.false_reports;
+        if (std::isfinite(a.depth_err_mean_pct)) v[3] += a.depth_err_mean_pct, ++alpha_n[a.alpha_deg];
+      }
+    if (!alpha.empty()) {
+      std::vector<PlotPoint> ap, ef;
+      for (const auto& [a, v] : alpha) {
+        ap.push_back({a, v[1] > 0 ? 100.0 * v[0] / v[1] : std::nan(""), "#1f77b4", "recall at αth " + F(a, 2)});
+        ap.push_back({a, all.empty() ? 0.0 : v[2] / static_cast<double>(all.size()), "#d62728",
+                      "false reports per cloud at αth " + F(a, 2)});
+        ef.push_back({a, alpha_n[a] ? v[3] / alpha_n[a] : std::nan(""), "#9467bd", "mean |depth err| at αth " + F(a, 2)});
+      }
+      b << SvgScatter("Detection vs angle threshold αth", "αth (deg)", "recall % (blue), false/cloud (red)", ap,
+                      {{"recall %", "#1f77b4"}, {"false per cloud", "#d62728"}}, true);
+      b << SvgScatter("Depth error vs angle threshold αth", "αth (deg)", "mean |depth error| (%)", ef,
+                      {{"mean |err| %", "#9467bd"}}, true);
+    }
+  }
+
+  // Clouds.
+  b << "<h2>Clouds</h2>";
+  b << "<p>Height maps: residual from a smooth fit, blue = inward, red = outward. Truth outlines: green dents, "
+       "orange protrusions, cyan scratches, dashed yellow screws/rivets/repair patches. Inspector reports: red boxes "
+       "(defects), dashed magenta (screw/rivet features).</p>";
+  {
+    std::vector<std::vector<std::string>> rows;
+    for (const CaseRow* r : all)
+      rows.push_back({r->case_id, r->scan_id, r->station.empty() ? "bench" : r->station, r->score.mode,
+                      std::to_string(r->score.points), r->score.status,
+                      std::to_string(r->score.detected_defects) + "/" + std::to_string(r->score.true_defects),
+                      std::to_string(r->score.false_defects), std::to_string(r->score.features_as_defects),
+                      F(r->pose_error_mm, 0) + " mm / " + F(r->pose_error_deg, 2) + "°",
+                      r->aim_reachable ? "yes" : r->aim_reason, F(r->score.inspect_s * 1e3, 0),
+                      r->failures.empty() ? "" : std::to_string(r->failures.size()) + " failure(s)"});
+    b << HtmlTable({"case", "scan", "station", "mode", "points", "status", "found", "false", "features as defects",
+                    "pose error", "rig reach", "inspect ms", ""},
+                   rows);
+  }
+  int shown = 0;
+  for (const CaseRow* r : all) {
+    if (r->picture.empty() || shown >= options_.max_pictures) continue;
+    ++shown;
+    b << "<div style='display:inline-block;vertical-align:top;margin:6px;max-width:660px'><img src='"
+      << HtmlEscape(r->picture) << "' width='640'><br><b>" << HtmlEscape(r->case_id + " / " + r->scan_id) << "</b>";
+    for (const auto& f : r->failures) b << "<br><span style='color:#c00'>" << HtmlEscape(f) << "</span>";
+    if (!r->failure_record.empty())
+      b << "<br>replay: <code>preflight reproduce " << HtmlEscape(r->failure_record) << " --out DIR</code>";
+    b << "</div>";
+  }
+  if (sum.failing_scans > 0) {
+    b << "<h2>Failures</h2><ul>";
+    for (const CaseRow* r : all)
+      for (const auto& f : r->failures)
+        b << "<li>" << HtmlEscape(r->case_id + " / " + r->scan_id + ": " + f) << " — <code>"
+          << HtmlEscape(r->failure_record) << "</code></li>";
+    b << "</ul>";
+  }
+  dir_->Write("report.html", HtmlPage(options_.title, b.str()));
+  return sum;
+}
+
+}  // namespace preflight::cli

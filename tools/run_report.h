@@ -1,0 +1,74 @@
+#pragma once
+/// @file Outputs of the closed loop (`preflight run | sweep | reproduce`, the demo's hangar part):
+/// metrics.json, junit.xml, report.html, per-scan folders and one failure record per failing
+/// scan, all written into a StagedDir (nothing is visible until the caller commits).
+///
+/// Layout of DIR:
+///   metrics.json, junit.xml, report.html
+///   scans/<case>/<scan>/{cloud.pcd, labels.bin, scan.json, verdict.json, height.png}
+///   failures/<case>__<scan>.json   (format "preflight-failure/1": what failed, the run options,
+///                                   the expected cloud/verdict hashes and the whole case)
+
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "scenarios/metrics.h"
+#include "scenarios/runner.h"
+#include "sim/files.h"
+
+namespace preflight::cli {
+
+struct RunOutputOptions {
+  /// Write scans/<case>/<scan>/ for every scan (run, reproduce) or only for failing ones (sweep).
+  bool all_scans = true;
+  int max_pictures = 24;        ///< height maps embedded in report.html
+  std::string title = "preflight run";
+  std::string command;          ///< the command line, shown in the report
+};
+
+/// The run options a failure record stores (everything `reproduce` needs besides the case).
+std::string RunOptionsJson(const RunOptions& options);
+/// Inverse of RunOptionsJson (for reproduce). @throws InputError naming the key.
+RunOptions RunOptionsFromJson(const std::string& text, const std::string& source);
+
+/// SHA-like identity of the bytes `reproduce` compares: Hex64 of the PCD bytes and of the
+/// verdict JSON.
+struct ScanHashes {
+  std::string cloud;
+  std::string verdict;
+};
+ScanHashes HashesOf(const ScanOutcome& scan);
+
+/// Collects case outcomes (in any order, from any thread) and writes the outputs.
+class RunCollector {
+ public:
+  RunCollector(StagedDir* dir, RunOutputOptions options, RunOptions run_options);
+  ~RunCollector();
+
+  /// Writes the case's scan folders and failure records and keeps its scores. `order` sorts
+  /// the cases in the totals and the report (the sample index). Thread-safe.
+  void Add(int64_t order, const CaseOutcome& outcome);
+
+  struct Summary {
+    RunMetrics metrics;
+    std::vector<GateResult> gate;
+    bool gate_passed = true;
+    int failing_scans = 0;
+    int scans = 0;
+  };
+  /// Writes metrics.json, junit.xml and report.html. Call once, after every Add.
+  Summary Finish(const MetricsProvenance& provenance, const std::vector<GateTerm>& gate);
+
+ private:
+  struct CaseRow;
+  StagedDir* dir_;
+  RunOutputOptions options_;
+  RunOptions run_options_;
+  std::mutex mutex_;
+  std::map<int64_t, std::vector<CaseRow>> rows_;
+};
+
+}  // namespace preflight::cli
