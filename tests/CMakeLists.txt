@@ -62,6 +62,11 @@ foreach(dir ${_test_dirs})
                           nlohmann_json::nlohmann_json yaml-cpp)
     target_compile_definitions(${exe} PRIVATE PREFLIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                PREFLIGHT_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    if(module STREQUAL "scenarios")
+      # Decodes the cloud pictures' PNGs (scenarios/cloud_picture.h) to compare pixels.
+      target_include_directories(${exe} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+      target_link_libraries(${exe} PRIVATE opencv_core opencv_imgcodecs)
+    endif()
     if(module STREQUAL "tools")
       add_dependencies(${exe} preflight)  # the CLI tests run the built binary
     endif()

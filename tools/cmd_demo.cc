@@ -24,6 +24,10 @@
 #include "tools/command.h"
 #include "tools/html.h"
 #include "tools/model_report.h"
+#include "tools/run_report.h"
+#include "preflight_demo_scenarios.h"
+#include "scenarios/case_record.h"
+#include "scenarios/runner.h"
 
 namespace preflight::cli {
 namespace {
@@ -121,6 +125,39 @@ int RunDemo(const std::string& out_dir, bool timings) {
   }
   lap("render PTZ views");
 
+  // Hangar (issue 6): the shipped hangar scenario in closed loop — scan simulation from the
+  // true pose, the fuselage inspector from the believed pose, scores — into hangar/.
+  RunCollector::Summary hangar;
+  std::vector<std::string> hangar_pictures;
+  {
+    const ScenarioSpec spec = LoadScenarioText(kDemoHangarYaml, "hangar_skin_scan.yaml");
+    CaseRecord rec;
+    rec.preflight_version = VersionString();
+    rec.dependencies = DependencyVersions();
+    rec.sources = spec.sources;
+    rec.source_hash = CombinedSourceHash(spec.sources);
+    rec.sweep_seed = rec.seed = spec.seed;
+    rec.world = Resolve(spec, rec.seed, &rec.sampled);
+    RunOptions ro;
+    ro.alpha_study_deg = {0.1, 0.15, 0.25, 0.5, 1.0};
+    Runner runner(ro);
+    const CaseOutcome outcome = runner.Run(rec, "hangar_skin_scan");
+    RunOutputOptions oo;
+    oo.prefix = "hangar/";
+    oo.title = "preflight demo: hangar skin scan (closed loop)";
+    oo.command = "preflight run scenarios/examples/hangar_skin_scan.yaml --out DIR";
+    RunCollector col(&out, oo, ro);
+    col.Add(0, outcome);
+    MetricsProvenance prov;
+    prov.preflight_version = VersionString();
+    prov.input = "scenarios/examples/hangar_skin_scan.yaml (built in)";
+    prov.source_hash = rec.source_hash;
+    prov.seed = rec.seed;
+    hangar = col.Finish(prov, {});
+    for (const auto& sc : outcome.scans) hangar_pictures.push_back("hangar/scans/hangar_skin_scan/" + sc.plan.target.id + "/height.png");
+  }
+  lap("hangar closed loop");
+
   // --- report ---
   std::ostringstream b;
   b << "<p>preflight <code>" << HtmlEscape(VersionString()) << "</code>; built with";
@@ -167,6 +204,24 @@ int RunDemo(const std::string& out_dir, bool timings) {
       << it->id << "_irregular.jpg'></td></tr>\n";
   }
   b << "</table>\n";
+
+  {
+    const RunMetrics& m = hangar.metrics;
+    b << "<h2>Hangar: 3D skin inspection in closed loop</h2>\n<p>The shipped hangar scenario: dents, a "
+         "protrusion and a scratch next to screws, rivets and a riveted repair patch on the forward fuselage. The "
+         "robot parks at planned scan stations (with a localization error), aims the pantograph + PTU from its "
+         "believed pose, the Embree scanner simulates the Artec Eva cloud from the true pose, and the fuselage "
+         "inspector (thesis §4.5) sees only the cloud and the believed pose. Full report: "
+         "<a href='hangar/report.html'>hangar/report.html</a> (Table 4.1 analogue with the simulated dial gauge, "
+         "plots, failures with replay commands).</p>\n"
+      << HtmlTable({"clouds", "true defects", "detected", "false defects", "features as defects", "depth err mean %",
+                    "depth err max %", "inspector ms / cloud"},
+                   {{std::to_string(m.clouds), std::to_string(m.defects), std::to_string(m.detected),
+                     std::to_string(m.false_defects), std::to_string(m.features_as_defects), Fx(m.depth_err_mean_pct, 2),
+                     Fx(m.depth_err_max_pct, 2), Fx(m.inspect_mean_s * 1e3, 0)}});
+    for (const auto& p : hangar_pictures) b << "<img width='560' src='" << HtmlEscape(p) << "'> ";
+    b << "\n";
+  }
 
   std::vector<std::vector<std::string>> item_rows;
   for (const auto& it : ac.catalog.items) {

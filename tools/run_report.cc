@@ -220,16 +220,16 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
     r.aim_reason = s.plan.aim.reason;
     const bool failed = !s.failures.empty();
     const std::string rel = "scans/" + SafeName(c.case_id) + "/" + SafeName(r.scan_id);
+    const std::string& px = options_.prefix;
     if (options_.all_scans || failed) {
-      std::filesystem::create_directories(dir_->Path(rel));
-      WritePcd(dir_->Path(rel + "/cloud.pcd"), s.scan.cloud, false);
-      WriteTruth(dir_->Path(rel + "/labels.bin"), s.scan.cloud);
-      dir_->Write(rel + "/scan.json", ScanRecordJson(c.record, s.plan, s.scan, c.case_id));
-      dir_->Write(rel + "/verdict.json", VerdictJson(s.verdict));
+      WritePcd(dir_->Path(px + rel + "/cloud.pcd"), s.scan.cloud, false);
+      WriteTruth(dir_->Path(px + rel + "/labels.bin"), s.scan.cloud);
+      dir_->Write(px + rel + "/scan.json", ScanRecordJson(c.record, s.plan, s.scan, c.case_id));
+      dir_->Write(px + rel + "/verdict.json", VerdictJson(s.verdict));
       const std::string title = c.case_id + " / " + r.scan_id + ": " + std::to_string(s.score.detected_defects) + "/" +
                                 std::to_string(s.score.true_defects) + " found, " +
                                 std::to_string(s.score.false_defects + s.score.features_as_defects) + " false";
-      dir_->Write(rel + "/height.png", ScanHeightMapPng(s.plan, s.scan, title, VerdictMarks(s.verdict)));
+      dir_->Write(px + rel + "/height.png", ScanHeightMapPng(s.plan, s.scan, title, VerdictMarks(s.verdict)));
       r.picture = rel + "/height.png";
     }
     if (failed) {
@@ -243,8 +243,7 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
       f["expected"] = {{"cloud_pcd_hash", h.cloud}, {"verdict_hash", h.verdict}};
       f["case"] = ordered_json::parse(CaseToJson(c.record));
       r.failure_record = "failures/" + SafeName(c.case_id) + "__" + SafeName(r.scan_id) + ".json";
-      std::filesystem::create_directories(dir_->Path("failures"));
-      dir_->Write(r.failure_record, f.dump(2) + "\n");
+      dir_->Write(px + r.failure_record, f.dump(2) + "\n");
     }
     rows.push_back(std::move(r));
   }
@@ -273,8 +272,8 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
   sum.scans = static_cast<int>(all.size());
   for (const CaseRow* r : all) sum.failing_scans += !r->failures.empty();
 
-  dir_->Write("metrics.json", MetricsJson(prov, sum.metrics, clouds, defects, sum.gate));
-  dir_->Write("junit.xml", JUnitXml(sum.metrics, clouds, defects, sum.gate, run_options_.depth_err_limit_pct));
+  dir_->Write(options_.prefix + "metrics.json", MetricsJson(prov, sum.metrics, clouds, defects, sum.gate));
+  dir_->Write(options_.prefix + "junit.xml", JUnitXml(sum.metrics, clouds, defects, sum.gate, run_options_.depth_err_limit_pct));
 
   // ---- report.html ----
   const RunMetrics& m = sum.metrics;
@@ -431,7 +430,7 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
           << HtmlEscape(r->failure_record) << "</code></li>";
     b << "</ul>";
   }
-  dir_->Write("report.html", HtmlPage(options_.title, b.str()));
+  dir_->Write(options_.prefix + "report.html", HtmlPage(options_.title, b.str()));
   return sum;
 }
 

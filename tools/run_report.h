@@ -27,6 +27,8 @@ struct RunOutputOptions {
   int max_pictures = 24;        ///< height maps embedded in report.html
   std::string title = "preflight run";
   std::string command;          ///< the command line, shown in the report
+  /// Sub-folder of the StagedDir everything goes into ("hangar/" for the demo; "" = top).
+  std::string prefix;
 };
 
 /// The run options a failure record stores (everything `reproduce` needs besides the case).
