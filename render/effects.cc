@@ -359,6 +359,25 @@ cv::Mat Wrap(LinearImage* im) {
   return cv::Mat(im->height, im->width, CV_32FC(im->channels), im->data.data());
 }
 
+// cv::filter2D in fixed row blocks on the worker threads (OpenCV runs one filter2D call on one
+// thread). A block is a ROI of the whole image, and OpenCV reads the pixels outside a ROI from
+// its parent before it applies the border rule (no BORDER_ISOLATED), so every block computes
+// exactly the rows the whole-image call would: the output does not depend on the split.
+void ParallelFilter2D(LinearImage* src, LinearImage* dst, const cv::Mat& kernel) {
+  const cv::Mat s = Wrap(src);
+  cv::Mat d = Wrap(dst);
+  const int h = src->height;
+  constexpr int kBlockRows = 64;
+  const int blocks = (h + kBlockRows - 1) / kBlockRows;
+  cv::parallel_for_(cv::Range(0, blocks), [&](const cv::Range& r) {
+    for (int b = r.start; b < r.end; ++b) {
+      const int y0 = b * kBlockRows, y1 = std::min(h, y0 + kBlockRows);
+      cv::Mat dr = d.rowRange(y0, y1);
+      cv::filter2D(s.rowRange(y0, y1), dr, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT_101);
+    }
+  });
+}
+
 void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t row_seed) {
   const auto& table = NormalTable();
   thread_local std::vector<float> z;
@@ -502,9 +521,7 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
     // 1. Defocus.
     if (p.defocus_mode == DefocusMode::kUniform) {
       stages.push_back({&t.defocus_ms, nullptr, [&] {
-        cv::Mat dst = Wrap(&tmp);
-        cv::filter2D(Wrap(&lin), dst, -1, DiscKernel(p.defocus_radius_px), cv::Point(-1, -1), 0,
-                     cv::BORDER_REFLECT_101);
+        ParallelFilter2D(&lin, &tmp, DiscKernel(p.defocus_radius_px));
         std::swap(lin.data, tmp.data);
       }});
     } else if (p.defocus_mode == DefocusMode::kDepth) {
@@ -529,9 +546,7 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
         for (int k = 0; k <= layers; ++k) {
           const float* src = lin.data.data();
           if (k > 0) {
-            cv::Mat dst = Wrap(&tmp);
-            cv::filter2D(Wrap(&lin), dst, -1, DiscKernel(k * step), cv::Point(-1, -1), 0,
-                         cv::BORDER_REFLECT_101);
+            ParallelFilter2D(&lin, &tmp, DiscKernel(k * step));
             src = tmp.data.data();
           }
           ForRows(h, [&](int y) {
@@ -551,9 +566,7 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
     // 2. Motion blur.
     if (MotionOn(p)) {
       stages.push_back({&t.motion_ms, nullptr, [&] {
-        cv::Mat dst = Wrap(&tmp);
-        cv::filter2D(Wrap(&lin), dst, -1, MotionKernel(p.motion_length_px, p.motion_angle_deg),
-                     cv::Point(-1, -1), 0, cv::BORDER_REFLECT_101);
+        ParallelFilter2D(&lin, &tmp, MotionKernel(p.motion_length_px, p.motion_angle_deg));
         std::swap(lin.data, tmp.data);
       }});
     }

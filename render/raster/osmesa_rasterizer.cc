@@ -11,8 +11,9 @@
 //     msaa_samples == 1 this is the same pass as 2 (MRT);
 //  4. read back, flip GL's bottom-left origin, crop or remap with the lens distortion
 //     (RGB bilinear, ids/depth nearest);
-//  5. per part / item statistics, contours (cv::findContours) and occlusion by rendering each
-//     visible item alone (ids only).
+//  5. per part / item statistics, contours (cv::findContours) and occlusion: every visible item
+//     drawn alone, 32 per pass as coverage bits OR-ed into an R32UI target (no depth test:
+//     coverage does not depend on it), one read-back per 32 items.
 //
 // GL entry points: libOSMesa exports the GL 3.3 core functions directly (they dispatch to the
 // current context), so they are called through GL/glext.h prototypes; glClipControl (GL 4.5)
@@ -329,7 +330,8 @@ struct DistortionMaps {
   bool computed = false;
   CameraIntrinsics key;
   int margin_x = 0, margin_y = 0;
-  cv::Mat map_x, map_y;          // CV_32F, for RGB bilinear
+  cv::Mat map_x, map_y;          // CV_32F, pinhole render (top-left origin) coordinates
+  cv::Mat map_y_gl;              // H - 1 - map_y: rows of the bottom-up GL read-back
   std::vector<int32_t> nearest;  // source pixel index in the pinhole render, -1 outside
 };
 
@@ -376,6 +378,7 @@ class OsmesaRasterizer final : public Rasterizer {
     surface_ = Link(raster_internal::kMeshVertexShader, WithHeader(raster_internal::kSurfaceFragmentShader, false));
     surface_gt_ = Link(raster_internal::kMeshVertexShader, WithHeader(raster_internal::kSurfaceFragmentShader, true));
     gt_ = Link(raster_internal::kMeshVertexShader, raster_internal::kGroundTruthFragmentShader);
+    mask_ = Link(raster_internal::kMeshVertexShader, raster_internal::kCoverageMaskFragmentShader);
     shadow_ = Link(raster_internal::kShadowVertexShader, raster_internal::kShadowFragmentShader);
     sky_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, false));
     sky_gt_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, true));
@@ -391,7 +394,8 @@ class OsmesaRasterizer final : public Rasterizer {
     Free(&ground_);
     for (ShadowMap* s : {&global_shadow_, &detail_shadow_}) FreeShadow(s);
     FreeTargets();
-    for (Program* p : {&surface_, &surface_gt_, &gt_, &shadow_, &sky_, &sky_gt_}) glDeleteProgram(p->id);
+    for (Program* p : {&surface_, &surface_gt_, &gt_, &mask_, &shadow_, &sky_, &sky_gt_})
+      glDeleteProgram(p->id);
     glDeleteVertexArrays(1, &empty_vao_);
     OSMesaDestroyContext(ctx_);
   }
@@ -525,9 +529,13 @@ class OsmesaRasterizer final : public Rasterizer {
     CheckGl("render passes");
 
     // Read back (GL rows bottom-up).
-    std::vector<uint8_t> rgba(static_cast<size_t>(W) * H * 4);
-    std::vector<uint16_t> ids(static_cast<size_t>(W) * H);
-    std::vector<float> depth(static_cast<size_t>(W) * H);
+    // Buffers kept across frames (fresh multi-MB allocations cost page faults every frame).
+    std::vector<uint8_t>& rgba = rgba_buf_;
+    std::vector<uint16_t>& ids = ids_buf_;
+    std::vector<float>& depth = depth_buf_;
+    rgba.resize(static_cast<size_t>(W) * H * 4);
+    ids.resize(static_cast<size_t>(W) * H);
+    depth.resize(static_cast<size_t>(W) * H);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, single_pass ? gt_fbo_ : resolve_fbo_);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
@@ -776,7 +784,7 @@ class OsmesaRasterizer final : public Rasterizer {
 
   // ---- render targets ----
   void FreeTargets() {
-    for (GLuint* f : {&msaa_fbo_, &resolve_fbo_, &gt_fbo_}) {
+    for (GLuint* f : {&msaa_fbo_, &resolve_fbo_, &gt_fbo_, &mask_fbo_}) {
       if (*f) glDeleteFramebuffers(1, f);
       *f = 0;
     }
@@ -784,7 +792,7 @@ class OsmesaRasterizer final : public Rasterizer {
       if (*r) glDeleteRenderbuffers(1, r);
       *r = 0;
     }
-    for (GLuint* t : {&resolve_color_, &gt_color_, &gt_id_, &gt_z_}) {
+    for (GLuint* t : {&resolve_color_, &gt_color_, &gt_id_, &gt_z_, &mask_tex_}) {
       if (*t) glDeleteTextures(1, t);
       *t = 0;
     }
@@ -825,6 +833,12 @@ class OsmesaRasterizer final : public Rasterizer {
     glRenderbufferStorage(GL_RENDERBUFFER, depth_format, W, H);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, gt_depth_);
     CheckFbo("ground truth");
+    // Occlusion GT: 32 items' coverage bits per pass.
+    glGenFramebuffers(1, &mask_fbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, mask_fbo_);
+    mask_tex_ = Tex(GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, W, H);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, mask_tex_, 0);
+    CheckFbo("coverage mask");
     if (samples_ > 1) {
       glGenFramebuffers(1, &msaa_fbo_);
       glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo_);
@@ -1028,12 +1042,14 @@ class OsmesaRasterizer final : public Rasterizer {
     const int W = k.width + 2 * maps_.margin_x, H = k.height + 2 * maps_.margin_y;
     maps_.map_x.create(k.height, k.width, CV_32F);
     maps_.map_y.create(k.height, k.width, CV_32F);
+    maps_.map_y_gl.create(k.height, k.width, CV_32F);
     maps_.nearest.assign(static_cast<size_t>(k.width) * k.height, -1);
     for (int v = 0; v < k.height; ++v)
       for (int u = 0; u < k.width; ++u) {
         const Eigen::Vector2d q = pinhole(u, v) + Eigen::Vector2d(maps_.margin_x, maps_.margin_y);
         maps_.map_x.at<float>(v, u) = static_cast<float>(q.x());
         maps_.map_y.at<float>(v, u) = static_cast<float>(q.y());
+        maps_.map_y_gl.at<float>(v, u) = static_cast<float>(H - 1 - q.y());
         const long su = std::lround(q.x()), sv = std::lround(q.y());
         if (su >= 0 && su < W && sv >= 0 && sv < H) maps_.nearest[static_cast<size_t>(v) * k.width + u] = sv * W + su;
       }
@@ -1042,7 +1058,12 @@ class OsmesaRasterizer final : public Rasterizer {
   // Index into the GL (bottom-up) W x H buffers of the source of output pixel (u, v), or -1.
   template <typename F>
   void ForEachSource(const CameraIntrinsics& k, int W, int H, F&& f) const {
-    for (int v = 0; v < k.height; ++v)
+    ForEachSourceRows(k, W, H, 0, k.height, f);
+  }
+  // Output rows [v0, v1) only.
+  template <typename F>
+  void ForEachSourceRows(const CameraIntrinsics& k, int W, int H, int v0, int v1, F&& f) const {
+    for (int v = v0; v < v1; ++v)
       for (int u = 0; u < k.width; ++u) {
         long src;
         if (maps_.nearest.empty()) {
@@ -1061,34 +1082,38 @@ class OsmesaRasterizer final : public Rasterizer {
     fr->rgb.resize(n * 3);
     fr->instance.resize(n);
     fr->depth.resize(n);
-    ForEachSource(k, W, H, [&](size_t o, long s) {
-      if (s < 0) {
-        fr->instance[o] = 0;
-        fr->depth[o] = std::numeric_limits<float>::infinity();
-      } else {
-        fr->instance[o] = ids[s];
-        fr->depth[o] = depth[s];
-      }
-    });
-    if (!maps_.nearest.empty()) {
-      // Depth: bilinear where the 2x2 source neighbourhood is one surface (same id), so the
-      // value belongs to the output pixel's own ray; nearest at id edges (never blended).
-      for (int v = 0; v < k.height; ++v)
-        for (int u = 0; u < k.width; ++u) {
-          const size_t o = static_cast<size_t>(v) * k.width + u;
-          if (fr->instance[o] == 0) continue;
-          const float sx = maps_.map_x.at<float>(v, u), sy = maps_.map_y.at<float>(v, u);
-          const int x0 = static_cast<int>(std::floor(sx)), y0 = static_cast<int>(std::floor(sy));
-          if (x0 < 0 || y0 < 0 || x0 + 1 >= W || y0 + 1 >= H) continue;
-          const float ax = sx - x0, ay = sy - y0;
-          const size_t r0 = static_cast<size_t>(H - 1 - y0) * W, r1 = static_cast<size_t>(H - 2 - y0) * W;
-          const size_t q[4] = {r0 + x0, r0 + x0 + 1, r1 + x0, r1 + x0 + 1};
-          bool same = true;
-          for (size_t i : q) same = same && ids[i] == fr->instance[o];
-          if (!same) continue;
-          fr->depth[o] = (1 - ay) * ((1 - ax) * depth[q[0]] + ax * depth[q[1]]) + ay * ((1 - ax) * depth[q[2]] + ax * depth[q[3]]);
+    // Every output pixel depends on the sources only: row blocks run in parallel, the result
+    // does not depend on the split.
+    cv::parallel_for_(cv::Range(0, k.height), [&](const cv::Range& rows) {
+      ForEachSourceRows(k, W, H, rows.start, rows.end, [&](size_t o, long s) {
+        if (s < 0) {
+          fr->instance[o] = 0;
+          fr->depth[o] = std::numeric_limits<float>::infinity();
+        } else {
+          fr->instance[o] = ids[s];
+          fr->depth[o] = depth[s];
         }
-    }
+      });
+      if (!maps_.nearest.empty()) {
+        // Depth: bilinear where the 2x2 source neighbourhood is one surface (same id), so the
+        // value belongs to the output pixel's own ray; nearest at id edges (never blended).
+        for (int v = rows.start; v < rows.end; ++v)
+          for (int u = 0; u < k.width; ++u) {
+            const size_t o = static_cast<size_t>(v) * k.width + u;
+            if (fr->instance[o] == 0) continue;
+            const float sx = maps_.map_x.at<float>(v, u), sy = maps_.map_y.at<float>(v, u);
+            const int x0 = static_cast<int>(std::floor(sx)), y0 = static_cast<int>(std::floor(sy));
+            if (x0 < 0 || y0 < 0 || x0 + 1 >= W || y0 + 1 >= H) continue;
+            const float ax = sx - x0, ay = sy - y0;
+            const size_t r0 = static_cast<size_t>(H - 1 - y0) * W, r1 = static_cast<size_t>(H - 2 - y0) * W;
+            const size_t q[4] = {r0 + x0, r0 + x0 + 1, r1 + x0, r1 + x0 + 1};
+            bool same = true;
+            for (size_t i : q) same = same && ids[i] == fr->instance[o];
+            if (!same) continue;
+            fr->depth[o] = (1 - ay) * ((1 - ax) * depth[q[0]] + ax * depth[q[1]]) + ay * ((1 - ax) * depth[q[2]] + ax * depth[q[3]]);
+          }
+      }
+    }, 8);
     if (maps_.nearest.empty()) {
       for (int v = 0; v < k.height; ++v) {
         const uint8_t* src = &rgba[(static_cast<size_t>(H - 1 - (v + maps_.margin_y)) * W + maps_.margin_x) * 4];
@@ -1098,11 +1123,11 @@ class OsmesaRasterizer final : public Rasterizer {
       }
       return;
     }
-    cv::Mat gl(H, W, CV_8UC4, const_cast<uint8_t*>(rgba.data())), flipped, rgb, out;
-    cv::flip(gl, flipped, 0);
-    cv::cvtColor(flipped, rgb, cv::COLOR_RGBA2RGB);
-    cv::remap(rgb, out, maps_.map_x, maps_.map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    std::memcpy(fr->rgb.data(), out.data, n * 3);
+    // Bilinear remap straight from the bottom-up RGBA read-back (map_y_gl = H - 1 - map_y).
+    cv::Mat gl(H, W, CV_8UC4, const_cast<uint8_t*>(rgba.data())), out;
+    cv::remap(gl, out, maps_.map_x, maps_.map_y_gl, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::Mat dst(k.height, k.width, CV_8UC3, fr->rgb.data());
+    cv::cvtColor(out, dst, cv::COLOR_RGBA2RGB);
   }
 
   // ---- ground truth ----
@@ -1125,15 +1150,17 @@ class OsmesaRasterizer final : public Rasterizer {
     }
   };
 
-  static void Contours(const std::vector<uint16_t>& inst, int width, const Stats& s,
-                       const std::vector<uint8_t>& member, VisibleObject* o) {
+  // `member(id)`: whether instance id belongs to the object.
+  template <typename Member>
+  static void Contours(const std::vector<uint16_t>& inst, int width, const Stats& s, Member&& member,
+                       VisibleObject* o) {
     // ROI with a 1-pixel frame so contours along the ROI edge close properly.
     const int w = s.x1 - s.x0 + 3, h = s.y1 - s.y0 + 3;
     cv::Mat mask = cv::Mat::zeros(h, w, CV_8U);
     for (int y = s.y0; y <= s.y1; ++y) {
       const uint16_t* row = &inst[static_cast<size_t>(y) * width];
       uint8_t* m = mask.ptr<uint8_t>(y - s.y0 + 1);
-      for (int x = s.x0; x <= s.x1; ++x) m[x - s.x0 + 1] = member[row[x]] ? 255 : 0;
+      for (int x = s.x0; x <= s.x1; ++x) m[x - s.x0 + 1] = member(row[x]) ? 255 : 0;
     }
     std::vector<std::vector<cv::Point>> cs;
     cv::findContours(mask, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE, cv::Point(s.x0 - 1, s.y0 - 1));
@@ -1161,31 +1188,6 @@ class OsmesaRasterizer final : public Rasterizer {
     return id >= 1 && id - 1u < part_names_.size() ? part_names_[id - 1] : "?";
   }
 
-  // GL window rect covering the projection of the parts' boxes (whole target if any corner is
-  // behind the camera).
-  void ProjectedRect(const std::vector<uint16_t>& ids, const Eigen::Matrix4d& mvp, int W, int H, int* x0, int* y0,
-                     int* x1, int* y1) const {
-    double lx = 1e30, ly = 1e30, hx = -1e30, hy = -1e30;
-    for (uint16_t id : ids) {
-      const Eigen::AlignedBox3f& b = parts_[id - 1].box;
-      if (b.isEmpty()) continue;
-      for (int c = 0; c < 8; ++c) {
-        const Eigen::Vector4d q = mvp * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>().homogeneous();
-        if (q.w() <= options_.near_m * 0.5) return;  // keep the full target
-        const double x = (q.x() / q.w() + 1) * 0.5 * W, y = (q.y() / q.w() + 1) * 0.5 * H;
-        lx = std::min(lx, x);
-        ly = std::min(ly, y);
-        hx = std::max(hx, x);
-        hy = std::max(hy, y);
-      }
-    }
-    if (lx > hx) return;
-    *x0 = std::clamp(static_cast<int>(std::floor(lx)) - 2, 0, W);
-    *y0 = std::clamp(static_cast<int>(std::floor(ly)) - 2, 0, H);
-    *x1 = std::clamp(static_cast<int>(std::ceil(hx)) + 2, *x0, W);
-    *y1 = std::clamp(static_cast<int>(std::ceil(hy)) + 2, *y0, H);
-  }
-
   void GroundTruth(const CameraIntrinsics& k, int W, int H, const Frustum& view, const Eigen::Matrix4d& mvp,
                    const Eigen::Isometry3d& X_CA, RasterFrame* fr) {
     const int w = k.width, h = k.height;
@@ -1198,7 +1200,7 @@ class OsmesaRasterizer final : public Rasterizer {
     std::map<uint16_t, Stats> per_id;
     for (size_t id = 1; id < stats.size(); ++id)
       if (stats[id].count) per_id.emplace(static_cast<uint16_t>(id), stats[id]);
-    std::vector<uint8_t> member(65536, 0);
+    std::vector<Stats> part_stats;
     for (const auto& [id, s] : per_id) {
       VisibleObject o;
       o.instance_id = id;
@@ -1207,16 +1209,22 @@ class OsmesaRasterizer final : public Rasterizer {
       o.pixel_count = s.count;
       o.bbox = {s.x0, s.y0, s.x1, s.y1};
       o.cut_by_border = TouchesBorder(s, w, h);
-      member[id] = 1;
-      Contours(fr->instance, w, s, member, &o);
-      member[id] = 0;
       fr->parts.push_back(std::move(o));
+      part_stats.push_back(s);
     }
+    // Contours per object are independent: in parallel, each into its own slot.
+    cv::parallel_for_(cv::Range(0, static_cast<int>(fr->parts.size())), [&](const cv::Range& r) {
+      for (int i = r.start; i < r.end; ++i) {
+        const uint16_t id = fr->parts[i].instance_id;
+        Contours(fr->instance, w, part_stats[i], [id](uint16_t v) { return v == id; }, &fr->parts[i]);
+      }
+    });
     // Items: union of their parts.
     std::map<std::string, std::vector<uint16_t>> item_parts;
     for (size_t i = 0; i < part_items_.size(); ++i)
       if (!part_items_[i].empty()) item_parts[part_items_[i]].push_back(static_cast<uint16_t>(i + 1));
-    std::vector<uint16_t> alone(static_cast<size_t>(W) * H);
+    std::vector<const std::vector<uint16_t>*> visible_ids;  // parallel to fr->items
+    std::vector<Stats> item_stats;
     for (const auto& [item, ids] : item_parts) {
       Stats s;
       for (uint16_t id : ids) {
@@ -1230,57 +1238,74 @@ class OsmesaRasterizer final : public Rasterizer {
       o.instance_id = ids.front();
       o.pixel_count = s.count;
       o.bbox = {s.x0, s.y0, s.x1, s.y1};
-      for (uint16_t id : ids) member[id] = 1;
-      Contours(fr->instance, w, s, member, &o);
-      for (uint16_t id : ids) member[id] = 0;
       o.cut_by_border = TouchesBorder(s, w, h);
-      if (options_.compute_occlusion) {
-        // Occlusion GT: the item drawn alone (ids only), resampled like the frame.
-        // Only the item's projected box is cleared, drawn and read back (scissor).
-        int rx0 = 0, ry0 = 0, rx1 = W, ry1 = H;  // GL window rect [x0, x1) x [y0, y1)
-        ProjectedRect(ids, mvp, W, H, &rx0, &ry0, &rx1, &ry1);
-        glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
-        GtDrawBuffers(false);
-        glViewport(0, 0, W, H);
-        glEnable(GL_SCISSOR_TEST);
-        glScissor(rx0, ry0, rx1 - rx0, ry1 - ry0);
-        const float clear_depth = reverse_z_ ? 0.0f : 1.0f;
-        glClearBufferfv(GL_DEPTH, 0, &clear_depth);
-        ClearGt(1);
-        gt_.Use();
-        glUniformMatrix4fv(gt_.Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
-        SetZRow(&gt_, X_CA);
-        for (uint16_t id : ids) {
-          glUniform1ui(gt_.Loc("u_id"), id);
-          Draw(parts_[id - 1], view);
-        }
-        glDisable(GL_SCISSOR_TEST);
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, gt_fbo_);
-        glReadBuffer(GL_COLOR_ATTACHMENT1);
-        std::fill(alone.begin(), alone.end(), 0);
-        const int rw = rx1 - rx0;
-        std::vector<uint16_t> rect(static_cast<size_t>(rw) * (ry1 - ry0));
-        if (!rect.empty()) glReadPixels(rx0, ry0, rw, ry1 - ry0, GL_RED_INTEGER, GL_UNSIGNED_SHORT, rect.data());
-        for (int y = ry0; y < ry1; ++y)
-          std::memcpy(&alone[static_cast<size_t>(y) * W + rx0], &rect[static_cast<size_t>(y - ry0) * rw], rw * 2);
-        Stats a;
-        if (maps_.nearest.empty()) {
-          // Output rows/cols covered by the rect only.
-          const int v0 = std::max(0, H - ry1 - maps_.margin_y), v1 = std::min(h, H - ry0 - maps_.margin_y);
-          const int u0 = std::max(0, rx0 - maps_.margin_x), u1 = std::min(w, rx1 - maps_.margin_x);
-          for (int v = v0; v < v1; ++v)
-            for (int u = u0; u < u1; ++u)
-              if (alone[static_cast<size_t>(H - 1 - (v + maps_.margin_y)) * W + u + maps_.margin_x]) a.Add(u, v);
-        } else {
-          ForEachSource(k, W, H, [&](size_t out, long src) {
-            if (src >= 0 && alone[src]) a.Add(static_cast<int>(out % w), static_cast<int>(out / w));
-          });
-        }
-        o.unoccluded_pixel_count = std::max(a.count, s.count);
-        o.occluded_fraction = 1.0 - static_cast<double>(s.count) / o.unoccluded_pixel_count;
-        o.cut_by_border = o.cut_by_border || TouchesBorder(a, w, h);
-      }
       fr->items.push_back(std::move(o));
+      visible_ids.push_back(&ids);
+      item_stats.push_back(s);
+    }
+    cv::parallel_for_(cv::Range(0, static_cast<int>(fr->items.size())), [&](const cv::Range& r) {
+      for (int i = r.start; i < r.end; ++i) {
+        const std::vector<uint16_t>& ids = *visible_ids[i];
+        Contours(fr->instance, w, item_stats[i],
+                 [&ids](uint16_t v) { return v != 0 && std::find(ids.begin(), ids.end(), v) != ids.end(); },
+                 &fr->items[i]);
+      }
+    });
+    if (options_.compute_occlusion) {
+      // Occlusion GT: each visible item drawn alone. Coverage does not depend on the depth test,
+      // so 32 items are drawn per pass without one, each OR-ing its bit into an R32UI target
+      // (logic op), read back once and resampled like the frame.
+      glBindFramebuffer(GL_FRAMEBUFFER, mask_fbo_);
+      glViewport(0, 0, W, H);
+      glDisable(GL_DEPTH_TEST);
+      mask_.Use();
+      glUniformMatrix4fv(mask_.Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
+      SetZRow(&mask_, X_CA);
+      mask_buf_.resize(static_cast<size_t>(W) * H);
+      glPixelStorei(GL_PACK_ALIGNMENT, 4);
+      for (size_t b0 = 0; b0 < fr->items.size(); b0 += 32) {
+        const size_t nb = std::min<size_t>(32, fr->items.size() - b0);
+        const GLuint zero[4] = {0, 0, 0, 0};
+        glClearBufferuiv(GL_COLOR, 0, zero);
+        glEnable(GL_COLOR_LOGIC_OP);
+        glLogicOp(GL_OR);
+        for (size_t j = 0; j < nb; ++j) {
+          glUniform1ui(mask_.Loc("u_bit"), 1u << j);
+          for (uint16_t id : *visible_ids[b0 + j]) Draw(parts_[id - 1], view);
+        }
+        glDisable(GL_COLOR_LOGIC_OP);
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, mask_fbo_);
+        glReadBuffer(GL_COLOR_ATTACHMENT0);
+        glReadPixels(0, 0, W, H, GL_RED_INTEGER, GL_UNSIGNED_INT, mask_buf_.data());
+        // Per-row-block statistics merged afterwards (sums and min/max: split-independent).
+        constexpr int kBlocks = 16;
+        std::vector<std::vector<Stats>> part(kBlocks, std::vector<Stats>(nb));
+        const uint32_t* mask = mask_buf_.data();
+        cv::parallel_for_(cv::Range(0, kBlocks), [&](const cv::Range& r) {
+          for (int bi = r.start; bi < r.end; ++bi) {
+            std::vector<Stats>& a = part[bi];
+            ForEachSourceRows(k, W, H, h * bi / kBlocks, h * (bi + 1) / kBlocks, [&](size_t out, long src) {
+              if (src < 0) return;
+              uint32_t bits = mask[src];
+              while (bits) {
+                const int j = __builtin_ctz(bits);
+                bits &= bits - 1;
+                a[j].Add(static_cast<int>(out % w), static_cast<int>(out / w));
+              }
+            });
+          }
+        });
+        std::vector<Stats> a(nb);
+        for (const auto& pa : part)
+          for (size_t j = 0; j < nb; ++j) a[j].Merge(pa[j]);
+        for (size_t j = 0; j < nb; ++j) {
+          VisibleObject& o = fr->items[b0 + j];
+          o.unoccluded_pixel_count = std::max(a[j].count, o.pixel_count);
+          o.occluded_fraction = 1.0 - static_cast<double>(o.pixel_count) / o.unoccluded_pixel_count;
+          o.cut_by_border = o.cut_by_border || TouchesBorder(a[j], w, h);
+        }
+      }
+      glEnable(GL_DEPTH_TEST);
     }
     CheckGl("ground truth");
   }
@@ -1290,7 +1315,11 @@ class OsmesaRasterizer final : public Rasterizer {
   std::vector<uint8_t> dummy_;
   bool reverse_z_ = false;
   int samples_ = 1;
-  Program surface_, surface_gt_, gt_, shadow_, sky_, sky_gt_;
+  Program surface_, surface_gt_, gt_, mask_, shadow_, sky_, sky_gt_;
+  std::vector<uint8_t> rgba_buf_;
+  std::vector<uint16_t> ids_buf_;
+  std::vector<float> depth_buf_;
+  std::vector<uint32_t> mask_buf_;
   GLuint empty_vao_ = 0;
   std::vector<GpuPart> parts_, env_parts_;
   GpuPart ground_;
@@ -1303,7 +1332,7 @@ class OsmesaRasterizer final : public Rasterizer {
   ShadowMap global_shadow_, detail_shadow_;
   DistortionMaps maps_;
   int target_w_ = 0, target_h_ = 0;
-  GLuint msaa_fbo_ = 0, resolve_fbo_ = 0, gt_fbo_ = 0;
+  GLuint msaa_fbo_ = 0, resolve_fbo_ = 0, gt_fbo_ = 0, mask_fbo_ = 0, mask_tex_ = 0;
   GLuint msaa_color_ = 0, msaa_depth_ = 0, gt_depth_ = 0;
   GLuint resolve_color_ = 0, gt_color_ = 0, gt_id_ = 0, gt_z_ = 0;
 };

@@ -163,9 +163,17 @@ float V_Smith(float nl, float nv, float a) {
   return 1.0 / ((nl * (1.0 - k) + k) * (nv * (1.0 - k) + k) * 4.0);
 }
 
+// PCF over a footprint of about +-r texels. Every tap is a hardware 2x2 bilinear comparison
+// (GL_LINEAR compare), so a crisp footprint (r <= 2) needs only 2x2 taps at +-r/2 (the tents
+// overlap: no gap in the kernel); a soft one keeps the 3x3 taps at spacing r.
 float ShadowTap(sampler2DShadow s, vec3 q, float r) {
-  float sum = 0.0;
   vec2 ts = 1.0 / vec2(textureSize(s, 0));
+  if (r <= 2.0) {
+    vec2 d = ts * (0.5 * r);
+    return 0.25 * (texture(s, vec3(q.xy + vec2(-d.x, -d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, -d.y), q.z)) +
+                   texture(s, vec3(q.xy + vec2(-d.x, d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, d.y), q.z)));
+  }
+  float sum = 0.0;
   for (int i = -1; i <= 1; ++i)
     for (int j = -1; j <= 1; ++j) sum += texture(s, vec3(q.xy + vec2(i, j) * ts * r, q.z));
   return sum / 9.0;
@@ -254,6 +262,15 @@ void main() {
   o_id = u_id;
   o_depth = v_z;
 }
+)";
+
+const char* const kCoverageMaskFragmentShader = R"(#version 330 core
+in vec3 v_p;
+in vec3 v_n;
+in float v_z;
+layout(location = 0) out uint o_mask;
+uniform uint u_bit;
+void main() { o_mask = u_bit; }
 )";
 
 const char* const kShadowVertexShader = R"(#version 330 core

@@ -11,6 +11,9 @@ extern const char* const kMeshVertexShader;
 extern const char* const kSurfaceFragmentShader;
 /// Ground-truth only: instance id (location 1, uint) and z_C (location 2, float); location 0 unused.
 extern const char* const kGroundTruthFragmentShader;
+/// Coverage bit mask: writes u_bit (location 0, uint) and is drawn with glLogicOp(GL_OR) and no
+/// depth test, so each bit of the R32UI target marks the pixels one item covers when drawn alone.
+extern const char* const kCoverageMaskFragmentShader;
 /// Depth-only shadow caster pass.
 extern const char* const kShadowVertexShader;
 extern const char* const kShadowFragmentShader;
