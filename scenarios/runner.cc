@@ -291,12 +291,12 @@ void ScoreScan(const std::string& case_id, const ScanPlan& plan, const ScanResul
       ++score->features_as_defects;
       failures->push_back("feature reported as a defect: " + std::string(ToString(reps[k].type)) + " at S (" +
                           Mm(reps[k].centre_S.x(), 1) + ", " + Mm(reps[k].centre_S.y(), 1) + ") mm, depth " +
-                          Mm(reps[k].depth) + " mm");
+                          Mm(-reps[k].depth) + " mm (< 0 inward)");
     } else {
       ++score->false_defects;
       failures->push_back("false defect: " + std::string(ToString(reps[k].type)) + " at S (" +
                           Mm(reps[k].centre_S.x(), 1) + ", " + Mm(reps[k].centre_S.y(), 1) + ") mm, depth " +
-                          Mm(reps[k].depth) + " mm, " + std::to_string(reps[k].point_count) + " points");
+                          Mm(-reps[k].depth) + " mm (< 0 inward), " + std::to_string(reps[k].point_count) + " points");
     }
   }
 
