@@ -52,10 +52,22 @@ void MarkFeatureRows(const CloudInspectorOptions& o, const std::vector<Eigen::Ve
       std::sort(members.begin(), members.end());
       std::vector<double> gaps;
       for (size_t k = 1; k < members.size(); ++k) gaps.push_back(members[k].first - members[k - 1].first);
-      const double med = Median(gaps);
-      if (med <= 0) continue;
-      bool regular = true;
-      for (double g : gaps) regular = regular && std::abs(g - med) <= o.feature_spacing_tolerance * med;
+      // The row's pitch: heads too low to be reported leave gaps of 2 or 3 pitches (a sparse
+      // one-shot sees only some heads), so the pitch is the largest p ≥ 3 mm (the head size
+      // bound) of the form gap / k, k = 1..3, that makes every gap a whole multiple k ≤ 3 of p
+      // within the spacing tolerance.
+      auto explains = [&](double p) {
+        for (double g : gaps) {
+          const double k = std::round(g / p);
+          if (!(k >= 1 && k <= 3 && std::abs(g - k * p) <= o.feature_spacing_tolerance * p)) return false;
+        }
+        return true;
+      };
+      double pitch = 0;
+      for (double g : gaps)
+        for (int k = 1; k <= 3; ++k)
+          if (g / k >= 3e-3 && g / k > pitch && explains(g / k)) pitch = g / k;
+      const bool regular = pitch > 0;
       if (!regular) continue;
       for (const auto& m : members) is_feature[m.second] = 1;
     }
@@ -129,6 +141,7 @@ void Characterize(const CloudInspectorOptions& o, const DetectionData& d, const 
   tc = now;
 
   std::vector<CloudDefect> defects;
+  std::vector<std::vector<int>> defect_points;
   std::vector<Eigen::Vector2d> centres_Q;
   double t_c3 = 0, t_c4 = 0;
   const double sigma_s = std::max(d.sigma_s, 1e-7);
@@ -347,10 +360,22 @@ void Characterize(const CloudInspectorOptions& o, const DetectionData& d, const 
     df.deepest_A = X_AS * df.deepest_S;
     for (const auto& p : hull) df.hull_Q.emplace_back(img.x0 + p.x * cell, img.y0 + p.y * cell);
     defects.push_back(std::move(df));
+    defect_points.push_back(std::move(pts));
     centres_Q.push_back(mean2);
     t_c4 += Seconds(t4, Clock::now());
   }
   const auto t5 = Clock::now();
+  if (o.detect_scratches) {
+    ScratchContext sc;
+    sc.s1 = &s1;
+    sc.h = &h;
+    sc.rh = &rh;
+    sc.d = &d;
+    sc.img = &img;
+    sc.R_SQ1 = R_SQ1;
+    sc.X_AS = X_AS;
+    FindScratches(o, sc, &defects, &defect_points, &centres_Q);
+  }
   if (o.detect_features) MarkFeatureRows(o, centres_Q, &defects);
   std::stable_sort(defects.begin(), defects.end(), [](const CloudDefect& a, const CloudDefect& b) {
     const bool fa = a.type == CloudDefectType::kFeature, fb = b.type == CloudDefectType::kFeature;

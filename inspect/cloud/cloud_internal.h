@@ -15,11 +15,12 @@
 namespace preflight {
 namespace cloud_internal {
 
-/// Runs f(i) for i in [0, n) on `threads` threads, contiguous static chunks. f must only write
-/// to per-index outputs, so the result is independent of the thread count.
+/// Runs f(i) for i in [0, n) on `threads` threads (at most one per `grain` indices), contiguous
+/// static chunks. f must only write to per-index outputs, so the result is independent of the
+/// thread count.
 template <typename F>
-void ParallelFor(int n, int threads, F&& f) {
-  threads = std::max(1, std::min(threads, n / 2000 + 1));
+void ParallelFor(int n, int threads, F&& f, int grain = 2000) {
+  threads = std::max(1, std::min(threads, n / std::max(grain, 1) + 1));
   if (threads == 1) {
     for (int i = 0; i < n; ++i) f(i);
     return;
@@ -114,6 +115,25 @@ void RunD1D2Grid(const CloudInspectorOptions& o, DetectionData* d, CloudStageTim
 void RunD3Grid(const CloudInspectorOptions& o, DetectionData* d);
 /// false + reason when PCL fails (converted exception).
 bool RunD1D3Pcl(const CloudInspectorOptions& o, DetectionData* d, CloudStageTimings* t, std::string* why);
+
+/// What the scratch stage (E8) needs from the characterization: the cloud in the projection
+/// frame Q1 (§4.5.2.1) and its grid.
+struct ScratchContext {
+  const std::vector<Eigen::Vector3d>* s1 = nullptr;  // smoothed points in Q1
+  const std::vector<double>* h = nullptr;             // smoothed heights (Q1 z or reference distance)
+  const std::vector<double>* rh = nullptr;            // raw heights
+  const DetectionData* d = nullptr;
+  const Grid2* img = nullptr;                         // grid over s1 (x, y)
+  Eigen::Matrix3d R_SQ1 = Eigen::Matrix3d::Identity();
+  Eigen::Isometry3d X_AS = Eigen::Isometry3d::Identity();
+};
+
+// scratches.cc
+/// E8: line detector on the raw residual, merging of collinear groove fragments (C4 blobs and
+/// line components) into scratches, per-section groove depth. `defects`, `defect_points` (their
+/// point indices) and `centres` (x, y in Q1) are parallel; merged fragments are replaced.
+void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std::vector<CloudDefect>* defects,
+                   std::vector<std::vector<int>>* defect_points, std::vector<Eigen::Vector2d>* centres);
 
 // characterization.cc
 /// C1–C4 and E1. Appends defects to `result`.

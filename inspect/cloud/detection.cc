@@ -43,83 +43,166 @@ bool PcaNormal(const Eigen::Matrix3d& sum_xx, const Eigen::Vector3d& sum_x, int 
 void RunD1D2Grid(const CloudInspectorOptions& o, DetectionData* d, CloudStageTimings* t) {
   const int n = static_cast<int>(d->raw_Q.size());
   const auto t1 = Clock::now();
-  // Grid cell ≈ half the MLS radius: a radius query visits ≈ 5×5 cells.
-  d->grid.Build(d->raw_Q, std::max(d->spacing, 0.5 * std::min(o.mls_radius, o.normal_radius)));
-  d->smooth_Q = d->raw_Q;
-  d->valid.assign(n, 1);
-  d->border.assign(n, 0);
+  const double r = o.mls_radius, rn = o.normal_radius;
+  // Grid cell ≈ a third of the radius: a query visits ≈ 7 rows whose column span is clipped to
+  // the disk, so ≈ 75 % of the visited points are neighbours (5×5 cells of r/2: 35 %).
+  d->grid.Build(d->raw_Q, std::max(d->spacing, std::min(r, rn) / 3.0));
+  const Grid2& g = d->grid;
+  // Speed (issue 6): the points are copied in grid (CSR) order into flat arrays, so a row of
+  // cells is one contiguous run of memory; D1 and D2 loop over those runs (no std::function,
+  // no index indirection). Each point's result depends only on its neighbour set and the fixed
+  // CSR order of the sums: identical for any thread count.
+  std::vector<double> px(n), py(n), pz(n), sz(n);
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d& p = d->raw_Q[g.index[k]];
+    px[k] = p.x();
+    py[k] = p.y();
+    pz[k] = p.z();
+  }
+  // Calls f(lo, hi) for the runs of sorted points whose cells intersect the disk (x, y, rad).
+  auto for_runs = [&g](double x, double y, double rad, auto&& f) {
+    const int cy0 = g.CellY(y - rad), cy1 = g.CellY(y + rad);
+    for (int cy = cy0; cy <= cy1; ++cy) {
+      const double ylo = g.y0 + cy * g.cell, yhi = ylo + g.cell;
+      const double dy = y < ylo ? ylo - y : (y > yhi ? y - yhi : 0.0);
+      const double span2 = rad * rad - dy * dy;
+      if (span2 < 0) continue;
+      const double span = std::sqrt(span2);
+      const int cx0 = g.CellX(x - span), cx1 = g.CellX(x + span);
+      f(g.start[cy * g.w + cx0], g.start[cy * g.w + cx1 + 1]);
+    }
+  };
+  std::vector<uint8_t> valid_s(n, 1), border_s(n, 0);
   // D1 (§4.5.1.1): moving least squares with a 2nd-order polynomial. The cloud is a height field
   // over Q0 (slopes ≤ a few degrees on a scan patch), so the local reference plane of Levin's
   // MLS is taken as the Q0 plane and the polynomial z(x, y) is fitted around each point with the
   // weight θ(d) = (1 − d²/r²)² (compact, smooth, no exp; same role as e^(−d²/h²) in Eq. 4.1).
-  // The point is projected to the polynomial: z ← f(0, 0).
-  const double r = o.mls_radius;
-  const double inv_r = 1.0 / r;
+  // The point is projected to the polynomial: z ← f(0, 0). The normal equations are the
+  // weighted moments Σ w u^a v^b (a + b ≤ 4) and Σ w u^a v^b dz (a + b ≤ 2).
+  const double r2 = r * r, inv_r = 1.0 / r;
   ParallelFor(n, o.num_threads, [&](int i) {
-    const Eigen::Vector3d& p = d->raw_Q[i];
-    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    int count = 0;
+    const double x = px[i], y = py[i], z = pz[i];
+    double m00 = 0, m10 = 0, m01 = 0, m20 = 0, m11 = 0, m02 = 0, m30 = 0, m21 = 0, m12 = 0, m03 = 0;
+    double m40 = 0, m31 = 0, m22 = 0, m13 = 0, m04 = 0;
+    double b0 = 0, b1 = 0, b2 = 0, b3 = 0, b4 = 0, b5 = 0;
     double su = 0, sv = 0;
-    d->grid.ForEachInRadius(d->raw_Q, p.x(), p.y(), r, [&](int j, double dx, double dy) {
-      const double u = dx * inv_r, v = dy * inv_r;
-      su += u;
-      sv += v;
-      const double q = 1.0 - (u * u + v * v);
-      const double w = q * q;
-      const double m[6] = {1.0, u, v, u * u, u * v, v * v};
-      const double dz = d->raw_Q[j].z() - p.z();
-      for (int a = 0; a < 6; ++a) {
-        const double wm = w * m[a];
-        b[a] += wm * dz;
-        for (int c = a; c < 6; ++c) A(a, c) += wm * m[c];
+    int count = 0;
+    for_runs(x, y, r, [&](int lo, int hi) {
+      for (int j = lo; j < hi; ++j) {
+        const double dx = px[j] - x, dy = py[j] - y;
+        const double d2 = dx * dx + dy * dy;
+        if (d2 > r2) continue;
+        const double u = dx * inv_r, v = dy * inv_r;
+        const double q = 1.0 - d2 / r2;
+        const double w = q * q;
+        const double dz = pz[j] - z;
+        const double wu = w * u, wv = w * v;
+        const double wuu = wu * u, wuv = wu * v, wvv = wv * v;
+        su += u;
+        sv += v;
+        ++count;
+        m00 += w;
+        m10 += wu;
+        m01 += wv;
+        m20 += wuu;
+        m11 += wuv;
+        m02 += wvv;
+        m30 += wuu * u;
+        m21 += wuu * v;
+        m12 += wuv * v;
+        m03 += wvv * v;
+        m40 += wuu * u * u;
+        m31 += wuu * u * v;
+        m22 += wuu * v * v;
+        m13 += wuv * v * v;
+        m04 += wvv * v * v;
+        b0 += w * dz;
+        b1 += wu * dz;
+        b2 += wv * dz;
+        b3 += wuu * dz;
+        b4 += wuv * dz;
+        b5 += wvv * dz;
       }
-      ++count;
     });
     if (count < o.min_neighbors) {
-      d->valid[i] = 0;
-      d->border[i] = 1;
+      valid_s[i] = 0;
+      border_s[i] = 1;
+      sz[i] = z;
       return;
     }
-    d->border[i] = su * su + sv * sv > 0.0625 * count * count;
-    A.triangularView<Eigen::StrictlyLower>() = A.transpose().triangularView<Eigen::StrictlyLower>();
+    border_s[i] = su * su + sv * sv > 0.0625 * count * count;
+    // Monomials m = [1, u, v, u², uv, v²]; A = Σ w m mᵀ.
+    Eigen::Matrix<double, 6, 6> A;
+    A << m00, m10, m01, m20, m11, m02,  //
+        m10, m20, m11, m30, m21, m12,   //
+        m01, m11, m02, m21, m12, m03,   //
+        m20, m30, m21, m40, m31, m22,   //
+        m11, m21, m12, m31, m22, m13,   //
+        m02, m12, m03, m22, m13, m04;
+    const Eigen::Matrix<double, 6, 1> b = (Eigen::Matrix<double, 6, 1>() << b0, b1, b2, b3, b4, b5).finished();
     Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(A);
     const Eigen::Matrix<double, 6, 1> c = ldlt.solve(b);
     if (ldlt.info() != Eigen::Success || !c.allFinite() || (A * c - b).norm() > 1e-6 * (b.norm() + 1e-12)) {
-      d->valid[i] = 0;
+      valid_s[i] = 0;
+      sz[i] = z;
       return;
     }
-    d->smooth_Q[i].z() = p.z() + c[0];
+    sz[i] = z + c[0];
   });
   const auto t2 = Clock::now();
   t->d1_smoothing = Seconds(t1, t2);
 
-  // D2 (§4.5.1.2): PCA normals and curvature on the smoothed cloud.
-  d->normal_Q.assign(n, Eigen::Vector3d::UnitZ());
-  d->curvature.assign(n, 1.0f);
-  const double rn = o.normal_radius;
+  // D2 (§4.5.1.2): PCA normals and curvature on the smoothed cloud (same sorted layout; the
+  // neighbourhood is taken in (x, y) like D1: the cloud is a height field over Q0).
+  std::vector<Eigen::Vector3d> nrm_s(n, Eigen::Vector3d::UnitZ());
+  std::vector<float> curv_s(n, 1.0f);
+  const double rn2 = rn * rn;
   ParallelFor(n, o.num_threads, [&](int i) {
-    const Eigen::Vector3d& p = d->smooth_Q[i];
-    Eigen::Matrix3d sxx = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d sx = Eigen::Vector3d::Zero();
+    const double x = px[i], y = py[i], z = sz[i];
+    double sx = 0, sy = 0, szz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, s_zz = 0;
     int count = 0;
-    d->grid.ForEachInRadius(d->raw_Q, p.x(), p.y(), rn, [&](int j, double, double) {
-      const Eigen::Vector3d q = d->smooth_Q[j] - p;  // centred for conditioning
-      sx += q;
-      sxx.noalias() += q * q.transpose();
-      ++count;
+    for_runs(x, y, rn, [&](int lo, int hi) {
+      for (int j = lo; j < hi; ++j) {
+        const double dx = px[j] - x, dy = py[j] - y;
+        if (dx * dx + dy * dy > rn2) continue;
+        const double dz = sz[j] - z;  // centred for conditioning
+        sx += dx;
+        sy += dy;
+        szz += dz;
+        sxx += dx * dx;
+        sxy += dx * dy;
+        sxz += dx * dz;
+        syy += dy * dy;
+        syz += dy * dz;
+        s_zz += dz * dz;
+        ++count;
+      }
     });
-    Eigen::Vector3d nrm;
-    float curv;
-    if (count >= o.min_neighbors && PcaNormal(sxx, sx, count, &nrm, &curv)) {
-      d->normal_Q[i] = nrm;
-      d->curvature[i] = curv;
+    Eigen::Matrix3d sum_xx;
+    sum_xx << sxx, sxy, sxz, sxy, syy, syz, sxz, syz, s_zz;
+    Eigen::Vector3d nv;
+    float cv;
+    if (count >= o.min_neighbors && PcaNormal(sum_xx, Eigen::Vector3d(sx, sy, szz), count, &nv, &cv)) {
+      nrm_s[i] = nv;
+      curv_s[i] = cv;
     } else {
-      d->valid[i] = 0;
+      valid_s[i] = 0;
     }
   });
-  for (int i = 0; i < n; ++i)
-    if (!d->valid[i]) d->curvature[i] = 1.0f;
+  // Back to the input order.
+  d->smooth_Q = d->raw_Q;
+  d->valid.assign(n, 1);
+  d->border.assign(n, 0);
+  d->normal_Q.assign(n, Eigen::Vector3d::UnitZ());
+  d->curvature.assign(n, 1.0f);
+  for (int k = 0; k < n; ++k) {
+    const int i = g.index[k];
+    d->smooth_Q[i].z() = sz[k];
+    d->valid[i] = valid_s[k];
+    d->border[i] = border_s[k];
+    d->normal_Q[i] = nrm_s[k];
+    d->curvature[i] = valid_s[k] ? curv_s[k] : 1.0f;
+  }
   t->d2_normals = Seconds(t2, Clock::now());
 }
 

@@ -156,7 +156,11 @@ bool CloudInspectorOptions::IsValid(std::string* error) const {
                             Positive{"feature_line_tolerance", feature_line_tolerance},
                             Positive{"feature_spacing_tolerance", feature_spacing_tolerance},
                             Positive{"plateau_min_size", plateau_min_size}, Positive{"plateau_fraction", plateau_fraction},
-                            Positive{"residual_threshold", residual_threshold}}) {
+                            Positive{"residual_threshold", residual_threshold},
+                            Positive{"scratch_line_length", scratch_line_length},
+                            Positive{"scratch_line_z", scratch_line_z},
+                            Positive{"scratch_merge_angle", scratch_merge_angle},
+                            Positive{"scratch_merge_gap", scratch_merge_gap}}) {
     if (!std::isfinite(p.v) || p.v <= 0)
       return Fail(error, std::string(p.name) + " = " + Num(p.v) + ": must be finite and > 0");
   }

@@ -17,7 +17,8 @@
 /// smallest defect (SuggestAngleThreshold), E4 residual-based candidate detection against a
 /// robust global surface (the thesis's local angle test cannot see wide shallow dents), E5 a
 /// grid-based MLS formulation (same local quadric, no k-d tree) as the fast default backend,
-/// E6 sub-sample peak refinement of the depth.
+/// E6 sub-sample peak refinement of the depth, E8 scratches (line detector on the raw residual,
+/// merging of collinear fragments, per-section groove depth).
 
 #include <Eigen/Geometry>
 #include <array>
@@ -95,14 +96,26 @@ struct CloudInspectorOptions {
   /// A defect is reported only when its depth |Δz|max ≥ max(min_defect_depth, 5 σ_s) (m).
   double min_defect_depth = 0.15e-3;
   double scratch_min_aspect = 4.0;     ///< length/width at or above which a defect is a scratch
+  // --- E8 scratches ---
+  /// Line detector on the raw residual (finds grooves too thin for the MLS/PCA steps), merging
+  /// of collinear fragments into one scratch and per-section groove depth (scratches.cc).
+  bool detect_scratches = true;
+  double scratch_line_length = 40.0e-3;  ///< window length of the line detector (m)
+  /// Detection threshold of the line detector: groove band below BOTH side bands by at least
+  /// this many standard errors (dimensionless).
+  double scratch_line_z = 4.5;
+  /// Fragments whose long axes differ by at most this are collinear (rad).
+  double scratch_merge_angle = 6.0 * 0.017453292519943295;
+  /// Largest gap between collinear fragments' extents along the axis that is still merged (m).
+  double scratch_merge_gap = 25.0e-3;
   bool refine_peak = true;             ///< E6: quadric fit of raw Δz around the deepest point
   // --- E1 screw/rivet rows ---
   bool detect_features = true;
-  double feature_max_size = 15.0e-3;   ///< blobs longer than this are never features (m)
+  double feature_max_size = 20.0e-3;   ///< blobs longer than this are never features (m); noise inflates an 8 mm head's blob to ~15 mm in a sparse one-shot
   double feature_max_depth = 1.5e-3;   ///< |depth| above this is never a feature (m)
   int feature_min_count = 3;           ///< at least this many similar blobs on a line
   double feature_line_tolerance = 2.0e-3;  ///< distance of a blob centre to the row line (m)
-  double feature_spacing_tolerance = 0.25; ///< max relative deviation of the spacing
+  double feature_spacing_tolerance = 0.25; ///< max deviation of each gap from a whole multiple (1–3) of the pitch, relative to the pitch
   // --- E7 repair patches (doublers) ---
   /// A protrusion at least plateau_min_size wide whose points stand at ≥ 0.7 of its height
   /// over at least plateau_fraction of its area is a doubler (kFeature), not an impact.
@@ -158,6 +171,7 @@ struct CloudDefect {
   double score = 0;                    ///< |depth| / σ_s (signal-to-noise of the depth)
   bool found_by_region_growing = false;  ///< the thesis's D3 flagged points of it
   bool found_by_residual = false;        ///< E4 flagged points of it
+  bool found_by_line_detector = false;   ///< E8 (scratches): the line detector flagged it
 };
 
 /// Wall time per stage (seconds).

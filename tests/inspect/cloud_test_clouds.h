@@ -25,9 +25,11 @@ struct Bump {
   Profile profile = Profile::kCap;
 };
 /// A groove of Gaussian cross-section (s = width/4) along a segment through (x, y) at `angle`
-/// (rad from the surface x axis), rounded ends.
+/// (rad from the surface x axis), rounded ends. `parabolic`: depth·(1 − (2d/width)²) for a
+/// distance d < width/2 from the segment instead (the scenario simulator's tool groove).
 struct Groove {
   double x = 0, y = 0, angle = 0, length = 60e-3, width = 4e-3, depth = 0.5e-3;
+  bool parabolic = false;
 };
 
 struct CloudSpec {
@@ -64,6 +66,11 @@ inline double Displacement(const CloudSpec& c, double x, double y) {
     const double rx = x - g.x, ry = y - g.y;
     const double t = std::clamp(rx * ux + ry * uy, -0.5 * g.length, 0.5 * g.length);
     const double dx = rx - t * ux, dy = ry - t * uy;
+    if (g.parabolic) {
+      const double q = (dx * dx + dy * dy) / (0.25 * g.width * g.width);
+      if (q < 1) disp += g.depth * (1 - q);
+      continue;
+    }
     const double s = g.width / 4;
     disp += g.depth * std::exp(-(dx * dx + dy * dy) / (2 * s * s));
   }

@@ -216,6 +216,89 @@ TEST(CloudInspector, ScratchOrientation) {
   }
 }
 
+// Direction in S of a groove drawn at `angle` (rad) on the test surface (tilt 0).
+double GrooveAngleError(const CloudSpec& c, double angle, const CloudDefect& d) {
+  const Eigen::Vector3d truth =
+      testclouds::SurfaceInScanner(c).linear() * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0);
+  return std::acos(std::min(1.0, std::abs(truth.dot(d.direction_S))));
+}
+
+// E8: a scratch interrupted by a gap (two collinear pieces of a 1.5 mm wide, 0.3 mm deep
+// parabolic groove, as the scenario simulator draws them) is one scratch, with its orientation
+// and its depth from the per-section groove fits.
+TEST(CloudInspector, ScratchSplitByGapIsMergedIntoOne) {
+  constexpr double kOrientationTol = 5 * kDegToRad;  // issue 6 acceptance
+  // Depth: ≈ 170 groove points per piece at 0.9 mm spacing; the interquartile mean of the
+  // section depths has σ ≈ 2 %: 10 % is 5σ.
+  constexpr double kDepthTol = 0.10;
+  constexpr double kLengthTol = 15e-3;  // section quantization (8 mm) + the rounded ends
+  for (double angle_deg : {20.0, 105.0}) {
+    const double a = angle_deg * kDegToRad;
+    CloudSpec c;
+    c.surface = Surface::kCylinder;
+    c.seed = 81 + static_cast<uint64_t>(angle_deg);
+    c.size_x = c.size_y = 0.16;
+    c.spacing = 0.9e-3;
+    c.tilt = 0;
+    const double piece = 50e-3, gap = 16e-3;  // total 116 mm; C2's 6 mm dilation does not bridge it
+    const double off = 0.5 * (piece + gap);
+    c.grooves = {{-off * std::cos(a), -off * std::sin(a), a, piece, 1.5e-3, 0.3e-3, true},
+                 {off * std::cos(a), off * std::sin(a), a, piece, 1.5e-3, 0.3e-3, true}};
+    const auto r = FuselageInspector().Inspect(MakeCloud(c), Eigen::Isometry3d::Identity());
+    ASSERT_EQ(r.status, CloudInspectionStatus::kOk) << r.reason;
+    ASSERT_EQ(r.NumDefects(), 1) << r.reason;
+    const CloudDefect& d = r.defects[0];
+    EXPECT_EQ(d.type, CloudDefectType::kScratch);
+    const double err = GrooveAngleError(c, a, d);
+    std::printf("  split scratch %5.1f deg: error %.2f deg, L %.1f mm W %.2f mm depth %.3f mm\n", angle_deg,
+                err * kRadToDeg, d.length * 1e3, d.width * 1e3, d.depth * 1e3);
+    EXPECT_LT(err, kOrientationTol);
+    EXPECT_NEAR(d.depth, 0.3e-3, kDepthTol * 0.3e-3);
+    EXPECT_NEAR(d.length, 2 * piece + gap, kLengthTol);
+    // The centre is on the groove (the middle of the gap).
+    EXPECT_LT((d.centre_S - testclouds::ToScanner(c, 0, 0)).norm(), 3e-3);
+    // Without E8 no report spans the whole scratch (the pieces stay separate, or some are lost).
+    CloudInspectorOptions thesis;
+    thesis.detect_scratches = false;
+    const auto r0 = FuselageInspector(thesis).Inspect(MakeCloud(c), Eigen::Isometry3d::Identity());
+    for (const auto& d0 : r0.defects) EXPECT_LT(d0.length, piece + 0.5 * gap) << r0.reason;
+  }
+}
+
+// E8 on a sparse one-shot cloud: the 1.5 mm groove at 1.9 mm spacing is 2σ deep per point,
+// invisible to MLS/PCA/E4, found by the line detector.
+TEST(CloudInspector, SparseOneShotScratchIsFoundByLineDetector) {
+  constexpr double kOrientationTol = 5 * kDegToRad;  // issue 6 acceptance
+  // ≈ 55 points fall in the groove: depth σ ≈ 0.1 mm / sqrt(55 · 0.53) ≈ 6 %; 20 % is ≈ 3σ.
+  constexpr double kDepthTol = 0.20;
+  const double a = 10 * kDegToRad;
+  CloudSpec c;
+  c.surface = Surface::kCylinder;
+  c.seed = 91;
+  c.size_x = 0.30;
+  c.size_y = 0.20;
+  c.spacing = 1.9e-3;
+  c.tilt = 0;
+  c.grooves = {{0.0, 0.02, a, 130e-3, 1.5e-3, 0.3e-3, true}};
+  c.bumps = {{-0.08, -0.05, 1.0e-3, 40e-3, Profile::kCap}};  // a dent stays a dent
+  const auto r = FuselageInspector().Inspect(MakeCloud(c), Eigen::Isometry3d::Identity());
+  ASSERT_EQ(r.status, CloudInspectionStatus::kOk) << r.reason;
+  ASSERT_EQ(r.NumDefects(), 2) << r.reason;
+  const CloudDefect* s = nullptr;
+  for (const auto& d : r.defects)
+    if (d.type == CloudDefectType::kScratch) s = &d;
+  ASSERT_NE(s, nullptr) << r.reason;
+  EXPECT_TRUE(s->found_by_line_detector);
+  const double err = GrooveAngleError(c, a, *s);
+  std::printf("  one-shot scratch: error %.2f deg, L %.1f mm W %.2f mm depth %.3f mm\n", err * kRadToDeg,
+              s->length * 1e3, s->width * 1e3, s->depth * 1e3);
+  EXPECT_LT(err, kOrientationTol);
+  EXPECT_NEAR(s->depth, 0.3e-3, kDepthTol * 0.3e-3);
+  const CloudDefect* dent = Match(r, c, c.bumps[0]);
+  ASSERT_NE(dent, nullptr);
+  EXPECT_EQ(dent->type, CloudDefectType::kDent);
+}
+
 TEST(CloudInspector, ScrewRowIsFeatureNotDent) {
   CloudSpec c;
   c.seed = 41;

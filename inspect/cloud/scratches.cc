@@ -1,0 +1,592 @@
+// E8 of the fuselage inspector: scratches. A line detector on the raw residual (finds grooves
+// narrower than the MLS can keep), the merging of collinear fragments into one scratch, and a
+// robust depth from per-section groove fits (thesis §4.5.2.4 measures a scratch like a dent; its
+// max-of-noise depth is biased on a thin groove, see FindScratches).
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "inspect/cloud/cloud_internal.h"
+
+namespace preflight {
+namespace cloud_internal {
+namespace {
+
+/// A collinear piece of a scratch: a C4 blob (`defect` ≥ 0) or a line-detector component.
+struct Fragment {
+  int defect = -1;
+  std::vector<int> points;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  Eigen::Vector2d axis = Eigen::Vector2d::UnitX();
+  double t0 = 0, t1 = 0;  // extent along the axis, relative to the centre (m)
+  double width = 0;       // extent across (m)
+};
+
+void Describe(const std::vector<Eigen::Vector3d>& s1, Fragment* f) {
+  Eigen::Vector2d m = Eigen::Vector2d::Zero();
+  for (int i : f->points) m += s1[i].head<2>();
+  m /= static_cast<double>(std::max<size_t>(f->points.size(), 1));
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (int i : f->points) cov += (s1[i].head<2>() - m) * (s1[i].head<2>() - m).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+  Eigen::Vector2d a = es.eigenvectors().col(1);
+  if (a.x() < 0 || (a.x() == 0 && a.y() < 0)) a = -a;
+  const Eigen::Vector2d nrm(-a.y(), a.x());
+  double t0 = 1e300, t1 = -1e300, s0 = 1e300, s1m = -1e300;
+  for (int i : f->points) {
+    const Eigen::Vector2d r = s1[i].head<2>() - m;
+    t0 = std::min(t0, r.dot(a));
+    t1 = std::max(t1, r.dot(a));
+    s0 = std::min(s0, r.dot(nrm));
+    s1m = std::max(s1m, r.dot(nrm));
+  }
+  f->centre = m;
+  f->axis = a;
+  f->t0 = t0;
+  f->t1 = t1;
+  f->width = s1m - s0;
+}
+
+/// Groove cross-section g(x) = 1 − x² for |x| < 1 (the parabolic profile of a tool groove).
+inline double Groove(double x) { return std::abs(x) < 1 ? 1 - x * x : 0.0; }
+
+/// One cross-section of a candidate scratch: the raw points within the section window, in
+/// section coordinates (t along the axis from the section centre, s across from the axis).
+struct Section {
+  double tc = 0;  // section centre along the scratch axis (m, from the scratch centre)
+  std::vector<double> t, s, z;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();  // plane normal equations Σ m mᵀ, m = (1, s, t)
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();  // Σ m z
+  double zz = 0;                                // Σ z²
+};
+
+/// Least squares of z = a + b s + c t − D·g((s − s0)/hw): returns the SSR, D and its standard
+/// error (per unit noise). False when singular. The section is sorted by s and carries its
+/// plane sums, so only the points inside the groove are visited (speed).
+bool FitSection(const Section& sec, double s0, double hw, double* ssr, double* depth, double* depth_se,
+                int* inside) {
+  if (sec.z.size() < 8) return false;
+  const auto lo = std::lower_bound(sec.s.begin(), sec.s.end(), s0 - hw) - sec.s.begin();
+  const auto hi = std::upper_bound(sec.s.begin(), sec.s.end(), s0 + hw) - sec.s.begin();
+  double g1 = 0, gs = 0, gt = 0, gg = 0, gz = 0;
+  int in = 0;
+  const double inv = 1.0 / hw;
+  for (auto k = lo; k < hi; ++k) {
+    const double g = -Groove((sec.s[k] - s0) * inv);
+    if (g == 0) continue;
+    ++in;
+    g1 += g;
+    gs += g * sec.s[k];
+    gt += g * sec.t[k];
+    gg += g * g;
+    gz += g * sec.z[k];
+  }
+  if (in < 2) return false;
+  Eigen::Matrix4d A;
+  A.topLeftCorner<3, 3>() = sec.A;
+  A(0, 3) = A(3, 0) = g1;
+  A(1, 3) = A(3, 1) = gs;
+  A(2, 3) = A(3, 2) = gt;
+  A(3, 3) = gg;
+  Eigen::Vector4d b;
+  b.head<3>() = sec.b;
+  b[3] = gz;
+  Eigen::FullPivLU<Eigen::Matrix4d> lu(A);
+  if (lu.rank() < 4) return false;
+  const Eigen::Matrix4d Ai = lu.inverse();
+  const Eigen::Vector4d c = Ai * b;
+  *ssr = std::max(0.0, sec.zz - c.dot(b));
+  *depth = c[3];
+  *depth_se = std::sqrt(std::max(Ai(3, 3), 0.0));
+  *inside = in;
+  return true;
+}
+
+/// Sorts a section by s and computes its plane sums.
+void PrepareSection(Section* sec) {
+  std::vector<int> ord(sec->s.size());
+  std::iota(ord.begin(), ord.end(), 0);
+  std::sort(ord.begin(), ord.end(), [&](int a, int b) { return sec->s[a] < sec->s[b] || (sec->s[a] == sec->s[b] && a < b); });
+  std::vector<double> t(ord.size()), s(ord.size()), z(ord.size());
+  for (size_t k = 0; k < ord.size(); ++k) t[k] = sec->t[ord[k]], s[k] = sec->s[ord[k]], z[k] = sec->z[ord[k]];
+  sec->t = std::move(t);
+  sec->s = std::move(s);
+  sec->z = std::move(z);
+  sec->A.setZero();
+  sec->b.setZero();
+  sec->zz = 0;
+  for (size_t k = 0; k < sec->z.size(); ++k) {
+    const Eigen::Vector3d m(1.0, sec->s[k], sec->t[k]);
+    sec->A.noalias() += m * m.transpose();
+    sec->b += m * sec->z[k];
+    sec->zz += sec->z[k] * sec->z[k];
+  }
+}
+
+/// SSR of the plane z = a + b s + c t alone (no groove); 0 when singular.
+double PlaneSsr(const Section& sec) {
+  Eigen::FullPivLU<Eigen::Matrix3d> lu(sec.A);
+  if (lu.rank() < 3) return 0;
+  return std::max(0.0, sec.zz - lu.solve(sec.b).dot(sec.b));
+}
+
+/// Interquartile mean: the mean of the middle half of the sorted values (robust like the median
+/// against a few sections spoiled by a crossing feature, less noisy than it for normal data).
+double InterquartileMean(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  const size_t lo = n / 4, hi = n - n / 4;
+  double s = 0;
+  for (size_t k = lo; k < hi; ++k) s += v[k];
+  return s / static_cast<double>(hi - lo);
+}
+
+}  // namespace
+
+void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std::vector<CloudDefect>* defects,
+                   std::vector<std::vector<int>>* defect_points, std::vector<Eigen::Vector2d>* centres) {
+  const std::vector<Eigen::Vector3d>& s1 = *in.s1;
+  const std::vector<double>& h = *in.h;
+  const std::vector<double>& rh = *in.rh;
+  const DetectionData& d = *in.d;
+  const Grid2& img = *in.img;
+  const int n = static_cast<int>(s1.size());
+  const double spacing = d.spacing;
+
+  // --- 1. Raw residual against the smoothed surface (> 0 below it) and its noise. ---
+  std::vector<float> e(n, 0.0f);
+  std::vector<uint8_t> use(n, 0);
+  std::vector<double> sample;
+  for (int i = 0; i < n; ++i) {
+    use[i] = d.valid[i] && !d.border[i];
+    if (!use[i]) continue;
+    e[i] = static_cast<float>(h[i] - rh[i]);
+  }
+  for (int i = 0; i < n; i += std::max(1, n / 20000))
+    if (use[i]) sample.push_back(std::abs(e[i]));
+  const double sigma_r = std::max(1.4826 * Median(sample), 1e-7);
+
+  // --- 2. Line detector (oriented matched filter on the raw residual). ---
+  // For K directions θ the points are binned in (t, s) = (along, across) coordinates. A window
+  // of length L and centre band width w (one point spacing, at least 1 mm) answers "are the
+  // points in the band lower than those in BOTH side bands [w, 2w] away?":
+  //   z = min over sides of (mean_c − mean_side) / (σ_r sqrt(1/n_c + 1/n_side)).
+  // The min (not the mean of the sides) keeps the foot of a step (a repair-patch edge, a frame
+  // registration seam) and the rim of a dent from responding; a dent's bottom responds in all
+  // directions and gives a round blob, rejected below by its aspect. Signal of the one-shot
+  // scratch (1.5 mm wide parabolic groove, 0.3 mm deep, spacing 1.9 mm, σ 0.1 mm): the band
+  // mean is ≈ 0.16 mm over ≈ 10 points per 20 mm, z ≈ 4 per 20 mm, ≈ 6 per 40 mm — a single
+  // point is at 2σ and no per-point test (MLS, PCA, E4) can see it, the line integral can.
+  const int K = 60;  // 3° steps: the window's end moves 1 mm at L = 40 mm for a 1.5° error
+  const double w = std::clamp(spacing, 1.0e-3, 3.0e-3);
+  const double bs = 0.5 * w;                          // s-bin
+  const double L = o.scratch_line_length;
+  const double bt = 0.25 * L;                         // t-bin: a window is 4 t-bins
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (int i = 0; i < n; ++i) {
+    xmin = std::min(xmin, s1[i].x());
+    xmax = std::max(xmax, s1[i].x());
+    ymin = std::min(ymin, s1[i].y());
+    ymax = std::max(ymax, s1[i].y());
+  }
+  const double cx = 0.5 * (xmin + xmax), cy = 0.5 * (ymin + ymax);
+  const double half_diag = 0.5 * std::hypot(xmax - xmin, ymax - ymin) + 1e-6;
+  const int ntb = static_cast<int>(std::ceil(2 * half_diag / bt)) + 1;
+  const int nsb = static_cast<int>(std::ceil(2 * half_diag / bs)) + 1;
+  std::vector<uint8_t> marked_by_angle(static_cast<size_t>(K) * n, 0);
+  ParallelFor(K, o.num_threads, [&](int k) {
+    const double th = M_PI * k / K;
+    const double ct = std::cos(th), st = std::sin(th);
+    std::vector<float> sum(static_cast<size_t>(ntb + 1) * nsb, 0.0f);
+    std::vector<int> cnt(static_cast<size_t>(ntb + 1) * nsb, 0);
+    std::vector<int> cell(n, -1);
+    for (int i = 0; i < n; ++i) {
+      if (!use[i]) continue;
+      const double x = s1[i].x() - cx, y = s1[i].y() - cy;
+      const int tb = std::clamp(static_cast<int>((x * ct + y * st + half_diag) / bt), 0, ntb - 1);
+      const int sb = std::clamp(static_cast<int>((-x * st + y * ct + half_diag) / bs), 0, nsb - 1);
+      cell[i] = tb * nsb + sb;
+      // prefix along t: row tb+1 accumulates rows ≤ tb (done below)
+      sum[static_cast<size_t>(tb + 1) * nsb + sb] += e[i];
+      ++cnt[static_cast<size_t>(tb + 1) * nsb + sb];
+    }
+    for (int tb = 1; tb <= ntb; ++tb)
+      for (int sb = 0; sb < nsb; ++sb) {
+        sum[static_cast<size_t>(tb) * nsb + sb] += sum[static_cast<size_t>(tb - 1) * nsb + sb];
+        cnt[static_cast<size_t>(tb) * nsb + sb] += cnt[static_cast<size_t>(tb - 1) * nsb + sb];
+      }
+    std::vector<uint8_t> hit(static_cast<size_t>(ntb) * nsb, 0);
+    bool any = false;
+    const int min_n = 4;
+    const double z2 = o.scratch_line_z * o.scratch_line_z * sigma_r * sigma_r;
+    for (int tb = 0; tb + 4 <= ntb; ++tb) {
+      const size_t r0 = static_cast<size_t>(tb) * nsb, r1 = static_cast<size_t>(tb + 4) * nsb;
+      auto S = [&](int sb) { return static_cast<double>(sum[r1 + sb] - sum[r0 + sb]); };
+      auto N = [&](int sb) { return cnt[r1 + sb] - cnt[r0 + sb]; };
+      for (int sb = 3; sb + 4 < nsb; ++sb) {
+        const int nc = N(sb) + N(sb + 1);
+        if (nc < min_n) continue;
+        const int nl = N(sb - 3) + N(sb - 2), nr = N(sb + 3) + N(sb + 4);
+        if (nl < min_n || nr < min_n) continue;
+        const double mc = (S(sb) + S(sb + 1)) / nc;
+        const double dl = mc - (S(sb - 3) + S(sb - 2)) / nl, dr = mc - (S(sb + 3) + S(sb + 4)) / nr;
+        if (dl <= 0 || dr <= 0) continue;
+        // z_side = d_side / (σ_r sqrt(1/n_c + 1/n_side)) ≥ z_th, squared (no sqrt per window).
+        if (dl * dl >= z2 * (1.0 / nc + 1.0 / nl) && dr * dr >= z2 * (1.0 / nc + 1.0 / nr)) {
+          hit[static_cast<size_t>(tb) * nsb + sb] = 1;
+          any = true;
+        }
+      }
+    }
+    if (!any) return;
+    uint8_t* mk = &marked_by_angle[static_cast<size_t>(k) * n];
+    for (int i = 0; i < n; ++i) {
+      if (cell[i] < 0) continue;
+      const int tb = cell[i] / nsb, sb = cell[i] % nsb;
+      for (int t2 = std::max(0, tb - 3); t2 <= tb && !mk[i]; ++t2)
+        for (int s2 = std::max(0, sb - 1); s2 <= sb; ++s2)
+          if (hit[static_cast<size_t>(t2) * nsb + s2]) mk[i] = 1;
+    }
+  }, 1);
+  std::vector<uint8_t> marked(n, 0);
+  for (int k = 0; k < K; ++k)
+    for (int i = 0; i < n; ++i) marked[i] |= marked_by_angle[static_cast<size_t>(k) * n + i];
+  marked_by_angle.clear();
+  marked_by_angle.shrink_to_fit();
+
+  // Line components: marked points connected on the characterization grid (8-connectivity,
+  // one cell of slack for the ragged band at 1.9 mm spacing).
+  std::vector<Fragment> frags;
+  {
+    const int W = img.w, H = img.h;
+    std::vector<int> lab(static_cast<size_t>(W) * H, -1);
+    std::vector<uint8_t> m(static_cast<size_t>(W) * H, 0);
+    for (int i = 0; i < n; ++i)
+      if (marked[i]) m[static_cast<size_t>(img.CellY(s1[i].y())) * W + img.CellX(s1[i].x())] = 1;
+    int nl = 0;
+    std::vector<int> stack;
+    for (int c0 = 0; c0 < W * H; ++c0) {
+      if (!m[c0] || lab[c0] >= 0) continue;
+      lab[c0] = nl;
+      stack.assign(1, c0);
+      while (!stack.empty()) {
+        const int c = stack.back();
+        stack.pop_back();
+        const int x = c % W, y = c / W;
+        for (int dy = -2; dy <= 2; ++dy)
+          for (int dx = -2; dx <= 2; ++dx) {
+            const int xx = x + dx, yy = y + dy;
+            if (xx < 0 || yy < 0 || xx >= W || yy >= H) continue;
+            const int cc = yy * W + xx;
+            if (m[cc] && lab[cc] < 0) {
+              lab[cc] = nl;
+              stack.push_back(cc);
+            }
+          }
+      }
+      ++nl;
+    }
+    std::vector<Fragment> comps(nl);
+    for (int i = 0; i < n; ++i)
+      if (marked[i]) comps[lab[static_cast<size_t>(img.CellY(s1[i].y())) * W + img.CellX(s1[i].x())]].points.push_back(i);
+    for (Fragment& f : comps) {
+      if (static_cast<int>(f.points.size()) < o.min_defect_points) continue;
+      Describe(s1, &f);
+      frags.push_back(std::move(f));
+    }
+  }
+  // C4 blobs that are elongated grooves (depth > 0, length ≥ 2 widths) are fragments too.
+  const int nd = static_cast<int>(defects->size());
+  constexpr double kFragmentAspect = 2.0;
+  std::vector<int> owner(n, -1);  // C4 defect owning a point
+  for (int k = 0; k < nd; ++k)
+    for (int i : (*defect_points)[k]) owner[i] = k;
+  std::vector<uint8_t> elongated(nd, 0);
+  for (int k = 0; k < nd; ++k) {
+    const CloudDefect& df = (*defects)[k];
+    if (df.depth <= 0 || df.type == CloudDefectType::kFeature) continue;
+    elongated[k] = df.length >= kFragmentAspect * df.width;
+    if (!elongated[k]) continue;
+    Fragment f;
+    f.defect = k;
+    f.points = (*defect_points)[k];
+    Describe(s1, &f);
+    frags.push_back(std::move(f));
+  }
+  // Line components lying mostly on a round C4 defect are its bottom (a dent responds to the
+  // line filter in every direction): dropped.
+  {
+    std::vector<Fragment> kept;
+    for (Fragment& f : frags) {
+      if (f.defect < 0) {
+        int on_round = 0;
+        for (int i : f.points) on_round += owner[i] >= 0 && !elongated[owner[i]];
+        if (on_round > 0.3 * static_cast<double>(f.points.size())) continue;
+      }
+      kept.push_back(std::move(f));
+    }
+    frags = std::move(kept);
+  }
+  if (frags.empty()) return;
+
+  // --- 3. Merge rule. Two fragments are one scratch when (a) their long axes are within
+  // scratch_merge_angle, (b) each centre lies within max(3 mm, w_i + w_j) of the other's axis
+  // line (a polyline scratch bending by a few degrees stays within that over ~60 mm), and
+  // (c) the gap between their extents along the axis is at most scratch_merge_gap. A fragment
+  // must itself be elongated (length ≥ 2 widths) to take part, so round dents never chain.
+  // Transitive closure (union-find, fragments in a fixed order: deterministic).
+  const int nf = static_cast<int>(frags.size());
+  std::vector<int> parent(nf);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  const double cos_merge = std::cos(o.scratch_merge_angle);
+  for (int a = 0; a < nf; ++a) {
+    for (int b = a + 1; b < nf; ++b) {
+      const Fragment& fa = frags[a];
+      const Fragment& fb = frags[b];
+      if (fa.t1 - fa.t0 < kFragmentAspect * fa.width || fb.t1 - fb.t0 < kFragmentAspect * fb.width) continue;
+      if (std::abs(fa.axis.dot(fb.axis)) < cos_merge) continue;
+      const Eigen::Vector2d r = fb.centre - fa.centre;
+      const double tol = std::max(3.0e-3, fa.width + fb.width);
+      const Eigen::Vector2d na(-fa.axis.y(), fa.axis.x()), nb(-fb.axis.y(), fb.axis.x());
+      if (std::abs(r.dot(na)) > tol || std::abs(r.dot(nb)) > tol) continue;
+      const double along = r.dot(fa.axis);
+      const double sgn = fa.axis.dot(fb.axis) >= 0 ? 1.0 : -1.0;
+      const double b0 = along + (sgn > 0 ? fb.t0 : -fb.t1), b1 = along + (sgn > 0 ? fb.t1 : -fb.t0);
+      const double gap = std::max(b0 - fa.t1, fa.t0 - b1);
+      if (gap > o.scratch_merge_gap) continue;
+      parent[find(b)] = find(a);
+    }
+  }
+
+  // --- 4. Characterize each group by cross-sections. ---
+  std::vector<uint8_t> remove(nd, 0);
+  std::vector<CloudDefect> scratches;
+  std::vector<std::vector<int>> scratch_points;
+  std::vector<Eigen::Vector2d> scratch_centres;
+  const double min_depth = std::max(o.min_defect_depth, 5.0 * std::max(d.sigma_s, 1e-7));
+  for (int root = 0; root < nf; ++root) {
+    if (find(root) != root) continue;
+    Fragment g;
+    std::vector<int> members;
+    std::vector<uint8_t> seen(n, 0);
+    for (int f = 0; f < nf; ++f) {
+      if (find(f) != root) continue;
+      members.push_back(f);
+      for (int i : frags[f].points)
+        if (!seen[i]) seen[i] = 1, g.points.push_back(i);
+    }
+    std::sort(g.points.begin(), g.points.end());
+    Describe(s1, &g);
+    if (g.t1 - g.t0 < std::max(o.scratch_min_aspect * 3.0e-3, 0.5 * L)) continue;  // too short for a scratch
+    const Eigen::Vector2d a = g.axis, nrm(-a.y(), a.x());
+    // Sections of length Ls along the axis over the group's extent plus L (the line window:
+    // the detector may see only the stronger part of a long groove) each side.
+    const double Ls = std::max(8.0e-3, 6.0 * spacing);
+    const double Sw = std::max(6.0e-3, 3.0 * spacing);  // half-width of the section window
+    const double s_search = 2.5e-3;                      // centreline search, ± across the axis
+    std::vector<Section> secs;
+    for (double tc = g.t0 - L; tc <= g.t1 + L + 1e-12; tc += Ls) {
+      Section sec;
+      sec.tc = tc;
+      const Eigen::Vector2d c = g.centre + tc * a;
+      img.ForEachInRadius(s1, c.x(), c.y(), std::hypot(0.5 * Ls, Sw), [&](int j, double dx, double dy) {
+        if (!d.valid[j]) return;
+        const double t = dx * a.x() + dy * a.y(), s = dx * nrm.x() + dy * nrm.y();
+        if (std::abs(t) > 0.5 * Ls || std::abs(s) > Sw) return;
+        sec.t.push_back(t);
+        sec.s.push_back(s);
+        sec.z.push_back(rh[j]);
+      });
+      if (!sec.z.empty()) {  // centred for conditioning (the plane absorbs the offset)
+        const double zm = std::accumulate(sec.z.begin(), sec.z.end(), 0.0) / static_cast<double>(sec.z.size());
+        for (double& v : sec.z) v -= zm;
+      }
+      PrepareSection(&sec);
+      secs.push_back(std::move(sec));
+    }
+    const int ns = static_cast<int>(secs.size());
+    // (i) Width: one half-width hw for the whole scratch (sum over sections of the best SSR
+    // over the centreline offset s0), searched on a 0.1 mm grid.
+    std::vector<double> hws;
+    for (double hw = std::max(0.4e-3, 0.25 * spacing); hw <= 3.0e-3 + 1e-12; hw += 0.1e-3) hws.push_back(hw);
+    std::vector<double> s0s;
+    for (double s0 = -s_search; s0 <= s_search + 1e-12; s0 += std::max(0.2e-3, 0.1 * spacing)) s0s.push_back(s0);
+    std::vector<double> bg_ssr(ns, 0.0);
+    for (int k = 0; k < ns; ++k) bg_ssr[k] = PlaneSsr(secs[k]);
+    double best_total = 1e300, hw_best = hws.front();
+    std::vector<double> s0_free(ns, 0.0), z_free(ns, 0.0);
+    for (double hw : hws) {
+      double total = 0;
+      std::vector<double> s0_k(ns, 0.0), z_k(ns, 0.0);
+      for (int k = 0; k < ns; ++k) {
+        double best = 1e300;
+        for (double s0 : s0s) {
+          double ssr, D, se;
+          int inside;
+          if (!FitSection(secs[k], s0, hw, &ssr, &D, &se, &inside)) continue;
+          if (ssr < best) best = ssr, s0_k[k] = s0, z_k[k] = D / (se * sigma_r);
+        }
+        total += best < 1e300 ? best : bg_ssr[k];  // no groove fits: the plane's SSR
+      }
+      if (total < best_total) best_total = total, hw_best = hw, s0_free = s0_k, z_free = z_k;
+    }
+    // (ii) Centreline: a straight line s = p + q t through the significant free offsets (z ≥
+    // 3.5), weighted by z²; its slope refines the axis (orientation).
+    // The scratch's sections: the significant ones (z ≥ 3.5) of the run grown from the
+    // group's own extent outwards, tolerating one non-significant section (noise) in between.
+    constexpr double kSectionZ = 3.5;
+    int core0 = ns, core1 = -1;
+    for (int k = 0; k < ns; ++k)
+      if (secs[k].tc >= g.t0 - 0.5 * Ls && secs[k].tc <= g.t1 + 0.5 * Ls) core0 = std::min(core0, k), core1 = k;
+    if (core1 < core0) continue;
+    int lo = core0, hi = core1;
+    while (lo - 1 >= 0 && (z_free[lo - 1] >= kSectionZ || (lo - 2 >= 0 && z_free[lo - 2] >= kSectionZ))) --lo;
+    while (hi + 1 < ns && (z_free[hi + 1] >= kSectionZ || (hi + 2 < ns && z_free[hi + 2] >= kSectionZ))) ++hi;
+    std::vector<int> sig;
+    for (int k = lo; k <= hi; ++k)
+      if (z_free[k] >= kSectionZ) sig.push_back(k);
+    if (static_cast<int>(sig.size()) < 3) continue;
+    double sw = 0, st = 0, ss = 0, stt = 0, sts = 0;
+    for (int k : sig) {
+      const double wk = z_free[k] * z_free[k];
+      sw += wk, st += wk * secs[k].tc, ss += wk * s0_free[k], stt += wk * secs[k].tc * secs[k].tc,
+          sts += wk * secs[k].tc * s0_free[k];
+    }
+    const double det = sw * stt - st * st;
+    const double q = det > 0 ? (sw * sts - st * ss) / det : 0.0;
+    const double p = det > 0 ? (ss - q * st) / sw : ss / sw;
+    // Local centreline for the depth fits: a scratch is a polyline (the scenario's bends by
+    // ~3°, 1.4 mm off its chord over 130 mm, about the groove's half-width), so each section
+    // takes the weighted line through the significant offsets within ±30 mm of it (the global
+    // line when fewer than 3 are there).
+    auto centre_s = [&](double tc) {
+      double w0 = 0, w1 = 0, w2 = 0, ws = 0, wts = 0;
+      int cnt = 0;
+      for (int k : sig) {
+        const double dt = secs[k].tc - tc;
+        if (std::abs(dt) > 30.0e-3) continue;
+        const double wk = z_free[k] * z_free[k];
+        w0 += wk, w1 += wk * dt, w2 += wk * dt * dt, ws += wk * s0_free[k], wts += wk * dt * s0_free[k];
+        ++cnt;
+      }
+      const double dd = w0 * w2 - w1 * w1;
+      if (cnt < 3 || !(dd > 1e-12 * w0 * w2)) return p + q * tc;
+      return (ws * w2 - w1 * wts) / dd;  // intercept at dt = 0
+    };
+    // (iii) Depth per section on the fixed centreline and width (no search: no max-of-noise
+    // bias), over the sections from the first to the last significant one.
+    const int k_first = sig.front(), k_last = sig.back();
+    std::vector<double> depths;
+    double deepest = -1;
+    int k_deep = k_first;
+    int inside_total = 0;
+    for (int k = k_first; k <= k_last; ++k) {
+      double ssr, D, se;
+      int inside;
+      if (!FitSection(secs[k], centre_s(secs[k].tc), hw_best, &ssr, &D, &se, &inside)) continue;
+      depths.push_back(D);
+      inside_total += inside;
+      if (D > deepest) deepest = D, k_deep = k;
+    }
+    if (depths.size() < 3) continue;
+    const double depth = InterquartileMean(depths);
+    const double length = secs[k_last].tc - secs[k_first].tc + Ls;
+    const double width = 2 * hw_best;
+    if (depth < min_depth || length < o.scratch_min_aspect * width) continue;
+
+    // Axis refined by the centreline slope; the centre on the centreline at mid extent.
+    const Eigen::Vector2d axis = (a + q * nrm).normalized();
+    const double t_mid = 0.5 * (secs[k_first].tc + secs[k_last].tc);
+    const Eigen::Vector2d centre = g.centre + t_mid * a + centre_s(t_mid) * nrm;
+    const Eigen::Vector2d deep2 = g.centre + secs[k_deep].tc * a + centre_s(secs[k_deep].tc) * nrm;
+    auto surface_z = [&](const Eigen::Vector2d& xy) {  // smoothed surface height of the nearest point
+      double best = 1e300, z = 0;
+      img.ForEachInRadius(s1, xy.x(), xy.y(), std::max(3.0 * spacing, 3.0e-3), [&](int j, double dx, double dy) {
+        if (dx * dx + dy * dy < best) best = dx * dx + dy * dy, z = s1[j].z();
+      });
+      return z;
+    };
+    CloudDefect df;
+    df.type = CloudDefectType::kScratch;
+    df.depth = depth;
+    df.length = length;
+    df.width = width;
+    double ang = std::atan2(axis.y(), axis.x());
+    if (ang < 0) ang += M_PI;
+    if (ang >= M_PI) ang -= M_PI;
+    df.orientation = ang;
+    df.direction_S = (in.R_SQ1 * Eigen::Vector3d(axis.x(), axis.y(), 0)).normalized();
+    if (df.direction_S.dot(d.R_SQ.col(0)) < 0) df.direction_S = -df.direction_S;
+    df.direction_A = in.X_AS.linear() * df.direction_S;
+    df.centre_S = in.R_SQ1 * Eigen::Vector3d(centre.x(), centre.y(), surface_z(centre)) + d.t_SQ;
+    df.centre_A = in.X_AS * df.centre_S;
+    df.deepest_S = in.R_SQ1 * Eigen::Vector3d(deep2.x(), deep2.y(), surface_z(deep2)) + d.t_SQ;
+    df.deepest_A = in.X_AS * df.deepest_S;
+    const Eigen::Vector2d an(-axis.y(), axis.x());
+    for (double su : {-1.0, 1.0})
+      for (double sv : {-1.0, 1.0})
+        df.hull_Q.push_back(centre + su * 0.5 * length * axis + (su * sv) * 0.5 * width * an);
+    std::swap(df.hull_Q[2], df.hull_Q[3]);  // counter-clockwise corner order
+    df.point_count = inside_total;
+    df.score = depth / std::max(d.sigma_s, 1e-7);
+    df.found_by_line_detector = false;
+    for (int f : members) {
+      if (frags[f].defect >= 0) {
+        const CloudDefect& m = (*defects)[frags[f].defect];
+        df.found_by_region_growing = df.found_by_region_growing || m.found_by_region_growing;
+        df.found_by_residual = df.found_by_residual || m.found_by_residual;
+        remove[frags[f].defect] = 1;
+      } else {
+        df.found_by_line_detector = true;
+      }
+    }
+    // Round C4 blobs lying on the groove (≥ 60 % of their points within the band): pieces of
+    // the scratch that noise made roundish.
+    const double band = std::max(hw_best + 2 * spacing, 3.0e-3);
+    for (int k = 0; k < nd; ++k) {
+      if (remove[k] || (*defects)[k].depth <= 0 || (*defects)[k].type == CloudDefectType::kFeature) continue;
+      int on = 0;
+      for (int i : (*defect_points)[k]) {
+        const Eigen::Vector2d r = s1[i].head<2>() - g.centre;
+        const double t = r.dot(a), s = r.dot(nrm);
+        on += t >= secs[k_first].tc - Ls && t <= secs[k_last].tc + Ls && std::abs(s - (p + q * t)) <= band;
+      }
+      if (on >= 0.6 * static_cast<double>((*defect_points)[k].size())) {
+        remove[k] = 1;
+        df.found_by_region_growing = df.found_by_region_growing || (*defects)[k].found_by_region_growing;
+        df.found_by_residual = df.found_by_residual || (*defects)[k].found_by_residual;
+      }
+    }
+    scratches.push_back(std::move(df));
+    scratch_points.push_back(g.points);
+    scratch_centres.push_back(centre);
+  }
+  if (scratches.empty()) return;
+  std::vector<CloudDefect> out;
+  std::vector<std::vector<int>> out_pts;
+  std::vector<Eigen::Vector2d> out_c;
+  for (int k = 0; k < nd; ++k) {
+    if (remove[k]) continue;
+    out.push_back(std::move((*defects)[k]));
+    out_pts.push_back(std::move((*defect_points)[k]));
+    out_c.push_back((*centres)[k]);
+  }
+  for (size_t k = 0; k < scratches.size(); ++k) {
+    out.push_back(std::move(scratches[k]));
+    out_pts.push_back(std::move(scratch_points[k]));
+    out_c.push_back(scratch_centres[k]);
+  }
+  *defects = std::move(out);
+  *defect_points = std::move(out_pts);
+  *centres = std::move(out_c);
+}
+
+}  // namespace cloud_internal
+}  // namespace preflight
