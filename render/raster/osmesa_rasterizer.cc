@@ -126,6 +126,7 @@ struct GpuPart {
   Eigen::AlignedBox3f box;
   Material material{};
   int kind = kSurface;
+  int skin = raster_internal::kSkinNone;  // weathering / panel-line class (shaders.h)
   uint16_t id = 0;
   bool casts = true;
 };
@@ -413,9 +414,11 @@ class OsmesaRasterizer final : public Rasterizer {
     for (size_t i = 0; i < model.parts.size(); ++i) {
       const Part& part = model.parts[i];
       parts_.push_back(Upload(part.mesh, part.material, static_cast<uint16_t>(i + 1)));
+      parts_.back().skin = raster_internal::SkinClassOfPart(part.name);
       part_names_.push_back(part.name);
       part_items_.push_back(part.item_id);
     }
+    skin_ = raster_internal::ComputeSkinLayout(model);
     RebuildEnvironment();
     CheckGl("SetModel");
   }
@@ -501,6 +504,7 @@ class OsmesaRasterizer final : public Rasterizer {
     surf.Use();
     SetViewUniforms(&surf, mvp, X_CA, cam);
     SetLightUniforms(&surf);
+    SetSkinUniforms(&surf);
     for (const GpuPart* p : sorted) {
       if (p == &ground_ && !env_.draw_ground) continue;
       SetMaterial(&surf, *p, single_pass);
@@ -740,6 +744,20 @@ class OsmesaRasterizer final : public Rasterizer {
     }
   }
 
+  // Per-model weathering layout: fuselage axis, door boxes, APU exhaust (see shaders.h).
+  void SetSkinUniforms(Program* p) {
+    const raster_internal::SkinLayout& s = skin_;
+    glUniform4f(p->Loc("u_fus"), s.axis_z, s.x_begin, s.x_end, s.radius);
+    glUniform3f(p->Loc("u_apu"), s.apu[0], s.apu[1], s.apu[2]);
+    const int nd = std::min(static_cast<int>(s.doors.size()), raster_internal::kMaxSkinDoors);
+    glUniform1i(p->Loc("u_num_doors"), nd);
+    for (int i = 0; i < nd; ++i) {
+      const std::string idx = "[" + std::to_string(i) + "]";
+      glUniform4fv(p->Loc("u_door_lo" + idx), 1, s.doors[i].lo);
+      glUniform4fv(p->Loc("u_door_hi" + idx), 1, s.doors[i].hi);
+    }
+  }
+
   void SetMaterial(Program* p, const GpuPart& g, bool with_id) {
     const Material& m = g.material;
     glUniform1i(p->Loc("u_kind"), g.kind);
@@ -747,6 +765,9 @@ class OsmesaRasterizer final : public Rasterizer {
     glUniform1f(p->Loc("u_rough"), m.roughness);
     glUniform1f(p->Loc("u_metal"), m.metallic);
     glUniform1f(p->Loc("u_spec"), m.specular);
+    glUniform1i(p->Loc("u_skin"), g.skin);
+    glUniform3f(p->Loc("u_box_min"), g.box.min().x(), g.box.min().y(), g.box.min().z());
+    glUniform3f(p->Loc("u_box_max"), g.box.max().x(), g.box.max().y(), g.box.max().z());
     if (with_id) glUniform1ui(p->Loc("u_id"), g.id);
   }
 
@@ -1322,6 +1343,7 @@ class OsmesaRasterizer final : public Rasterizer {
   std::vector<uint32_t> mask_buf_;
   GLuint empty_vao_ = 0;
   std::vector<GpuPart> parts_, env_parts_;
+  raster_internal::SkinLayout skin_;
   GpuPart ground_;
   std::vector<std::string> part_names_, part_items_;
   Eigen::AlignedBox3d model_bounds_;

@@ -1,6 +1,67 @@
 #include "render/raster/shaders.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace preflight::raster_internal {
+
+namespace {
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+}  // namespace
+
+int SkinClassOfPart(const std::string& n) {
+  if (n == "fuselage/skin" || n == "fuselage/belly") return kSkinFuselage;
+  if (n == "wing_left" || n == "wing_right" || n == "htail_left" || n == "htail_right") return kSkinWing;
+  if (n == "fin") return kSkinFin;
+  if (EndsWith(n, "/nacelle") || EndsWith(n, "/pylon")) return kSkinNacelle;
+  if (n == "radome/skin") return kSkinRadome;
+  return kSkinNone;
+}
+
+SkinLayout ComputeSkinLayout(const Model& model) {
+  SkinLayout s;
+  // Fuselage: X extent of the skin, axis height and half width from the constant section
+  // (the middle third of the skin's X extent).
+  const Part* parts[2] = {model.FindPart("fuselage/skin"), model.FindPart("fuselage/belly")};
+  Eigen::AlignedBox3d all;
+  for (const Part* p : parts)
+    if (p) all.extend(p->mesh.Bounds());
+  if (!all.isEmpty()) {
+    s.x_begin = static_cast<float>(all.min().x());
+    s.x_end = static_cast<float>(all.max().x());
+    const double a = all.min().x() + all.sizes().x() / 3, b = all.max().x() - all.sizes().x() / 3;
+    Eigen::AlignedBox3d mid;
+    for (const Part* p : parts)
+      if (p)
+        for (const auto& v : p->mesh.positions)
+          if (v.x() > a && v.x() < b) mid.extend(v.cast<double>());
+    if (!mid.isEmpty()) {
+      s.axis_z = static_cast<float>(mid.center().z());
+      s.radius = static_cast<float>(0.5 * mid.sizes().y());
+    }
+  }
+  if (const Part* apu = model.FindPart("fuselage/apu_exhaust"); apu && !apu->mesh.Empty()) {
+    const Eigen::Vector3d c = apu->mesh.Bounds().center();
+    for (int i = 0; i < 3; ++i) s.apu[i] = static_cast<float>(c[i]);
+  }
+  for (const Part& p : model.parts) {
+    if (!EndsWith(p.name, "/panel") || p.mesh.Empty() || static_cast<int>(s.doors.size()) >= kMaxSkinDoors) continue;
+    const int kind = p.name.rfind("door_", 0) == 0 ? 0 : p.name.rfind("exit_", 0) == 0 ? 1
+                     : p.name.rfind("cargo_", 0) == 0 ? 2 : -1;
+    if (kind < 0) continue;
+    const Eigen::AlignedBox3d b = p.mesh.Bounds();
+    SkinDoor d;
+    for (int i = 0; i < 3; ++i) {
+      d.lo[i] = static_cast<float>(b.min()[i]);
+      d.hi[i] = static_cast<float>(b.max()[i]);
+    }
+    d.lo[3] = static_cast<float>(kind);
+    s.doors.push_back(d);
+  }
+  return s;
+}
 
 // Radiometric convention (all shaders): "irradiance" E and radiance L share one relative unit in
 // which a Lambertian surface returns albedo * E * cos(theta) (the 1/pi is folded into E), so a
@@ -153,6 +214,236 @@ void HangarFloor(vec2 p, float fp, inout vec3 albedo, inout float rough) {
   rough = mix(0.35, 0.6, cloud);
 }
 
+// ---- Procedural airframe skin (u_skin, shaders.h SkinClass). World-space detail in frame A:
+// painted-over panel joints and rivet rows, per-panel tint, grime, streaks and soot. Every
+// feature is box-filtered against the pixel footprint, so it fades out (to its mean) instead of
+// aliasing when it gets smaller than a pixel.
+uniform int u_skin;
+uniform vec3 u_box_min;      // part bounds (frame A)
+uniform vec3 u_box_max;
+uniform vec4 u_fus;          // fuselage axis z, skin x begin, x end, half width
+uniform vec3 u_apu;          // APU exhaust centre
+uniform int u_num_doors;
+uniform vec4 u_door_lo[12];  // xyz min, w = kind (0 door, 1 overwing exit, 2 cargo)
+uniform vec4 u_door_hi[12];
+
+const float kPitch = 0.53;           // frame pitch (m)
+const float kX0 = 6.135;             // a frame station
+const float kJointHw = 0.0008;       // joint half width (m)
+const float kRivetR = 0.0026;        // flush rivet head radius (m)
+const float kRivetPitch = 0.025;     // rivet pitch along a row (m)
+const vec3 kGrime = vec3(0.74, 0.70, 0.64);  // multiplicative grime tint (warm grey-brown)
+
+// Exact box-filter coverage of the band |d| < hw by a footprint of width w (metres).
+float LineCov(float d, float hw, float w) {
+  w = max(w, 1e-5);
+  return max(min(hw, d + 0.5 * w) - max(-hw, d - 0.5 * w), 0.0) / w;
+}
+// Signed offset of x to the nearest multiple of pitch.
+float Periodic(float x, float pitch) { return x - pitch * floor(x / pitch + 0.5); }
+// Streak noise: value noise stretched along the flow (u, long) and across it (v, short).
+float Streaks(float u, float v) { float a = ValueNoise(vec2(u, v)); return a * a; }
+
+// A rivet row: d offset across the row, t along it (m). Adds the head's coverage and dome
+// slope (in row coordinates) when it is larger than the current one.
+void RivetRow(float d, float t, float fp, inout float cov, inout vec2 slope) {
+  vec2 q = vec2(d, Periodic(t, kRivetPitch));
+  float r = length(q);
+  float c = clamp((kRivetR - r) / max(fp, 1e-5) + 0.5, 0.0, 1.0);
+  if (c > cov) {
+    cov = c;
+    slope = q / kRivetR;
+  }
+}
+
+// Joint line at signed offset d with footprint w: dark painted-over gap, a sealant/dirt halo a
+// few mm wide and, on the overlapped side (d > 0), a small normal kink. Returns the darkening.
+float Joint(float d, float w, float depth, inout float kink) {
+  float core = LineCov(d, kJointHw, w);
+  float halo = LineCov(d, 0.006, w);
+  kink += LineCov(d - 0.002, 0.002, w);
+  return depth * core + 0.05 * halo;
+}
+
+void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout vec3 n) {
+  vec2 yz = vec2(p.y, p.z - u_fus.x);
+  float rad = max(length(yz), 0.3);
+  float phi = atan(yz.x, yz.y);  // from the crown, + starboard (assets/fuselage_shape.h)
+  float s = phi * rad;           // arc length from the crown (m)
+  float cphi = yz.y / rad;
+  vec3 e_x = vec3(1.0, 0.0, 0.0);
+  vec3 e_s = vec3(0.0, yz.y, -yz.x) / rad;  // d/dphi direction
+  float wx = max(fwidth(p.x), 1e-5);
+  float ws = max(length(fwidth(yz)), 1e-5);
+  float xf = p.x - kX0;
+  float dframe = Periodic(xf, kPitch);
+  float dbutt = Periodic(xf, 4.0 * kPitch);
+  // Lap joints at constant angle |phi| (rad): crown sides, above/below the window belt, lower
+  // side, belly; the sector index names the panel row.
+  const float kLap[5] = float[5](0.47, 1.08, 1.66, 2.28, 3.1416);
+  float a = abs(phi);
+  float dl = 10.0;
+  int sector = 0;
+  for (int k = 0; k < 5; ++k) {
+    float d = (a - kLap[k]) * rad;
+    if (abs(d) < abs(dl)) dl = d;
+    sector += a > kLap[k] ? 1 : 0;
+  }
+  if (phi < 0.0) sector = -sector - 1;
+  // Panel cell: per-panel tint (+-3 %) and gloss variation; the tail cone and nose keep theirs.
+  vec2 cell = vec2(floor(xf / (4.0 * kPitch)), float(sector));
+  float h = Hash01(cell + vec2(101.0, 57.0));
+  albedo *= 1.0 + 0.06 * (h - 0.5);
+  rough *= 0.9 + 0.2 * Hash01(cell + vec2(13.0, 911.0));
+  // Joints: circumferential butt joints every 4 frames, lap joints; frames show as faint rows.
+  float kink_x = 0.0, kink_s = 0.0;
+  float dark = Joint(dbutt, wx, 0.45, kink_x);
+  dark += Joint(dl, ws, 0.40, kink_s);
+  albedo *= 1.0 - min(dark, 0.6);
+  n = normalize(n - 0.12 * (kink_x * e_x + kink_s * sign(phi) * e_s));
+  // Rivet rows (only where a rivet head spans a pixel or more): double rows at the joints,
+  // single rows on every frame and on the stringers (~0.19 m apart).
+  float rfade = 1.0 - smoothstep(0.5 * kRivetR, 1.2 * kRivetR, fp);
+  if (rfade > 0.0) {
+    float cov = 0.0;
+    vec2 sl = vec2(0.0);
+    RivetRow(dframe, s, fp, cov, sl);
+    RivetRow(abs(dbutt) - 0.016, s, fp, cov, sl);
+    RivetRow(abs(dl) - 0.014, p.x, fp, cov, sl);
+    RivetRow(Periodic(s, 0.19), p.x, fp, cov, sl);
+    cov *= rfade;
+    albedo *= 1.0 - 0.10 * cov;
+    n = normalize(n + 0.35 * cov * (sl.x * e_x + sl.y * e_s));
+  }
+  // Weathering. Low-frequency grime on everything, heavier and streaked aft on the lower half
+  // (belly, behind the gear bays and drains).
+  float g = Fbm(vec2(p.x, s), 1.3, 2, fp);
+  float lower = smoothstep(-0.15, -0.85, cphi);
+  float streak = 1.4 * Streaks(p.x * 0.2, s * 5.0);
+  float grime = 0.16 * (g - 0.47) + lower * (0.12 + 0.55 * streak);
+  // Drain masts on the belly: plumes streaming aft and spreading (nearest one ahead).
+  {
+    float x1 = mix(u_fus.y, u_fus.z, 0.27), x2 = mix(u_fus.y, u_fus.z, 0.63);
+    float u = p.x - (p.x > x2 ? x2 : x1);
+    float sb = abs(abs(phi) - 3.1416) * rad;  // arc distance from the bottom line
+    float plume = step(0.0, u) * step(u, 9.0) * exp(-u / 3.5) *
+                  (1.0 - smoothstep(0.2 + 0.06 * u, 0.5 + 0.12 * u, sb));
+    grime += 0.45 * plume * (0.3 + 0.7 * Streaks(u * 0.25, sb * 9.0)) * lower;
+  }
+  // Doors: streaks from the sill corners running aft and down, drips below the sill, and
+  // small dark placard bars ("text") beside the passenger doors and above the exits.
+  // (The nearest door is picked first so only its streaks are evaluated.)
+  float mark = 0.0;
+  int di = -1;
+  for (int i = 0; i < u_num_doors; ++i) {
+    vec3 lo = u_door_lo[i].xyz, hi = u_door_hi[i].xyz;
+    if (p.x > lo.x - 1.0 && p.x < hi.x + 4.5 && p.y * (lo.y + hi.y) > 0.0 && abs(p.z - lo.z) < 2.0) di = i;
+  }
+  if (di >= 0) {
+    vec3 lo = u_door_lo[di].xyz, hi = u_door_hi[di].xyz;
+    float kind = u_door_lo[di].w;
+    float u = p.x - hi.x;
+    float zt = p.z - lo.z + 0.12 * max(u, 0.0);
+    float below = lo.z - p.z;
+    float aft = step(-0.05, u) * step(u, 4.0) * (1.0 - clamp(u / 4.0, 0.0, 1.0)) *
+                (1.0 - smoothstep(0.0, 0.25, abs(zt + 0.1)));
+    float drip = step(lo.x, p.x) * step(p.x, hi.x + 0.2) * step(0.0, below) * max(1.0 - below / 1.6, 0.0);
+    // One noise lookup serves both: streaks along the flow aft of the sill, drips below it.
+    float nz = Streaks(aft > drip ? u * 0.5 : below * 0.7, aft > drip ? p.z * 16.0 : p.x * 14.0);
+    grime += (0.30 * aft + 0.25 * drip) * nz;
+    if (kind < 1.5) {
+      // Placards: 2 lines of "words" (bars with character gaps), 9 mm high, dark grey.
+      float x0 = kind < 0.5 ? hi.x + 0.10 : lo.x - 0.05;
+      float z0 = kind < 0.5 ? lo.z + 0.95 : hi.z + 0.06;
+      float lx = p.x - x0, lz = p.z - z0;
+      float line = floor(lz / 0.022);
+      float inline_z = lz - 0.022 * line;
+      float ch = floor(lx / 0.011);
+      float word = Hash01(vec2(ch * 0.13 + float(di), line + 31.0));
+      float on = step(0.0, lx) * step(lx, 0.32 - 0.1 * line) * step(0.0, lz) * step(lz, 0.045) *
+                 step(0.004, inline_z) * step(inline_z, 0.013) * step(0.18, word) * step(0.002, lx - 0.011 * ch);
+      mark = on * (0.25 + 0.65 * (1.0 - smoothstep(0.002, 0.008, fp)));
+    }
+  }
+  // APU soot on the tail cone ahead of and around the exhaust.
+  float ua = u_apu.x - p.x;
+  float soot = ua > -0.5 && ua < 4.0 ? exp(-max(ua, 0.0) / 0.9) * (0.45 + 0.55 * Streaks(ua * 0.6, s * 5.0)) : 0.0;
+  grime = clamp(grime, -0.1, 0.8);
+  albedo *= mix(vec3(1.0), kGrime, grime);
+  albedo = mix(albedo, vec3(0.045, 0.042, 0.040), clamp(0.85 * soot, 0.0, 0.9));
+  albedo = mix(albedo, vec3(0.06), clamp(mark, 0.0, 0.9));
+  rough = clamp(rough + 0.25 * max(grime, 0.0) + 0.4 * soot, 0.05, 1.0);
+}
+
+// Wings, tails and fin: span coordinate sp and chord coordinate q (m); rib joints every 1.9 m of
+// span, spanwise joints along the spars, rivet rows, panel tint and flow-wise grime.
+void LiftingSkin(float sp, float q, vec3 e_sp, vec3 e_q, float fp, float wsp, float wq,
+                 inout vec3 albedo, inout float rough, inout vec3 n) {
+  float dsp = Periodic(sp, 1.9);
+  float dq = Periodic(q, 0.85);
+  vec2 cell = vec2(floor(sp / 1.9 + 0.5), floor(q / 0.85 + 0.5));
+  albedo *= 1.0 + 0.05 * (Hash01(cell + vec2(77.0, 5.0)) - 0.5);
+  rough *= 0.9 + 0.2 * Hash01(cell + vec2(3.0, 313.0));
+  float kink_a = 0.0, kink_b = 0.0;
+  float dark = Joint(dsp, wsp, 0.35, kink_a) + Joint(dq, wq, 0.35, kink_b);
+  albedo *= 1.0 - min(dark, 0.6);
+  n = normalize(n - 0.10 * (kink_a * e_sp + kink_b * e_q));
+  float rfade = 1.0 - smoothstep(0.5 * kRivetR, 1.2 * kRivetR, fp);
+  if (rfade > 0.0) {
+    float cov = 0.0;
+    vec2 sl = vec2(0.0);
+    RivetRow(abs(dsp) - 0.014, q, fp, cov, sl);
+    RivetRow(abs(dq) - 0.014, sp, fp, cov, sl);
+    RivetRow(Periodic(sp, 0.6), q, fp, cov, sl);
+    cov *= rfade;
+    albedo *= 1.0 - 0.10 * cov;
+    n = normalize(n + 0.35 * cov * (sl.x * e_sp + sl.y * e_q));
+  }
+  float grime = 0.10 * (Fbm(vec2(sp, q), 1.1, 2, fp) - 0.45) + 0.16 * Streaks(q * 0.5, sp * 5.0);
+  albedo *= mix(vec3(1.0), kGrime, grime);
+  rough = clamp(rough + 0.2 * grime, 0.05, 1.0);
+}
+
+void NacelleSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout vec3 n) {
+  float len = max(u_box_max.x - u_box_min.x, 0.1);
+  float t = (p.x - u_box_min.x) / len;
+  vec2 yz = p.yz - 0.5 * (u_box_min.yz + u_box_max.yz);
+  float ang = atan(yz.x, yz.y);
+  float wx = max(fwidth(p.x), 1e-5);
+  // Cowl split lines (inlet / fan cowl / thrust reverser), slightly wider gaps than the fuselage.
+  float kink = 0.0;
+  float dark = 0.0;
+  for (int k = 0; k < 2; ++k) dark += Joint(t * len - (k == 0 ? 0.22 : 0.58) * len, wx, 0.55, kink);
+  albedo *= 1.0 - min(dark, 0.6);
+  n = normalize(n - 0.12 * kink * vec3(1.0, 0.0, 0.0));
+  float lowr = smoothstep(0.3, -0.8, yz.y / max(length(yz), 0.1));
+  float g = Fbm(vec2(p.x, ang * 0.8), 0.7, 2, fp);
+  float grime = 0.12 * (g - 0.45) + lowr * 0.15 * Streaks(p.x * 0.8, ang * 6.0);
+  float soot = smoothstep(0.62, 1.0, t) * (0.25 + 0.45 * Streaks(p.x * 1.5, ang * 9.0)) * (0.6 + 0.4 * lowr);
+  albedo *= mix(vec3(1.0), kGrime, grime);
+  albedo = mix(albedo, vec3(0.05, 0.047, 0.044), clamp(soot, 0.0, 0.8));
+  rough = clamp(rough + 0.2 * max(grime, 0.0) + 0.35 * soot, 0.05, 1.0);
+}
+
+void SkinDetail(vec3 p, float fp, inout vec3 albedo, inout float rough, inout vec3 n) {
+  if (u_skin == 1) {
+    FuselageSkin(p, fp, albedo, rough, n);
+  } else if (u_skin == 2) {
+    float sp = abs(p.y), q = p.x - 0.466 * sp;  // 25 deg quarter-chord sweep
+    LiftingSkin(sp, q, vec3(0.0, sign(p.y), 0.0), vec3(1.0, 0.0, 0.0), fp, max(fwidth(sp), 1e-5),
+                max(fwidth(q), 1e-5), albedo, rough, n);
+  } else if (u_skin == 3) {
+    float sp = p.z, q = p.x - 0.70 * sp;  // ~35 deg fin sweep
+    LiftingSkin(sp, q, vec3(0.0, 0.0, 1.0), vec3(1.0, 0.0, 0.0), fp, max(fwidth(sp), 1e-5),
+                max(fwidth(q), 1e-5), albedo, rough, n);
+  } else if (u_skin == 4) {
+    NacelleSkin(p, fp, albedo, rough, n);
+  } else if (u_skin == 5) {
+    float grime = 0.08 * (Fbm(p.yz * vec2(1.0, 1.0) + vec2(p.x, 0.0), 0.6, 3, fp) - 0.45);
+    albedo *= mix(vec3(1.0), kGrime, grime);
+  }
+}
+
 float D_GGX(float nh, float a) {
   float a2 = a * a;
   float d = nh * nh * (a2 - 1.0) + 1.0;
@@ -201,6 +492,10 @@ void main() {
   float fp = length(fwidth(v_p));
   if (u_kind == 1) Tarmac(v_p.xy, fp, albedo, rough);
   if (u_kind == 2) HangarFloor(v_p.xy, fp, albedo, rough);
+  if (u_skin != 0) {
+    SkinDetail(v_p, fp, albedo, rough, n);
+    if (dot(n, V) < 0.02) n = normalize(n + (0.02 - dot(n, V)) * V);  // kinks never face away
+  }
   vec3 c;
   if (u_kind == 3) {
     c = vec3(6.0);

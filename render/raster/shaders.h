@@ -1,13 +1,20 @@
 #pragma once
-/// @file GLSL 3.30 core sources of the OSMesa rasterizer (internal to render/raster).
+/// @file GLSL 3.30 core sources of the OSMesa rasterizer (internal to render/raster), and the
+/// per-model layout of the procedural skin (panel lines, rivets, weathering) they need.
+
+#include <string>
+#include <vector>
+
+#include "assets/mesh.h"
 
 namespace preflight::raster_internal {
 
 /// Vertex shader of every mesh pass: a_pos/a_nrm in frame A; outputs position, normal and the
 /// linear depth z_C (metres along the optical axis).
 extern const char* const kMeshVertexShader;
-/// Lit surface shader (materials, sun + shadow cascades, sky ambient, spots, tonemapping).
-/// Compiled with "#define WITH_GT" to also write instance id (location 1) and z_C (location 2).
+/// Lit surface shader (materials, procedural airframe skin, sun + shadow cascades, sky ambient,
+/// spots, tonemapping). Compiled with "#define WITH_GT" to also write instance id (location 1)
+/// and z_C (location 2); the skin detail changes colour and shading normal only.
 extern const char* const kSurfaceFragmentShader;
 /// Ground-truth only: instance id (location 1, uint) and z_C (location 2, float); location 0 unused.
 extern const char* const kGroundTruthFragmentShader;
@@ -20,5 +27,51 @@ extern const char* const kShadowFragmentShader;
 /// Full-screen sky: gradient, sun disc and glow.
 extern const char* const kSkyVertexShader;
 extern const char* const kSkyFragmentShader;
+
+/// Procedural skin class of a part (uniform u_skin of the surface shader).
+enum SkinClass : int {
+  kSkinNone = 0,      ///< plain material (items, gear, environment)
+  kSkinFuselage = 1,  ///< fuselage/skin, fuselage/belly: frames, lap joints, rivets, grime, soot
+  kSkinWing = 2,      ///< wings and horizontal tails (span along |Y_A|)
+  kSkinFin = 3,       ///< vertical fin (span along Z_A)
+  kSkinNacelle = 4,   ///< engine cowl and pylon: cowl split lines, exhaust soot
+  kSkinRadome = 5,    ///< radome: grime only (composite, no rivets)
+};
+
+/// Skin class from a part name of the built-in A320 (assets/a320_*.cc); kSkinNone otherwise.
+int SkinClassOfPart(const std::string& part_name);
+
+/// Fuselage frame stations (frame A, metres): frames at kFrameOriginX + k * kFramePitchM
+/// (midway between the cabin windows, which start at X 6.40 with the same pitch).
+constexpr double kFramePitchM = 0.53;
+constexpr double kFrameOriginX = 6.135;
+/// Circumferential skin butt joints every kFramesPerPanel frames.
+constexpr int kFramesPerPanel = 4;
+/// Half width of a painted-over panel joint line (metres).
+constexpr double kJointHalfWidthM = 0.0008;
+/// Maximum number of door/exit boxes passed to the shader.
+constexpr int kMaxSkinDoors = 12;
+
+/// Axis-aligned box of a door or exit panel (frame A); lo[3] = kind (0 passenger door,
+/// 1 overwing exit, 2 cargo door), hi[3] unused.
+struct SkinDoor {
+  float lo[4] = {0, 0, 0, 0};
+  float hi[4] = {0, 0, 0, 0};
+};
+
+/// Where the weathering goes, measured on the model: fuselage axis height, skin X extent,
+/// section half width, APU exhaust centre and the door boxes. All frame A, metres.
+struct SkinLayout {
+  float axis_z = 3.9f;
+  float x_begin = 0, x_end = 0;
+  float radius = 2.0f;
+  float apu[3] = {1e6f, 0, 0};  ///< far away when the model has no APU exhaust
+  std::vector<SkinDoor> doors;
+};
+
+/// Measures the layout from the parts named fuselage/skin, fuselage/belly,
+/// fuselage/apu_exhaust and */panel (doors, exits, cargo). A model without them gets the
+/// default layout (nothing is shaded with kSkinFuselage then anyway). Never throws.
+SkinLayout ComputeSkinLayout(const Model& model);
 
 }  // namespace preflight::raster_internal

@@ -7,6 +7,7 @@
 #include "render/raster/environment.h"
 #include "sim/error.h"
 #include "render/raster/rasterizer.h"
+#include "render/raster/shaders.h"
 #include "tests/render/raster_test_scenes.h"
 
 namespace preflight {
@@ -199,6 +200,96 @@ TEST(RasterShading, OvercastHasSofterShadowsThanClearSky) {
   }
   EXPECT_GT(contrast[0], 1.8);
   EXPECT_LT(contrast[1], 0.8 * contrast[0]);
+}
+
+// A 30 m cylinder of the A320 section (axis Z 3.9 m, radius 2 m) named like the real skin, so
+// the procedural panel lines / rivets / weathering of render/raster/shaders.cc apply to it.
+Model SkinCylinder(const std::string& name) {
+  Model m;
+  Part& p = m.AddPart(name, "paint_white");
+  AddCylinder(&p.mesh, 2.0, 30.0, 720, At(0, 0, 3.9), false);
+  return m;
+}
+
+RasterEnvironment SkinEnvironment() {
+  RasterEnvironment env;
+  env.clutter_density = 0;
+  env.sun_elevation_rad = 40 * kDegToRad;
+  env.sun_azimuth_rad = M_PI + 0.9;  // behind the camera, port side: the skin is sunlit
+  return env;
+}
+
+TEST(RasterShading, FuselagePanelJointIsDarkerThanThePanelBesideIt) {
+  using raster_internal::kFrameOriginX;
+  using raster_internal::kFramePitchM;
+  using raster_internal::kFramesPerPanel;
+  using raster_internal::kJointHalfWidthM;
+  const double xj = kFrameOriginX + 4 * kFramesPerPanel * kFramePitchM;  // a butt joint station
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  auto r = MakeRasterizer();
+  r->SetModel(SkinCylinder("fuselage/skin"));
+  r->SetEnvironment(SkinEnvironment());
+  // 0.5 m from the port skin at Z 4.3 (between the window-belt lap joints): ~1 mm per pixel.
+  const Eigen::Isometry3d X_AC = LookAt({xj + 0.02, -2.45, 4.3}, {xj, -1.95, 4.3});
+  const RasterFrame f = r->Render(k, X_AC);
+  Dump(f, "raster_skin_joint");
+  double on = 0, off = 0;
+  int n_on = 0, n_off = 0;
+  for (size_t i = 0; i < f.instance.size(); ++i) {
+    if (f.instance[i] != 1) continue;
+    const double dx = std::abs(PointAt(f, k, X_AC, i).x() - xj);
+    if (dx < 0.5 * kJointHalfWidthM) on += Luma(f, i), ++n_on;
+    // Beside the joint: clear of its halo (6 mm) and rivet rows (16 mm), inside the panel.
+    if (dx > 0.04 && dx < 0.2) off += Luma(f, i), ++n_off;
+  }
+  ASSERT_GT(n_on, 50);
+  ASSERT_GT(n_off, 5000);
+  // The joint is painted over: visibly (>= 15 %) darker but not a black groove (> 35 %).
+  EXPECT_LT(on / n_on, 0.85 * off / n_off) << "joint " << on / n_on << " panel " << off / n_off;
+  EXPECT_GT(on / n_on, 0.35 * off / n_off);
+}
+
+TEST(RasterShading, SkinDetailFadesAtDistanceAndKeepsTheMeanColour) {
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  // 14 m from the port side looking at the upper-mid section (the belly grime is below view):
+  // ~2.5 cm per pixel, joints are 1.6 mm wide.
+  const Eigen::Isometry3d X_AC = LookAt({15, -16, 4.6}, {15, 0, 4.6});
+  double mean[2][3] = {{0, 0, 0}, {0, 0, 0}};
+  std::vector<double> col_luma[2];
+  for (int detail = 0; detail < 2; ++detail) {
+    auto r = MakeRasterizer();
+    r->SetModel(SkinCylinder(detail ? "fuselage/skin" : "plain_cylinder"));
+    r->SetEnvironment(SkinEnvironment());
+    const RasterFrame f = r->Render(k, X_AC);
+    Dump(f, detail ? "raster_skin_far" : "raster_skin_far_plain");
+    int n = 0;
+    col_luma[detail].assign(f.width, 0.0);
+    std::vector<int> col_n(f.width, 0);
+    for (size_t i = 0; i < f.instance.size(); ++i) {
+      if (f.instance[i] != 1) continue;
+      const size_t v = i / f.width;
+      if (v < 150 || v > 200) continue;  // rows seeing Z ~4.1..5.4 m (sides above the belly)
+      for (int c = 0; c < 3; ++c) mean[detail][c] += f.rgb[3 * i + c];
+      ++n;
+      col_luma[detail][i % f.width] += Luma(f, i);
+      ++col_n[i % f.width];
+    }
+    ASSERT_GT(n, 20000);
+    for (int c = 0; c < 3; ++c) mean[detail][c] /= n;
+    for (int u = 0; u < f.width; ++u) col_luma[detail][u] /= std::max(col_n[u], 1);
+  }
+  // Weathering and panel tints are (nearly) zero-mean away from the belly, doors and APU:
+  // 4 % of the plain paint per channel.
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(mean[1][c], mean[0][c], 0.04 * mean[0][c]) << "channel " << c;
+  // Sub-pixel joints fade instead of aliasing: no column is more than 5 % darker than its
+  // neighbours 3 px away (an aliased 1-pixel-wide line at ~45 % darkness would be).
+  int dark_columns = 0;
+  for (int u = 3; u + 3 < k.width; ++u) {
+    const double ref = 0.5 * (col_luma[1][u - 3] + col_luma[1][u + 3]);
+    if (ref > 20 && col_luma[1][u] < 0.95 * ref) ++dark_columns;
+  }
+  EXPECT_EQ(dark_columns, 0);
 }
 
 TEST(RasterEnvironmentClutter, SeededAndScaledByDensity) {
