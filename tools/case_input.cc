@@ -22,12 +22,16 @@ CaseRecord LoadCaseOrScenario(const std::string& path, std::optional<uint64_t> s
     return LoadCase(path);
   }
   const ScenarioSpec spec = LoadScenario(path);
+  return CaseFromSpec(spec, seed ? *seed : spec.seed);
+}
+
+CaseRecord CaseFromSpec(const ScenarioSpec& spec, uint64_t seed) {
   CaseRecord c;
   c.preflight_version = VersionString();
   c.dependencies = DependencyVersions();
   c.sources = spec.sources;
   c.source_hash = CombinedSourceHash(spec.sources);
-  c.sweep_seed = c.seed = seed ? *seed : spec.seed;
+  c.sweep_seed = c.seed = seed;
   c.sample_index = 0;
   c.world = Resolve(spec, c.seed, &c.sampled);
   return c;

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "scenarios/case_record.h"
+#include "scenarios/scenario.h"
 
 namespace preflight::cli {
 
@@ -14,6 +15,9 @@ namespace preflight::cli {
 /// @throws InputError for a missing file, a malformed scenario/case, or a --seed given with a
 /// case file.
 CaseRecord LoadCaseOrScenario(const std::string& path, std::optional<uint64_t> seed = std::nullopt);
+
+/// A case record for a loaded scenario resolved with `seed` (sample 0), with provenance.
+CaseRecord CaseFromSpec(const ScenarioSpec& spec, uint64_t seed);
 
 /// Hex64 hash of the case JSON: the identity of the world recorded in every output.
 std::string CaseHash(const CaseRecord& c);

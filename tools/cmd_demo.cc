@@ -24,6 +24,7 @@
 #include "tools/command.h"
 #include "tools/html.h"
 #include "tools/model_report.h"
+#include "tools/case_input.h"
 #include "tools/run_report.h"
 #include "preflight_demo_scenarios.h"
 #include "scenarios/case_record.h"
@@ -131,13 +132,7 @@ int RunDemo(const std::string& out_dir, bool timings) {
   std::vector<std::string> hangar_pictures;
   {
     const ScenarioSpec spec = LoadScenarioText(kDemoHangarYaml, "hangar_skin_scan.yaml");
-    CaseRecord rec;
-    rec.preflight_version = VersionString();
-    rec.dependencies = DependencyVersions();
-    rec.sources = spec.sources;
-    rec.source_hash = CombinedSourceHash(spec.sources);
-    rec.sweep_seed = rec.seed = spec.seed;
-    rec.world = Resolve(spec, rec.seed, &rec.sampled);
+    const CaseRecord rec = CaseFromSpec(spec, spec.seed);
     RunOptions ro;
     ro.alpha_study_deg = {0.1, 0.15, 0.25, 0.5, 1.0};
     Runner runner(ro);
