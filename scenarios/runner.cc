@@ -38,13 +38,6 @@ std::string Mm(double m, int prec = 2) {
   return b;
 }
 
-// Feature axes at a skin point with outward normal n: x = +X_A projected (scenarios/scan_world.cc).
-void FeatureAxes(const Eigen::Vector3d& n, Eigen::Vector3d* x, Eigen::Vector3d* y) {
-  *x = Eigen::Vector3d::UnitX() - n.x() * n;
-  if (x->norm() < 1e-6) *x = Eigen::Vector3d::UnitZ() - n.z() * n;
-  x->normalize();
-  *y = n.cross(*x);
-}
 
 double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   const Eigen::Vector2d ab = b - a;
@@ -105,7 +98,7 @@ Truth MakeTruth(const ScanDefectRecord& r, const SkinDefect& d) {
   Truth t;
   t.record = &r;
   t.defect = &d;
-  FeatureAxes(r.normal_A, &t.x, &t.y);
+  SkinFeatureAxes(r.normal_A, &t.x, &t.y);
   const double c = std::cos(d.orientation_rad), s = std::sin(d.orientation_rad);
   t.u = c * t.x + s * t.y;
   t.v = -s * t.x + c * t.y;

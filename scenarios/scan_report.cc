@@ -12,13 +12,6 @@ using nlohmann::ordered_json;
 
 ordered_json Vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-// The feature frame of scenarios/scan_world.cc at a skin point with normal n: x = +X_A projected.
-void FeatureAxes(const Eigen::Vector3d& n, Eigen::Vector3d* x, Eigen::Vector3d* y) {
-  *x = Eigen::Vector3d::UnitX() - n.x() * n;
-  if (x->norm() < 1e-6) *x = Eigen::Vector3d::UnitZ() - n.z() * n;
-  x->normalize();
-  *y = n.cross(*x);
-}
 
 }  // namespace
 
@@ -65,7 +58,7 @@ std::vector<CloudPictureMark> TruthMarks(const ScanPlan& plan, const ScanResult&
       if (s.id == r.id) d = &s;
     if (!d) continue;
     Eigen::Vector3d x, y;
-    FeatureAxes(r.normal_A, &x, &y);
+    SkinFeatureAxes(r.normal_A, &x, &y);
     const double c = std::cos(d->orientation_rad), s = std::sin(d->orientation_rad);
     const Eigen::Vector3d u = c * x + s * y, v = -s * x + c * y;  // feature axes in A
     auto at = [&](double a, double b) { return X_SA * (r.p_A + a * u + b * v); };

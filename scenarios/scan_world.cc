@@ -37,10 +37,7 @@ SkinFrame FrameAt(const FuselageShape& shape, const Eigen::Vector3d& p_A, const 
   SkinFrame f;
   f.o = shape.Point(xs, phi);
   f.n = shape.Normal(xs, phi);
-  f.x = Eigen::Vector3d::UnitX() - f.n.x() * f.n;
-  if (f.x.norm() < 1e-6) f.x = Eigen::Vector3d::UnitZ() - f.n.z() * f.n;  // nose tip
-  f.x.normalize();
-  f.y = f.n.cross(f.x);
+  SkinFeatureAxes(f.n, &f.x, &f.y);
   return f;
 }
 
@@ -67,6 +64,13 @@ DefectProfile ProfileOf(const std::string& name) {
 }
 
 }  // namespace
+
+void SkinFeatureAxes(const Eigen::Vector3d& n, Eigen::Vector3d* x, Eigen::Vector3d* y) {
+  *x = Eigen::Vector3d::UnitX() - n.x() * n;
+  if (x->norm() < 1e-6) *x = Eigen::Vector3d::UnitZ() - n.z() * n;  // nose tip
+  x->normalize();
+  *y = n.cross(*x);
+}
 
 std::vector<WorldSkinFeature> WorldSkinFeatures(const ResolvedWorld& world) {
   const A320Params params = WorldA320Params(world);

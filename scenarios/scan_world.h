@@ -38,6 +38,11 @@ struct WorldSkinFeature {
 /// (e.g. a scratch polyline of one point, a location farther than 0.5 m from the skin).
 std::vector<WorldSkinFeature> WorldSkinFeatures(const ResolvedWorld& world);
 
+/// The tangent axes of a feature at a skin point with outward unit normal n (frame A): x = +X_A
+/// projected on the tangent plane (+Z_A at the nose tip, where +X_A is the normal), y = n × x.
+/// The convention every feature orientation and scratch polyline of WorldSkinFeatures uses.
+void SkinFeatureAxes(const Eigen::Vector3d& n_A, Eigen::Vector3d* x_A, Eigen::Vector3d* y_A);
+
 /// The scanner of the world's `scanner:` section on the built-in Artec Eva rig:
 /// noise_sigma_mm → σ at the reference range, points → one-shot decimation target,
 /// dropouts.grazing_deg → max incidence, dropouts.dark_albedo → the signal below which no point
