@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "inspect/cloud/cloud_internal.h"
+#include "inspect/cloud/profile_fit.h"
 
 namespace preflight {
 namespace cloud_internal {
@@ -333,6 +334,48 @@ void Characterize(const CloudInspectorOptions& o, const DetectionData& d, const 
             std::abs(value) <= 2.0 * std::abs(best))
           depth = value;
       }
+    }
+    // E6, whole-defect profile (profile_fit.h): a bowl fitted to the raw Δz of every point
+    // within 1.6 half-extents of the box. Accepted when it is a bowl of the same sign, centred
+    // inside the box, of a size like the box's; it then replaces the peak-quadric value.
+    if (o.fit_profile && df.length < o.scratch_min_aspect * df.width) {
+      const double ha = 0.5 * df.length, hb = 0.5 * df.width;
+      constexpr double kReach = 1.6;
+      // The samples are binned (mean u, v, Δz per square bin, weight = its point count) to at
+      // most ≈ kMaxBins bins: a bin much smaller than the bowl loses nothing of the fit, and a
+      // 100 mm dent in a scanning cloud (≈ 80 000 points) then costs what a small one does.
+      constexpr double kMaxBins = 600;
+      const double reach = kReach * std::max(ha, hb);
+      const double bin = std::max(cell, std::sqrt(M_PI * kReach * kReach * ha * hb / kMaxBins));
+      const int nb = static_cast<int>(std::ceil(reach / bin));
+      const int side = 2 * nb + 1;
+      std::vector<double> su(side * side, 0.0), sv(side * side, 0.0), sz(side * side, 0.0), sw(side * side, 0.0);
+      img.ForEachInRadius(s1, mean2.x(), mean2.y(), reach, [&](int j, double dx, double dy) {
+        const double pu = dx * e1.x() + dy * e1.y(), pv = dx * e2.x() + dy * e2.y();
+        if ((pu * pu) / (ha * ha) + (pv * pv) / (hb * hb) > kReach * kReach || !d.valid[j]) return;
+        const int bx = std::clamp(static_cast<int>(std::floor(pu / bin + 0.5)) + nb, 0, side - 1);
+        const int by = std::clamp(static_cast<int>(std::floor(pv / bin + 0.5)) + nb, 0, side - 1);
+        const int k = by * side + bx;
+        su[k] += pu;
+        sv[k] += pv;
+        sz[k] += ideal.Eval(s1[j].x(), s1[j].y()) - rh[j];
+        sw[k] += 1;
+      });
+      std::vector<double> bu, bv, bz, bw;
+      for (int k = 0; k < side * side; ++k) {
+        if (sw[k] == 0) continue;
+        bu.push_back(su[k] / sw[k]);
+        bv.push_back(sv[k] / sw[k]);
+        bz.push_back(sz[k] / sw[k]);
+        bw.push_back(sw[k]);
+      }
+      const Eigen::Vector2d ex = s1[extreme].head<2>() - mean2;
+      const BowlFit bf = FitBowl(bu, bv, bz, bw, depth, ex.dot(e1), ex.dot(e2), 1.1 * ha + cell, 1.1 * hb + cell);
+      if (bf.ok && (bf.depth > 0) == (best > 0) && std::abs(bf.depth) >= 0.5 * std::abs(best) &&
+          std::abs(bf.depth) <= 2.0 * std::abs(best) && std::abs(bf.u0) <= ha && std::abs(bf.v0) <= hb &&
+          bf.half_u >= 0.15 * ha && bf.half_u <= 1.5 * ha + cell && bf.half_v >= 0.15 * hb &&
+          bf.half_v <= 1.5 * hb + cell)
+        depth = bf.depth;
     }
     df.depth = depth;
     df.point_count = static_cast<int>(pts.size());

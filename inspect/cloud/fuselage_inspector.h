@@ -109,6 +109,7 @@ struct CloudInspectorOptions {
   /// Largest gap between collinear fragments' extents along the axis that is still merged (m).
   double scratch_merge_gap = 25.0e-3;
   bool refine_peak = true;             ///< E6: quadric fit of raw Δz around the deepest point
+  bool fit_profile = true;             ///< E6: depth from a bowl fitted to the whole defect (profile_fit.h); falls back to refine_peak
   // --- E1 screw/rivet rows ---
   bool detect_features = true;
   double feature_max_size = 20.0e-3;   ///< blobs longer than this are never features (m); noise inflates an 8 mm head's blob to ~15 mm in a sparse one-shot
