@@ -211,6 +211,7 @@ ScannerModel WorldScannerModel(const ResolvedWorld& world) {
   const auto& s = world.scanner;
   ScannerModel m = ScannerModelFromRig(BuiltinScannerRig());
   m.sigma_m = s.noise_sigma_mm * kMm;
+  m.sigma_ref_range_m = s.standoff_m;  // σ is stated at the standoff: what the scan gets there
   m.target_points = static_cast<int>(s.points);
   m.max_incidence_rad = std::max(1e-3, s.dropouts.grazing_deg * kDegToRad);
   m.min_signal = s.dropouts.dark_albedo;

@@ -44,7 +44,9 @@ std::vector<WorldSkinFeature> WorldSkinFeatures(const ResolvedWorld& world);
 void SkinFeatureAxes(const Eigen::Vector3d& n_A, Eigen::Vector3d* x_A, Eigen::Vector3d* y_A);
 
 /// The scanner of the world's `scanner:` section on the built-in Artec Eva rig:
-/// noise_sigma_mm → σ at the reference range, points → one-shot decimation target,
+/// noise_sigma_mm → σ at the scan standoff (the reference range of the σ ∝ range² model is
+/// standoff_m, so the cloud's noise at the target is what the scenario states, at any
+/// standoff), points → one-shot decimation target,
 /// dropouts.grazing_deg → max incidence, dropouts.dark_albedo → the signal below which no point
 /// is returned (min_signal), dropouts.random_fraction → random_dropout.
 /// @throws InputError "scanner.<key>: ..." when the mapped model is invalid.

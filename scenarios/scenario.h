@@ -444,7 +444,7 @@ struct ScannerT {
   P<S, int64_t> frames = 150;
   P<S, int64_t> points = 30000;        ///< one-shot output after decimation
   P<S, double> standoff_m = 0.7;
-  P<S, double> noise_sigma_mm = 0.1;
+  P<S, double> noise_sigma_mm = 0.1;  ///< range noise σ at standoff_m, normal incidence (∝ range²)
   P<S, double> registration_error_mm = 0.05;
   DropoutsT<S> dropouts;
   std::vector<ScanTargetT<S>> targets;
