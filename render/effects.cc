@@ -507,10 +507,13 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
 
   Workspace& ws = ThreadWorkspace();
   LinearImage lin, tmp;
+  const bool needs_tmp = p.defocus_mode != DefocusMode::kOff || MotionOn(p);
   std::vector<uint8_t> encode_lut;
   if (LinearStageOn(p)) {
     Borrow(&lin, &ws.lin, w, h, c);
-    Borrow(&tmp, &ws.tmp, w, h, c);
+    // The second full-frame buffer only serves the filters (defocus, motion): a first call
+    // without them does not touch (page-fault in) another 25 MB for nothing.
+    if (needs_tmp) Borrow(&tmp, &ws.tmp, w, h, c);
     const auto& dec = DecodeLut();
     stages.push_back({&t.decode_ms, [&](int y) {
       const uint8_t* s = image.data.data() + y * row_len;
@@ -752,8 +755,10 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
   } catch (const cv::Exception& e) {
     throw RuntimeFailure(std::string("camera effects: OpenCV: ") + e.what());
   }
-  lin.data.swap(ws.lin);  // keep the buffers for the next frame
-  tmp.data.swap(ws.tmp);
+  if (LinearStageOn(p)) {  // keep the buffers for the next frame (only those borrowed)
+    lin.data.swap(ws.lin);
+    if (needs_tmp) tmp.data.swap(ws.tmp);
+  }
   t.total_ms = Ms(t_start, Clock::now());
   if (timings) *timings = t;
   return out;

@@ -61,7 +61,7 @@ struct RenderArgs {
   uint64_t seed = 0;
   std::string out;
   bool timings = false;
-  int msaa = 4;
+  int msaa = 1;  // llvmpipe shades once per sample: 4 samples cost ≈ 3.8× (see RasterOptions)
   bool has_pan = false, has_tilt = false, has_zoom = false, has_seed = false;
 };
 
@@ -293,9 +293,12 @@ int RunRender(const RenderArgs& a) {
                     (cmd.reachable ? "" : ", UNREACHABLE: " + cmd.reason) + ")";
   if (a.timings)
     msg += "\ntimings: build " + Fixed(build_ms, 1) + " ms, render " + Fixed(frame.render_ms, 1) + " ms, ground truth " +
-           Fixed(frame.ground_truth_ms, 1) + " ms, effects " + Fixed(effects_ms, 1) + " ms (defocus " +
-           Fixed(et.defocus_ms, 1) + ", motion " + Fixed(et.motion_ms, 1) + ", noise " + Fixed(et.noise_ms, 1) +
-           ", jpeg " + Fixed(et.jpeg_ms, 1) + "), encode " + Fixed(encode_ms, 1) + " ms";
+           Fixed(frame.ground_truth_ms, 1) + " ms, effects " + Fixed(effects_ms, 1) + " ms (decode " +
+           Fixed(et.decode_ms, 1) + ", defocus " + Fixed(et.defocus_ms, 1) + ", motion " + Fixed(et.motion_ms, 1) +
+           ", exposure " + Fixed(et.exposure_ms, 1) + ", noise " + Fixed(et.noise_ms, 1) + ", vignetting " +
+           Fixed(et.vignetting_ms, 1) + ", encode " + Fixed(et.encode_ms, 1) + ", bias/gain " +
+           Fixed(et.bias_gain_ms, 1) + ", jpeg " + Fixed(et.jpeg_ms, 1) + "), png encode " + Fixed(encode_ms, 1) +
+           " ms";
   PrintOut(msg);
   return 0;
 }
@@ -316,7 +319,7 @@ void SetupRender(CLI::App& root, int* exit_code) {
   auto* seed = cmd->add_option("--seed", a->seed, "Seed for resolving a scenario (default: the scenario's seed)");
   cmd->add_option("--out", a->out, "Output folder")->required();
   cmd->add_flag("--timings", a->timings, "Print build / render / ground-truth / effects / encode times");
-  cmd->add_option("--msaa", a->msaa, "MSAA samples of the RGB pass (1 = off, faster; default 4)");
+  cmd->add_option("--msaa", a->msaa, "MSAA samples of the RGB pass (1 = off; 4 costs ≈ 3.8x on llvmpipe; default 1)");
   cmd->callback([a, pan, tilt, zoom, seed, exit_code] {
     a->has_pan = pan->count() > 0;
     a->has_tilt = tilt->count() > 0;

@@ -283,10 +283,10 @@ GLuint Compile(GLenum type, const std::string& src) {
   return s;
 }
 
-std::string WithHeader(const char* src, bool gt) {
+std::string WithHeader(const char* src, bool gt, const std::string& extra_defines = "") {
   std::string s(src);
   if (s.rfind("#version", 0) == 0) return s;
-  return std::string("#version 330 core\n") + (gt ? "#define WITH_GT\n" : "") + s;
+  return std::string("#version 330 core\n") + extra_defines + (gt ? "#define WITH_GT\n" : "") + s;
 }
 
 struct Program {
@@ -333,7 +333,10 @@ struct DistortionMaps {
   int margin_x = 0, margin_y = 0;
   cv::Mat map_x, map_y;          // CV_32F, pinhole render (top-left origin) coordinates
   cv::Mat map_y_gl;              // H - 1 - map_y: rows of the bottom-up GL read-back
-  std::vector<int32_t> nearest;  // source pixel index in the pinhole render, -1 outside
+  // (map_x, map_y_gl) in cv::remap's fixed-point form (CV_16SC2 + CV_16UC1), converted once:
+  // remap converts float maps to exactly this per call, so the output is the same, only cheaper.
+  cv::Mat fixed_xy, fixed_frac;
+  std::vector<int32_t> nearest;  // source pixel index in the bottom-up GL read-back, -1 outside
 };
 
 bool SameIntrinsics(const CameraIntrinsics& a, const CameraIntrinsics& b) {
@@ -376,8 +379,6 @@ class OsmesaRasterizer final : public Rasterizer {
     GLint max_samples = 1;
     glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
     samples_ = std::clamp(options_.msaa_samples, 1, std::max(1, static_cast<int>(max_samples)));
-    surface_ = Link(raster_internal::kMeshVertexShader, WithHeader(raster_internal::kSurfaceFragmentShader, false));
-    surface_gt_ = Link(raster_internal::kMeshVertexShader, WithHeader(raster_internal::kSurfaceFragmentShader, true));
     gt_ = Link(raster_internal::kMeshVertexShader, raster_internal::kGroundTruthFragmentShader);
     mask_ = Link(raster_internal::kMeshVertexShader, raster_internal::kCoverageMaskFragmentShader);
     shadow_ = Link(raster_internal::kShadowVertexShader, raster_internal::kShadowFragmentShader);
@@ -395,8 +396,8 @@ class OsmesaRasterizer final : public Rasterizer {
     Free(&ground_);
     for (ShadowMap* s : {&global_shadow_, &detail_shadow_}) FreeShadow(s);
     FreeTargets();
-    for (Program* p : {&surface_, &surface_gt_, &gt_, &mask_, &shadow_, &sky_, &sky_gt_})
-      glDeleteProgram(p->id);
+    for (auto& [key, p] : surfaces_) glDeleteProgram(p.id);
+    for (Program* p : {&gt_, &mask_, &shadow_, &sky_, &sky_gt_}) glDeleteProgram(p->id);
     glDeleteVertexArrays(1, &empty_vao_);
     OSMesaDestroyContext(ctx_);
   }
@@ -500,14 +501,26 @@ class OsmesaRasterizer final : public Rasterizer {
     glClearBufferfv(GL_COLOR, 0, black);
     glClearBufferfv(GL_DEPTH, 0, &clear_depth);
     if (single_pass) ClearGt(/*first_buffer=*/1);
-    Program& surf = single_pass ? surface_gt_ : surface_;
-    surf.Use();
-    SetViewUniforms(&surf, mvp, X_CA, cam);
-    SetLightUniforms(&surf);
-    SetSkinUniforms(&surf);
+    ++frame_counter_;
+    Program* current = nullptr;
     for (const GpuPart* p : sorted) {
       if (p == &ground_ && !env_.draw_ground) continue;
-      SetMaterial(&surf, *p, single_pass);
+      if (p->chunks.empty() || view.Classify(p->box) == 0) continue;
+      // One specialized surface program per material class (see SurfaceKey); the per-frame
+      // uniforms are set once per variant and frame.
+      Program* surf = &Surface(*p, single_pass);
+      if (surf != current) {
+        surf->Use();
+        current = surf;
+        uint64_t& stamp = surface_frame_[surf->id];
+        if (stamp != frame_counter_) {
+          stamp = frame_counter_;
+          SetViewUniforms(surf, mvp, X_CA, cam);
+          SetLightUniforms(surf);
+          SetSkinUniforms(surf);
+        }
+      }
+      SetMaterial(surf, *p, single_pass);
       Draw(*p, view);
     }
     const bool sky = env_.site == RasterSite::kTarmac && env_.draw_sky;
@@ -650,6 +663,26 @@ class OsmesaRasterizer final : public Rasterizer {
     global_shadow_.valid = false;
   }
 
+  // Surface shader variant of a part for the current lighting and shadow state. The variant's
+  // compile-time constants select the material code (ground kind, skin class), the PCF kernel
+  // and the shadow cascades; the output is the same as one shader branching on uniforms.
+  Program& Surface(const GpuPart& p, bool with_gt) {
+    const bool sun = lighting_.sun_e.maxCoeff() > 0;
+    const int kind = p.kind, skin = p.kind == kSurface ? p.skin : 0;
+    const bool soft = lighting_.pcf_radius > 2.0f;
+    const bool cascade1 = sun && detail_shadow_.valid;
+    const int key = kind | (skin << 2) | (with_gt << 6) | (sun << 7) | (soft << 8) | (cascade1 << 9);
+    auto it = surfaces_.find(key);
+    if (it != surfaces_.end()) return it->second;
+    const std::string defs = "#define SURF_KIND " + std::to_string(kind) + "\n#define SURF_SKIN " +
+                             std::to_string(skin) + "\n#define SURF_SUN " + std::to_string(int(sun)) +
+                             "\n#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n#define SURF_CASCADE1 " +
+                             std::to_string(int(cascade1)) + "\n";
+    Program prog = Link(raster_internal::kMeshVertexShader,
+                        WithHeader(raster_internal::kSurfaceFragmentShader, with_gt, defs));
+    return surfaces_.emplace(key, std::move(prog)).first->second;
+  }
+
   void Draw(const GpuPart& p, const Frustum& f) const {
     if (p.chunks.empty()) return;
     const int c = f.Classify(p.box);
@@ -727,7 +760,6 @@ class OsmesaRasterizer final : public Rasterizer {
     glUniform1i(p->Loc("u_shadow1"), 1);
     glUniformMatrix4fv(p->Loc("u_shadow_mat0"), 1, GL_FALSE, ShadowLookup(global_shadow_).data());
     glUniformMatrix4fv(p->Loc("u_shadow_mat1"), 1, GL_FALSE, ShadowLookup(detail_shadow_).data());
-    glUniform1i(p->Loc("u_use_cascade1"), detail_shadow_.valid ? 1 : 0);
     glUniform2f(p->Loc("u_shadow_texel"), global_shadow_.texel_m, detail_shadow_.texel_m);
     const int ns = static_cast<int>(l.spots.size());
     glUniform1i(p->Loc("u_num_spots"), ns);
@@ -760,12 +792,10 @@ class OsmesaRasterizer final : public Rasterizer {
 
   void SetMaterial(Program* p, const GpuPart& g, bool with_id) {
     const Material& m = g.material;
-    glUniform1i(p->Loc("u_kind"), g.kind);
     glUniform3fv(p->Loc("u_albedo"), 1, m.albedo);
     glUniform1f(p->Loc("u_rough"), m.roughness);
     glUniform1f(p->Loc("u_metal"), m.metallic);
     glUniform1f(p->Loc("u_spec"), m.specular);
-    glUniform1i(p->Loc("u_skin"), g.skin);
     glUniform3f(p->Loc("u_box_min"), g.box.min().x(), g.box.min().y(), g.box.min().z());
     glUniform3f(p->Loc("u_box_max"), g.box.max().x(), g.box.max().y(), g.box.max().z());
     if (with_id) glUniform1ui(p->Loc("u_id"), g.id);
@@ -1065,15 +1095,20 @@ class OsmesaRasterizer final : public Rasterizer {
     maps_.map_y.create(k.height, k.width, CV_32F);
     maps_.map_y_gl.create(k.height, k.width, CV_32F);
     maps_.nearest.assign(static_cast<size_t>(k.width) * k.height, -1);
-    for (int v = 0; v < k.height; ++v)
-      for (int u = 0; u < k.width; ++u) {
-        const Eigen::Vector2d q = pinhole(u, v) + Eigen::Vector2d(maps_.margin_x, maps_.margin_y);
-        maps_.map_x.at<float>(v, u) = static_cast<float>(q.x());
-        maps_.map_y.at<float>(v, u) = static_cast<float>(q.y());
-        maps_.map_y_gl.at<float>(v, u) = static_cast<float>(H - 1 - q.y());
-        const long su = std::lround(q.x()), sv = std::lround(q.y());
-        if (su >= 0 && su < W && sv >= 0 && sv < H) maps_.nearest[static_cast<size_t>(v) * k.width + u] = sv * W + su;
-      }
+    // Every pixel's map entry is independent: rows in parallel (same values for any split).
+    cv::parallel_for_(cv::Range(0, k.height), [&](const cv::Range& rows) {
+      for (int v = rows.start; v < rows.end; ++v)
+        for (int u = 0; u < k.width; ++u) {
+          const Eigen::Vector2d q = pinhole(u, v) + Eigen::Vector2d(maps_.margin_x, maps_.margin_y);
+          maps_.map_x.at<float>(v, u) = static_cast<float>(q.x());
+          maps_.map_y.at<float>(v, u) = static_cast<float>(q.y());
+          maps_.map_y_gl.at<float>(v, u) = static_cast<float>(H - 1 - q.y());
+          const long su = std::lround(q.x()), sv = std::lround(q.y());
+          if (su >= 0 && su < W && sv >= 0 && sv < H)
+            maps_.nearest[static_cast<size_t>(v) * k.width + u] = static_cast<int32_t>((H - 1 - sv) * W + su);
+        }
+    });
+    cv::convertMaps(maps_.map_x, maps_.map_y_gl, maps_.fixed_xy, maps_.fixed_frac, CV_16SC2, false);
   }
 
   // Index into the GL (bottom-up) W x H buffers of the source of output pixel (u, v), or -1.
@@ -1090,8 +1125,7 @@ class OsmesaRasterizer final : public Rasterizer {
         if (maps_.nearest.empty()) {
           src = static_cast<long>(H - 1 - (v + maps_.margin_y)) * W + (u + maps_.margin_x);
         } else {
-          const int32_t s = maps_.nearest[static_cast<size_t>(v) * k.width + u];
-          src = s < 0 ? -1 : static_cast<long>(H - 1 - s / W) * W + s % W;
+          src = maps_.nearest[static_cast<size_t>(v) * k.width + u];
         }
         f(static_cast<size_t>(v) * k.width + u, src);
       }
@@ -1146,7 +1180,7 @@ class OsmesaRasterizer final : public Rasterizer {
     }
     // Bilinear remap straight from the bottom-up RGBA read-back (map_y_gl = H - 1 - map_y).
     cv::Mat gl(H, W, CV_8UC4, const_cast<uint8_t*>(rgba.data())), out;
-    cv::remap(gl, out, maps_.map_x, maps_.map_y_gl, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::remap(gl, out, maps_.fixed_xy, maps_.fixed_frac, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
     cv::Mat dst(k.height, k.width, CV_8UC3, fr->rgb.data());
     cv::cvtColor(out, dst, cv::COLOR_RGBA2RGB);
   }
@@ -1212,12 +1246,25 @@ class OsmesaRasterizer final : public Rasterizer {
   void GroundTruth(const CameraIntrinsics& k, int W, int H, const Frustum& view, const Eigen::Matrix4d& mvp,
                    const Eigen::Isometry3d& X_CA, RasterFrame* fr) {
     const int w = k.width, h = k.height;
-    std::vector<Stats> stats(65536);
-    for (int y = 0; y < h; ++y) {
-      const uint16_t* row = &fr->instance[static_cast<size_t>(y) * w];
-      for (int x = 0; x < w; ++x)
-        if (row[x]) stats[row[x]].Add(x, y);
-    }
+    // Per-id statistics in kStatBlocks fixed row blocks on the worker threads, merged in block
+    // order (sums and min/max: the result does not depend on the split or the thread count).
+    constexpr int kStatBlocks = 4;
+    std::vector<std::vector<Stats>> block_stats(kStatBlocks);
+    cv::parallel_for_(cv::Range(0, kStatBlocks), [&](const cv::Range& r) {
+      for (int bi = r.start; bi < r.end; ++bi) {
+        std::vector<Stats>& st = block_stats[bi];
+        st.assign(65536, Stats{});
+        for (int y = h * bi / kStatBlocks; y < h * (bi + 1) / kStatBlocks; ++y) {
+          const uint16_t* row = &fr->instance[static_cast<size_t>(y) * w];
+          for (int x = 0; x < w; ++x)
+            if (row[x]) st[row[x]].Add(x, y);
+        }
+      }
+    });
+    std::vector<Stats>& stats = block_stats[0];
+    for (int bi = 1; bi < kStatBlocks; ++bi)
+      for (size_t id = 1; id < stats.size(); ++id)
+        if (block_stats[bi][id].count) stats[id].Merge(block_stats[bi][id]);
     std::map<uint16_t, Stats> per_id;
     for (size_t id = 1; id < stats.size(); ++id)
       if (stats[id].count) per_id.emplace(static_cast<uint16_t>(id), stats[id]);
@@ -1336,7 +1383,11 @@ class OsmesaRasterizer final : public Rasterizer {
   std::vector<uint8_t> dummy_;
   bool reverse_z_ = false;
   int samples_ = 1;
-  Program surface_, surface_gt_, gt_, mask_, shadow_, sky_, sky_gt_;
+  Program gt_, mask_, shadow_, sky_, sky_gt_;
+  // Surface shader variants by SurfaceKey, compiled on first use (llvmpipe JITs each once).
+  std::map<int, Program> surfaces_;
+  std::map<int, uint64_t> surface_frame_;  // frame whose per-frame uniforms a variant holds
+  uint64_t frame_counter_ = 0;
   std::vector<uint8_t> rgba_buf_;
   std::vector<uint16_t> ids_buf_;
   std::vector<float> depth_buf_;

@@ -59,7 +59,13 @@ struct RasterEnvironment {
 struct RasterOptions {
   /// MSAA sample count for the RGB image (1 = off). Instance ids and depth always come from a
   /// separate single-sample pass at pixel centres, so they are exact (never blended).
-  int msaa_samples = 4;
+  /// Default 1 (owner's decision, issue 4 performance): llvmpipe runs the fragment shader once
+  /// per *sample*, so 4 samples cost ~3.8x the single-sample frame (measured 3657 vs 960 ms)
+  /// and needs a second geometry pass for the ground truth; with 1 sample the RGB and the GT
+  /// come from one MRT pass. Surface detail is already footprint-filtered in the shader (no
+  /// texture aliasing); only geometric edges lose anti-aliasing, and the camera's effects chain
+  /// (defocus, JPEG) softens those. Ask for 4 when edge quality matters more than time.
+  int msaa_samples = 1;
   int shadow_map_size = 4096;         ///< global (cached) sun shadow map, texels per side
   int detail_shadow_map_size = 2048;  ///< view-fitted cascade, texels per side (0 = off)
   double near_m = 0.05;               ///< near clip plane (m along +z_C)

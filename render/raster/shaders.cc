@@ -125,7 +125,10 @@ const char* const kSurfaceFragmentShader =
     "#endif\n"
     PREFLIGHT_SKY_GLSL PREFLIGHT_TONEMAP_GLSL R"(
 uniform vec3 u_cam;
-uniform int u_kind;           // 0 surface, 1 tarmac, 2 hangar floor, 3 emissive
+// Specialization constants (set by the rasterizer as #defines, see shaders.h): llvmpipe runs
+// both sides of every branch under a lane mask, so features of other materials, the unused PCF
+// kernel and the unused shadow cascade would otherwise be paid by every pixel.
+const int u_kind = SURF_KIND;  // 0 surface, 1 tarmac, 2 hangar floor, 3 emissive
 uniform vec3 u_albedo;
 uniform float u_rough;
 uniform float u_metal;
@@ -138,7 +141,6 @@ uniform sampler2DShadow u_shadow0;
 uniform sampler2DShadow u_shadow1;
 uniform mat4 u_shadow_mat0;
 uniform mat4 u_shadow_mat1;
-uniform int u_use_cascade1;
 uniform vec2 u_shadow_texel;  // world metres per texel (cascade 0, cascade 1)
 uniform float u_pcf_radius;   // in texels
 uniform int u_num_spots;
@@ -167,7 +169,18 @@ float ValueNoise(vec2 p) {
 // footprint fp (metres) so the texture does not alias at distance.
 float Fbm(vec2 p, float lambda0, int octaves, float fp) {
   float s = 0.0, w = 0.5, lambda = lambda0, norm = 0.0;
-  for (int o = 0; o < octaves; ++o) {
+  // Octaves fully faded out (fp / lambda >= 1.2: fade 0, the term is exactly w * 0.5) come
+  // first since lambda grows; they are skipped without a noise lookup. (llvmpipe leaves a
+  // loop as soon as no lane needs another iteration, unlike an if, whose both sides run.)
+  int o = 0;
+  while (o < octaves && fp >= 1.2 * lambda) {
+    s += w * 0.5;
+    norm += w;
+    w *= 0.55;
+    lambda *= 2.1;
+    ++o;
+  }
+  for (; o < octaves; ++o) {
     float fade = 1.0 - smoothstep(0.3, 1.2, fp / lambda);
     s += w * mix(0.5, ValueNoise(p / lambda + vec2(17.0 * float(o), 31.0 * float(o))), fade);
     norm += w;
@@ -218,7 +231,7 @@ void HangarFloor(vec2 p, float fp, inout vec3 albedo, inout float rough) {
 // painted-over panel joints and rivet rows, per-panel tint, grime, streaks and soot. Every
 // feature is box-filtered against the pixel footprint, so it fades out (to its mean) instead of
 // aliasing when it gets smaller than a pixel.
-uniform int u_skin;
+const int u_skin = SURF_SKIN;
 uniform vec3 u_box_min;      // part bounds (frame A)
 uniform vec3 u_box_max;
 uniform vec4 u_fus;          // fuselage axis z, skin x begin, x end, half width
@@ -457,27 +470,30 @@ float V_Smith(float nl, float nv, float a) {
 // PCF over a footprint of about +-r texels. Every tap is a hardware 2x2 bilinear comparison
 // (GL_LINEAR compare), so a crisp footprint (r <= 2) needs only 2x2 taps at +-r/2 (the tents
 // overlap: no gap in the kernel); a soft one keeps the 3x3 taps at spacing r.
+// The kernel is chosen at compile time (SURF_PCF_SOFT = u_pcf_radius > 2, a per-environment
+// constant), so only one of them is evaluated.
 float ShadowTap(sampler2DShadow s, vec3 q, float r) {
   vec2 ts = 1.0 / vec2(textureSize(s, 0));
-  if (r <= 2.0) {
-    vec2 d = ts * (0.5 * r);
-    return 0.25 * (texture(s, vec3(q.xy + vec2(-d.x, -d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, -d.y), q.z)) +
-                   texture(s, vec3(q.xy + vec2(-d.x, d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, d.y), q.z)));
-  }
+#if SURF_PCF_SOFT == 0
+  vec2 d = ts * (0.5 * r);
+  return 0.25 * (texture(s, vec3(q.xy + vec2(-d.x, -d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, -d.y), q.z)) +
+                 texture(s, vec3(q.xy + vec2(-d.x, d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, d.y), q.z)));
+#else
   float sum = 0.0;
   for (int i = -1; i <= 1; ++i)
     for (int j = -1; j <= 1; ++j) sum += texture(s, vec3(q.xy + vec2(i, j) * ts * r, q.z));
   return sum / 9.0;
+#endif
 }
 float InsideMap(vec3 q, float margin) {
   return step(margin, q.x) * step(q.x, 1.0 - margin) * step(margin, q.y) * step(q.y, 1.0 - margin) *
          step(q.z, 1.0);
 }
 float SunShadow(vec3 p, vec3 n) {
-  if (u_use_cascade1 != 0) {
-    vec4 q1 = u_shadow_mat1 * vec4(p + n * (1.5 * u_shadow_texel.y), 1.0);
-    if (InsideMap(q1.xyz, 0.01) > 0.5) return ShadowTap(u_shadow1, q1.xyz, u_pcf_radius);
-  }
+#if SURF_CASCADE1 != 0
+  vec4 q1 = u_shadow_mat1 * vec4(p + n * (1.5 * u_shadow_texel.y), 1.0);
+  if (InsideMap(q1.xyz, 0.01) > 0.5) return ShadowTap(u_shadow1, q1.xyz, u_pcf_radius);
+#endif
   vec4 q0 = u_shadow_mat0 * vec4(p + n * (1.5 * u_shadow_texel.x), 1.0);
   if (InsideMap(q0.xyz, 0.002) < 0.5) return 1.0;
   return ShadowTap(u_shadow0, q0.xyz, u_pcf_radius);
@@ -506,14 +522,16 @@ void main() {
     vec3 diff = albedo * (1.0 - u_metal);
     c = vec3(0.0);
     // Sun (or the hangar's overhead key light) with shadows.
+#if SURF_SUN != 0
     float nl = dot(n, u_sun_dir);
-    if (nl > 0.0 && dot(u_sun_e, vec3(1.0)) > 0.0) {
+    if (nl > 0.0) {
       float sh = SunShadow(v_p, n);
       vec3 h = normalize(u_sun_dir + V);
       vec3 F = f0 + (1.0 - f0) * pow(1.0 - max(dot(h, V), 0.0), 5.0);
       vec3 spec = F * D_GGX(max(dot(n, h), 0.0), a) * V_Smith(nl, nv, a) * 3.14159265;
       c += (diff * (1.0 - F) + spec) * u_sun_e * (nl * sh);
     }
+#endif
     // Sky / ambient: hemispherical diffuse + filtered sky reflection (split-sum style Fresnel).
     vec3 amb = mix(u_amb_bottom, u_amb_top, 0.5 + 0.5 * n.z);
     vec3 Fa = f0 + (max(vec3(1.0 - rough), f0) - f0) * pow(1.0 - nv, 5.0);

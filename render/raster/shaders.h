@@ -15,6 +15,11 @@ extern const char* const kMeshVertexShader;
 /// Lit surface shader (materials, procedural airframe skin, sun + shadow cascades, sky ambient,
 /// spots, tonemapping). Compiled with "#define WITH_GT" to also write instance id (location 1)
 /// and z_C (location 2); the skin detail changes colour and shading normal only.
+/// Needs the specialization #defines SURF_KIND (0 surface, 1 tarmac, 2 hangar floor, 3
+/// emissive), SURF_SKIN (SkinClass), SURF_SUN (0/1: sun or key light on), SURF_PCF_SOFT (0/1:
+/// 2x2 or 3x3 PCF taps) and SURF_CASCADE1 (0/1: detail shadow cascade valid): llvmpipe executes
+/// both sides of a branch under a lane mask, so one shader branching on uniforms made every
+/// pixel pay for every material's code, both PCF kernels and both cascades.
 extern const char* const kSurfaceFragmentShader;
 /// Ground-truth only: instance id (location 1, uint) and z_C (location 2, float); location 0 unused.
 extern const char* const kGroundTruthFragmentShader;
