@@ -132,6 +132,10 @@ struct ScratchContext {
 /// E8: line detector on the raw residual, merging of collinear groove fragments (C4 blobs and
 /// line components) into scratches, per-section groove depth. `defects`, `defect_points` (their
 /// point indices) and `centres` (x, y in Q1) are parallel; merged fragments are replaced.
+/// A scratch's CloudDefect::length is its length along the groove: the polyline through the
+/// per-section centreline points plus one section (the arc length of a bent scratch, not the
+/// chord of an oriented box); the sections follow the groove beyond the detected fragments
+/// (and its bends) while they stay significant, up to the cloud's end.
 void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std::vector<CloudDefect>* defects,
                    std::vector<std::vector<int>>* defect_points, std::vector<Eigen::Vector2d>* centres);
 

@@ -158,7 +158,7 @@ struct CloudDefect {
   /// Signed depth (m): Δz = z_ideal − z at the extreme point; > 0 dent (below the ideal
   /// surface), < 0 protrusion (§4.5.2.4 sign convention).
   double depth = 0;
-  double length = 0;                   ///< PCA oriented box, long side (m)
+  double length = 0;                   ///< PCA oriented box, long side (m); for a kScratch found by E8, the length along the groove (polyline through the per-section centreline: the arc length of a bent scratch)
   double width = 0;                    ///< PCA oriented box, short side (m)
   double orientation = 0;              ///< long axis angle from x_Q in [0, π) (rad)
   Eigen::Vector3d direction_S = Eigen::Vector3d::UnitX();  ///< long axis, unit, in S

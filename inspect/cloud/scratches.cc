@@ -56,6 +56,7 @@ inline double Groove(double x) { return std::abs(x) < 1 ? 1 - x * x : 0.0; }
 /// section coordinates (t along the axis from the section centre, s across from the axis).
 struct Section {
   double tc = 0;  // section centre along the scratch axis (m, from the scratch centre)
+  double sc = 0;  // window centre across the axis (m): 0, or the predicted centreline (extension)
   std::vector<double> t, s, z;
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();  // plane normal equations Σ m mᵀ, m = (1, s, t)
   Eigen::Vector3d b = Eigen::Vector3d::Zero();  // Σ m z
@@ -196,66 +197,107 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
   const double half_diag = 0.5 * std::hypot(xmax - xmin, ymax - ymin) + 1e-6;
   const int ntb = static_cast<int>(std::ceil(2 * half_diag / bt)) + 1;
   const int nsb = static_cast<int>(std::ceil(2 * half_diag / bs)) + 1;
-  std::vector<uint8_t> marked_by_angle(static_cast<size_t>(K) * n, 0);
+  // Speed (issue 6): the used points are compacted once (ascending index, so each bin sums its
+  // points in the same order as before); t/bt and s/bs are computed with a multiplication and
+  // the exact division only where the product is within 1e-9 of a bin edge (same bins); the
+  // window hits are dilated once into a per-bin "marked" map (one lookup per point).
+  std::vector<int> ids;
+  ids.reserve(n);
+  for (int i = 0; i < n; ++i)
+    if (use[i]) ids.push_back(i);
+  const int nu = static_cast<int>(ids.size());
+  std::vector<double> ux(nu), uy(nu);
+  std::vector<float> ue(nu);
+  for (int k = 0; k < nu; ++k) {
+    ux[k] = s1[ids[k]].x() - cx;
+    uy[k] = s1[ids[k]].y() - cy;
+    ue[k] = e[ids[k]];
+  }
+  const double inv_bt = 1.0 / bt, inv_bs = 1.0 / bs;
+  // static_cast<int>(v / den), clamped to [0, nb − 1]; `inv` = 1 / den.
+  auto bin = [](double v, double den, double inv, int nb) {
+    const double q = v * inv;
+    int b;
+    if (q >= 0 && q < 2.0e9) {
+      b = static_cast<int>(q);
+      const double frac = q - b;
+      if (frac < 1e-9 || frac > 1.0 - 1e-9) b = static_cast<int>(v / den);
+    } else {
+      b = static_cast<int>(v / den);
+    }
+    return std::clamp(b, 0, nb - 1);
+  };
+  // 1 / count for the window statistics (the same values as the divisions).
+  std::vector<double> inv_count(static_cast<size_t>(nu) + 2, 0.0);
+  for (size_t c = 1; c < inv_count.size(); ++c) inv_count[c] = 1.0 / static_cast<double>(c);
+  std::vector<std::vector<int>> marked_by_angle(K);  // compact indices marked at each angle
   ParallelFor(K, o.num_threads, [&](int k) {
     const double th = M_PI * k / K;
     const double ct = std::cos(th), st = std::sin(th);
-    std::vector<float> sum(static_cast<size_t>(ntb + 1) * nsb, 0.0f);
-    std::vector<int> cnt(static_cast<size_t>(ntb + 1) * nsb, 0);
-    std::vector<int> cell(n, -1);
-    for (int i = 0; i < n; ++i) {
-      if (!use[i]) continue;
-      const double x = s1[i].x() - cx, y = s1[i].y() - cy;
-      const int tb = std::clamp(static_cast<int>((x * ct + y * st + half_diag) / bt), 0, ntb - 1);
-      const int sb = std::clamp(static_cast<int>((-x * st + y * ct + half_diag) / bs), 0, nsb - 1);
-      cell[i] = tb * nsb + sb;
+    const size_t cells = static_cast<size_t>(ntb + 1) * nsb;
+    std::vector<float> sum(cells, 0.0f);
+    std::vector<int> cnt(cells, 0);
+    std::vector<int> cell(nu);
+    for (int q = 0; q < nu; ++q) {
+      const double x = ux[q], y = uy[q];
+      const int tb = bin(x * ct + y * st + half_diag, bt, inv_bt, ntb);
+      const int sb = bin(-x * st + y * ct + half_diag, bs, inv_bs, nsb);
+      cell[q] = tb * nsb + sb;
       // prefix along t: row tb+1 accumulates rows ≤ tb (done below)
-      sum[static_cast<size_t>(tb + 1) * nsb + sb] += e[i];
-      ++cnt[static_cast<size_t>(tb + 1) * nsb + sb];
+      const size_t c = static_cast<size_t>(tb + 1) * nsb + sb;
+      sum[c] += ue[q];
+      ++cnt[c];
     }
-    for (int tb = 1; tb <= ntb; ++tb)
+    for (int tb = 1; tb <= ntb; ++tb) {
+      float* srow = &sum[static_cast<size_t>(tb) * nsb];
+      const float* sprev = srow - nsb;
+      int* crow = &cnt[static_cast<size_t>(tb) * nsb];
+      const int* cprev = crow - nsb;
       for (int sb = 0; sb < nsb; ++sb) {
-        sum[static_cast<size_t>(tb) * nsb + sb] += sum[static_cast<size_t>(tb - 1) * nsb + sb];
-        cnt[static_cast<size_t>(tb) * nsb + sb] += cnt[static_cast<size_t>(tb - 1) * nsb + sb];
+        srow[sb] += sprev[sb];
+        crow[sb] += cprev[sb];
       }
-    std::vector<uint8_t> hit(static_cast<size_t>(ntb) * nsb, 0);
-    bool any = false;
+    }
+    // mark[tb·nsb + sb]: a window (t2, s2) with t2 ∈ [tb − 3, tb], s2 ∈ [sb − 1, sb] hit.
+    std::vector<uint8_t> mark;
     const int min_n = 4;
     const double z2 = o.scratch_line_z * o.scratch_line_z * sigma_r * sigma_r;
     for (int tb = 0; tb + 4 <= ntb; ++tb) {
-      const size_t r0 = static_cast<size_t>(tb) * nsb, r1 = static_cast<size_t>(tb + 4) * nsb;
-      auto S = [&](int sb) { return static_cast<double>(sum[r1 + sb] - sum[r0 + sb]); };
-      auto N = [&](int sb) { return cnt[r1 + sb] - cnt[r0 + sb]; };
+      const float* s0 = &sum[static_cast<size_t>(tb) * nsb];
+      const float* s1r = &sum[static_cast<size_t>(tb + 4) * nsb];
+      const int* c0 = &cnt[static_cast<size_t>(tb) * nsb];
+      const int* c1 = &cnt[static_cast<size_t>(tb + 4) * nsb];
+      auto S = [&](int sb) { return static_cast<double>(s1r[sb] - s0[sb]); };
+      auto N = [&](int sb) { return c1[sb] - c0[sb]; };
       for (int sb = 3; sb + 4 < nsb; ++sb) {
         const int nc = N(sb) + N(sb + 1);
         if (nc < min_n) continue;
         const int nl = N(sb - 3) + N(sb - 2), nr = N(sb + 3) + N(sb + 4);
         if (nl < min_n || nr < min_n) continue;
         const double mc = (S(sb) + S(sb + 1)) / nc;
-        const double dl = mc - (S(sb - 3) + S(sb - 2)) / nl, dr = mc - (S(sb + 3) + S(sb + 4)) / nr;
-        if (dl <= 0 || dr <= 0) continue;
+        const double dl = mc - (S(sb - 3) + S(sb - 2)) / nl;
+        if (dl <= 0) continue;
+        const double dr = mc - (S(sb + 3) + S(sb + 4)) / nr;
+        if (dr <= 0) continue;
         // z_side = d_side / (σ_r sqrt(1/n_c + 1/n_side)) ≥ z_th, squared (no sqrt per window).
-        if (dl * dl >= z2 * (1.0 / nc + 1.0 / nl) && dr * dr >= z2 * (1.0 / nc + 1.0 / nr)) {
-          hit[static_cast<size_t>(tb) * nsb + sb] = 1;
-          any = true;
+        if (dl * dl >= z2 * (inv_count[nc] + inv_count[nl]) && dr * dr >= z2 * (inv_count[nc] + inv_count[nr])) {
+          if (mark.empty()) mark.assign(static_cast<size_t>(ntb) * nsb, 0);
+          for (int t2 = tb; t2 <= std::min(ntb - 1, tb + 3); ++t2) {
+            mark[static_cast<size_t>(t2) * nsb + sb] = 1;
+            if (sb + 1 < nsb) mark[static_cast<size_t>(t2) * nsb + sb + 1] = 1;
+          }
         }
       }
     }
-    if (!any) return;
-    uint8_t* mk = &marked_by_angle[static_cast<size_t>(k) * n];
-    for (int i = 0; i < n; ++i) {
-      if (cell[i] < 0) continue;
-      const int tb = cell[i] / nsb, sb = cell[i] % nsb;
-      for (int t2 = std::max(0, tb - 3); t2 <= tb && !mk[i]; ++t2)
-        for (int s2 = std::max(0, sb - 1); s2 <= sb; ++s2)
-          if (hit[static_cast<size_t>(t2) * nsb + s2]) mk[i] = 1;
-    }
+    if (mark.empty()) return;
+    std::vector<int>& mk = marked_by_angle[k];
+    for (int q = 0; q < nu; ++q)
+      if (mark[cell[q]]) mk.push_back(q);
   }, 1);
   std::vector<uint8_t> marked(n, 0);
   for (int k = 0; k < K; ++k)
-    for (int i = 0; i < n; ++i) marked[i] |= marked_by_angle[static_cast<size_t>(k) * n + i];
+    for (int q : marked_by_angle[k]) marked[ids[q]] = 1;
   marked_by_angle.clear();
-  marked_by_angle.shrink_to_fit();
 
   // Line components: marked points connected on the characterization grid (8-connectivity,
   // one cell of slack for the ragged band at 1.9 mm spacing).
@@ -391,15 +433,18 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
     const double Ls = std::max(8.0e-3, 6.0 * spacing);
     const double Sw = std::max(6.0e-3, 3.0 * spacing);  // half-width of the section window
     const double s_search = 2.5e-3;                      // centreline search, ± across the axis
-    std::vector<Section> secs;
-    for (double tc = g.t0 - L; tc <= g.t1 + L + 1e-12; tc += Ls) {
+    // A section centred at tc along the axis and sc across it (s stays measured from the axis).
+    auto make_section = [&](double tc, double sc) {
       Section sec;
       sec.tc = tc;
-      const Eigen::Vector2d c = g.centre + tc * a;
+      sec.sc = sc;
+      const Eigen::Vector2d c = g.centre + tc * a + sc * nrm;
       img.ForEachInRadius(s1, c.x(), c.y(), std::hypot(0.5 * Ls, Sw), [&](int j, double dx, double dy) {
         if (!d.valid[j]) return;
-        const double t = dx * a.x() + dy * a.y(), s = dx * nrm.x() + dy * nrm.y();
+        const double t = dx * a.x() + dy * a.y();
+        double s = dx * nrm.x() + dy * nrm.y();
         if (std::abs(t) > 0.5 * Ls || std::abs(s) > Sw) return;
+        if (sc != 0) s += sc;
         sec.t.push_back(t);
         sec.s.push_back(s);
         sec.z.push_back(rh[j]);
@@ -409,9 +454,11 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
         for (double& v : sec.z) v -= zm;
       }
       PrepareSection(&sec);
-      secs.push_back(std::move(sec));
-    }
-    const int ns = static_cast<int>(secs.size());
+      return sec;
+    };
+    std::vector<Section> secs;
+    for (double tc = g.t0 - L; tc <= g.t1 + L + 1e-12; tc += Ls) secs.push_back(make_section(tc, 0.0));
+    int ns = static_cast<int>(secs.size());
     // (i) Width: one half-width hw for the whole scratch (sum over sections of the best SSR
     // over the centreline offset s0), searched on a 0.1 mm grid.
     std::vector<double> hws;
@@ -447,8 +494,72 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
       if (secs[k].tc >= g.t0 - 0.5 * Ls && secs[k].tc <= g.t1 + 0.5 * Ls) core0 = std::min(core0, k), core1 = k;
     if (core1 < core0) continue;
     int lo = core0, hi = core1;
-    while (lo - 1 >= 0 && (z_free[lo - 1] >= kSectionZ || (lo - 2 >= 0 && z_free[lo - 2] >= kSectionZ))) --lo;
-    while (hi + 1 < ns && (z_free[hi + 1] >= kSectionZ || (hi + 2 < ns && z_free[hi + 2] >= kSectionZ))) ++hi;
+    // The run may reach the end of the sections laid over the group's extent ± L: a long (bent)
+    // scratch whose detected fragments cover only part of it. Sections are then added beyond,
+    // one Ls at a time, their window centred on the centreline extrapolated from the
+    // significant sections of the last 40 mm (a polyline scratch drifts off the straight axis),
+    // their offset searched ± s_search around it with the scratch's width, until the same run
+    // rule stops or the cloud ends (a section with too few points).
+    auto predict_s = [&](double tc, int k0, int k1) {
+      double w0 = 0, w1 = 0, w2 = 0, ws = 0, wts = 0;
+      int cnt = 0;
+      for (int k = k0; k <= k1; ++k) {
+        const double dt = secs[k].tc - tc;
+        if (z_free[k] < kSectionZ || std::abs(dt) > 40.0e-3 + 1e-9) continue;
+        const double wk = z_free[k] * z_free[k];
+        w0 += wk, w1 += wk * dt, w2 += wk * dt * dt, ws += wk * s0_free[k], wts += wk * dt * s0_free[k];
+        ++cnt;
+      }
+      if (cnt == 0) return tc < secs[k0].tc ? secs[k0].sc : secs[k1].sc;
+      const double dd = w0 * w2 - w1 * w1;
+      if (cnt < 2 || !(dd > 1e-12 * w0 * w2)) return ws / w0;
+      return (ws * w2 - w1 * wts) / dd;  // intercept at dt = 0
+    };
+    auto free_fit = [&](Section* sec, double* s0_out, double* z_out) {
+      double best = 1e300;
+      *s0_out = sec->sc;
+      *z_out = 0;
+      for (double s0 : s0s) {
+        double ssr, D, se;
+        int inside;
+        if (!FitSection(*sec, sec->sc + s0, hw_best, &ssr, &D, &se, &inside)) continue;
+        if (ssr < best) best = ssr, *s0_out = sec->sc + s0, *z_out = D / (se * sigma_r);
+      }
+    };
+    const double max_extent = 2.0 * half_diag + Ls;  // never beyond the cloud's diagonal
+    bool grow_lo = true, grow_hi = true;
+    const int ns_laid = ns;  // sections laid over the group's extent ± L
+    int prepended = 0;       // sections added before them
+    auto extend = [&](bool at_hi) {
+      const double tc = at_hi ? secs.back().tc + Ls : secs.front().tc - Ls;
+      if (std::abs(tc) > max_extent) return false;
+      Section sec = make_section(tc, predict_s(tc, lo, hi));
+      if (sec.z.size() < 8) return false;  // off the cloud
+      double s0, z;
+      free_fit(&sec, &s0, &z);
+      if (at_hi) {
+        secs.push_back(std::move(sec));
+        s0_free.push_back(s0);
+        z_free.push_back(z);
+      } else {
+        secs.insert(secs.begin(), std::move(sec));
+        s0_free.insert(s0_free.begin(), s0);
+        z_free.insert(z_free.begin(), z);
+        ++lo, ++hi, ++core0, ++core1, ++prepended;
+      }
+      ++ns;
+      return true;
+    };
+    while (true) {
+      while (grow_lo && lo - 2 < 0) grow_lo = extend(false);
+      if (lo - 1 >= 0 && (z_free[lo - 1] >= kSectionZ || (lo - 2 >= 0 && z_free[lo - 2] >= kSectionZ))) --lo;
+      else break;
+    }
+    while (true) {
+      while (grow_hi && hi + 2 >= ns) grow_hi = extend(true);
+      if (hi + 1 < ns && (z_free[hi + 1] >= kSectionZ || (hi + 2 < ns && z_free[hi + 2] >= kSectionZ))) ++hi;
+      else break;
+    }
     std::vector<int> sig;
     for (int k = lo; k <= hi; ++k)
       if (z_free[k] >= kSectionZ) sig.push_back(k);
@@ -487,7 +598,9 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
     double deepest = -1;
     int k_deep = k_first;
     int inside_total = 0;
-    for (int k = k_first; k <= k_last; ++k) {
+    // The depth is taken over the laid sections only (the detected part of the groove, as
+    // before the growth); the added sections only extend the length.
+    for (int k = std::max(k_first, prepended); k <= std::min(k_last, prepended + ns_laid - 1); ++k) {
       double ssr, D, se;
       int inside;
       if (!FitSection(secs[k], centre_s(secs[k].tc), hw_best, &ssr, &D, &se, &inside)) continue;
@@ -497,7 +610,12 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
     }
     if (depths.size() < 3) continue;
     const double depth = InterquartileMean(depths);
-    const double length = secs[k_last].tc - secs[k_first].tc + Ls;
+    // Length along the groove: the polyline through the sections' centreline points (t, s(t))
+    // plus one section (half a section beyond each end) — the arc length of a bent scratch, not
+    // the chord of its oriented box.
+    double length = Ls;
+    for (int k = k_first; k < k_last; ++k)
+      length += std::hypot(secs[k + 1].tc - secs[k].tc, centre_s(secs[k + 1].tc) - centre_s(secs[k].tc));
     const double width = 2 * hw_best;
     if (depth < min_depth || length < o.scratch_min_aspect * width) continue;
 
@@ -556,7 +674,8 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
       for (int i : (*defect_points)[k]) {
         const Eigen::Vector2d r = s1[i].head<2>() - g.centre;
         const double t = r.dot(a), s = r.dot(nrm);
-        on += t >= secs[k_first].tc - Ls && t <= secs[k_last].tc + Ls && std::abs(s - (p + q * t)) <= band;
+        on += t >= secs[k_first].tc - Ls && t <= secs[k_last].tc + Ls &&
+              (std::abs(s - (p + q * t)) <= band || std::abs(s - centre_s(t)) <= band);
       }
       if (on >= 0.6 * static_cast<double>((*defect_points)[k].size())) {
         remove[k] = 1;
