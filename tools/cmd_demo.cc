@@ -92,18 +92,14 @@ int RunDemo(const std::string& out_dir, bool timings) {
   out.Write("pointing.json", pointing.dump(2) + "\n");
   lap("pointing table");
 
-  // PTZ views (issue 4): one item of each type from its first checkpoint, blind-pointed from the
-  // believed pose (= the checkpoint, no pose error here), nominal and irregular side by side.
+  // PTZ views (issue 4): every item from its first checkpoint, blind-pointed from the believed
+  // pose (= the checkpoint, no pose error here), nominal and irregular side by side.
   std::vector<const CatalogItem*> picks;
-  for (ItemType type : AllItemTypes())
-    for (const auto& it : ac.catalog.items)
-      if (it.type == type && !it.checkpoints.empty()) {
-        picks.push_back(&it);
-        break;
-      }
+  for (const auto& it : ac.catalog.items)
+    if (!it.checkpoints.empty()) picks.push_back(&it);
   {
     RasterOptions ro;
-    ro.msaa_samples = 2;
+    ro.msaa_samples = 1;  // the default: surface detail is filtered to the pixel footprint
     ro.compute_occlusion = false;
     auto raster = MakeRasterizer(ro);
     raster->SetEnvironment(RasterEnvironment{});
@@ -188,7 +184,7 @@ int RunDemo(const std::string& out_dir, bool timings) {
   b << "<h2>Plan view: checkpoints (green, arrow = robot heading), items (orange)</h2>\n" << SvgView(ac, true, 1100);
   b << "<h2>Side view</h2>\n" << SvgView(ac, false, 1100);
 
-  b << "<h2>PTZ views: nominal vs irregular</h2>\n<p>One item of each type, seen from its first checkpoint "
+  b << "<h2>PTZ views: nominal vs irregular</h2>\n<p>Every item, seen from its first checkpoint "
        "with blind pointing (thesis §2.5) at the catalog zoom, tarmac, day, clear sky, no pose error and no camera "
        "effects (half resolution here; `preflight render` writes full 1920×1080 frames with ground truth).</p>\n"
     << "<table><tr><th>item</th><th>nominal</th><th>irregular</th></tr>\n";
