@@ -255,9 +255,11 @@ Lighting ComputeLighting(const RasterEnvironment& e, const Eigen::AlignedBox3d& 
   return l;
 }
 
+// One cascade of the sun shadow: a square region [x0, x0 + size) x [0, size) of the shared
+// shadow atlas (one depth texture for both cascades, so a pixel samples one texture once,
+// whichever cascade it picks: llvmpipe would run the lookups of both branches otherwise).
 struct ShadowMap {
-  GLuint tex = 0, fbo = 0;
-  int size = 0;
+  int x0 = 0, size = 0;
   Eigen::Matrix4d clip = Eigen::Matrix4d::Identity();  // A -> light clip
   float texel_m = 0.01f;
   bool valid = false;
@@ -394,7 +396,9 @@ class OsmesaRasterizer final : public Rasterizer {
     for (auto* list : {&parts_, &env_parts_})
       for (GpuPart& p : *list) Free(&p);
     Free(&ground_);
-    for (ShadowMap* s : {&global_shadow_, &detail_shadow_}) FreeShadow(s);
+    FreeShadowAtlas();
+    for (GLuint* t : {&ground_fine_tex_, &ground_coarse_tex_})
+      if (*t) glDeleteTextures(1, t);
     FreeTargets();
     for (auto& [key, p] : surfaces_) glDeleteProgram(p.id);
     for (Program* p : {&gt_, &mask_, &shadow_, &sky_, &sky_gt_}) glDeleteProgram(p->id);
@@ -661,6 +665,48 @@ class OsmesaRasterizer final : public Rasterizer {
     ground_.kind = hangar ? kHangarFloor : kTarmac;
     lighting_ = ComputeLighting(env_, model_bounds_);
     global_shadow_.valid = false;
+    BakeGround();
+  }
+
+  // Ground noise textures (tarmac grain, stains, oil, marking wear; hangar grain and cloud):
+  // baked once per rasterizer on the GL side, mipmapped, tiling (shaders.cc).
+  void BakeGround() {
+    if (ground_fine_tex_) return;
+    Program bake = Link(raster_internal::kSkyVertexShader, raster_internal::kGroundBakeFragmentShader);
+    GLuint fbo = 0;
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glDisable(GL_DEPTH_TEST);
+    bake.Use();
+    glBindVertexArray(empty_vao_);
+    for (int layer = 0; layer < 2; ++layer) {
+      const int size = layer == 0 ? raster_internal::kGroundFineSize : raster_internal::kGroundCoarseSize;
+      const float tile = layer == 0 ? raster_internal::kGroundFineTileM : raster_internal::kGroundCoarseTileM;
+      GLuint& tex = layer == 0 ? ground_fine_tex_ : ground_coarse_tex_;
+      glGenTextures(1, &tex);
+      glBindTexture(GL_TEXTURE_2D, tex);
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, size, size, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
+      const GLenum buf = GL_COLOR_ATTACHMENT0;
+      glDrawBuffers(1, &buf);
+      CheckFbo("ground bake");
+      glViewport(0, 0, size, size);
+      glUniform1i(bake.Loc("u_layer"), layer);
+      glUniform1f(bake.Loc("u_tile"), tile);
+      glUniform1f(bake.Loc("u_size"), static_cast<float>(size));
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, 0, 0);
+      glGenerateMipmap(GL_TEXTURE_2D);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteProgram(bake.id);
+    glEnable(GL_DEPTH_TEST);
+    CheckGl("ground bake");
   }
 
   // Surface shader variant of a part for the current lighting and shadow state. The variant's
@@ -677,7 +723,9 @@ class OsmesaRasterizer final : public Rasterizer {
     const std::string defs = "#define SURF_KIND " + std::to_string(kind) + "\n#define SURF_SKIN " +
                              std::to_string(skin) + "\n#define SURF_SUN " + std::to_string(int(sun)) +
                              "\n#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n#define SURF_CASCADE1 " +
-                             std::to_string(int(cascade1)) + "\n";
+                             std::to_string(int(cascade1)) + "\n#define GROUND_FINE_TILE " +
+                             std::to_string(raster_internal::kGroundFineTileM) + "\n#define GROUND_COARSE_TILE " +
+                             std::to_string(raster_internal::kGroundCoarseTileM) + "\n";
     Program prog = Link(raster_internal::kMeshVertexShader,
                         WithHeader(raster_internal::kSurfaceFragmentShader, with_gt, defs));
     return surfaces_.emplace(key, std::move(prog)).first->second;
@@ -752,14 +800,19 @@ class OsmesaRasterizer final : public Rasterizer {
     glUniform1f(p->Loc("u_env_blur"), l.env_blur);
     glUniform1f(p->Loc("u_pcf_radius"), l.pcf_radius);
     glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, global_shadow_.tex);
-    glActiveTexture(GL_TEXTURE1);
-    glBindTexture(GL_TEXTURE_2D, detail_shadow_.valid ? detail_shadow_.tex : global_shadow_.tex);
+    glBindTexture(GL_TEXTURE_2D, atlas_tex_);
+    glUniform1i(p->Loc("u_shadow"), 0);
+    glActiveTexture(GL_TEXTURE2);
+    glBindTexture(GL_TEXTURE_2D, ground_fine_tex_);
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D, ground_coarse_tex_);
     glActiveTexture(GL_TEXTURE0);
-    glUniform1i(p->Loc("u_shadow0"), 0);
-    glUniform1i(p->Loc("u_shadow1"), 1);
+    glUniform1i(p->Loc("u_ground_fine"), 2);
+    glUniform1i(p->Loc("u_ground_coarse"), 3);
     glUniformMatrix4fv(p->Loc("u_shadow_mat0"), 1, GL_FALSE, ShadowLookup(global_shadow_).data());
     glUniformMatrix4fv(p->Loc("u_shadow_mat1"), 1, GL_FALSE, ShadowLookup(detail_shadow_).data());
+    glUniform4fv(p->Loc("u_shadow_rect0"), 1, AtlasRect(global_shadow_).data());
+    glUniform4fv(p->Loc("u_shadow_rect1"), 1, AtlasRect(detail_shadow_).data());
     glUniform2f(p->Loc("u_shadow_texel"), global_shadow_.texel_m, detail_shadow_.texel_m);
     const int ns = static_cast<int>(l.spots.size());
     glUniform1i(p->Loc("u_num_spots"), ns);
@@ -806,6 +859,11 @@ class OsmesaRasterizer final : public Rasterizer {
     B(3, 3) = 1;
     B.block<3, 1>(0, 3) = Eigen::Vector3d::Constant(0.5);
     return (B * s.clip).cast<float>();
+  }
+  // Region of a cascade in atlas texture coordinates: (scale x, scale y, offset x, offset y).
+  Eigen::Vector4f AtlasRect(const ShadowMap& s) const {
+    if (atlas_w_ <= 0 || s.size <= 0) return Eigen::Vector4f(1, 1, 0, 0);
+    return Eigen::Vector4f(float(s.size) / atlas_w_, float(s.size) / atlas_h_, float(s.x0) / atlas_w_, 0.0f);
   }
 
   void DrawSky(Program* p, const Eigen::Isometry3d& X_AC, const CameraIntrinsics& k, int W, int H, double cx,
@@ -914,31 +972,45 @@ class OsmesaRasterizer final : public Rasterizer {
   }
 
   // ---- shadows ----
-  void FreeShadow(ShadowMap* s) {
-    if (s->fbo) glDeleteFramebuffers(1, &s->fbo);
-    if (s->tex) glDeleteTextures(1, &s->tex);
-    *s = ShadowMap{};
+  void FreeShadowAtlas() {
+    if (atlas_fbo_) glDeleteFramebuffers(1, &atlas_fbo_);
+    if (atlas_tex_) glDeleteTextures(1, &atlas_tex_);
+    atlas_fbo_ = atlas_tex_ = 0;
+    atlas_w_ = atlas_h_ = 0;
   }
 
-  void EnsureShadow(ShadowMap* s, int size) {
-    if (s->tex && s->size == size) return;
-    FreeShadow(s);
-    s->size = size;
-    glGenTextures(1, &s->tex);
-    glBindTexture(GL_TEXTURE_2D, s->tex);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, size, size, 0, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, nullptr);
+  // The shadow atlas: the global map at x in [0, G), the detail cascade at [G, G + D), both
+  // from row 0 (D is reduced to fit GL_MAX_TEXTURE_SIZE). Sets the cascades' regions.
+  void EnsureShadowAtlas() {
+    if (atlas_tex_) return;
+    GLint max_size = 8192;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+    const int g = std::min<int>(options_.shadow_map_size, max_size);
+    const int d = std::max(0, std::min<int>(options_.detail_shadow_map_size, max_size - g));
+    atlas_w_ = g + d;
+    atlas_h_ = std::max(g, d);
+    global_shadow_.x0 = 0;
+    global_shadow_.size = g;
+    detail_shadow_.x0 = g;
+    detail_shadow_.size = d;
+    glGenTextures(1, &atlas_tex_);
+    glBindTexture(GL_TEXTURE_2D, atlas_tex_);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, atlas_w_, atlas_h_, 0, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT,
+                 nullptr);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
-    glGenFramebuffers(1, &s->fbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, s->fbo);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, s->tex, 0);
+    glGenFramebuffers(1, &atlas_fbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, atlas_fbo_);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, atlas_tex_, 0);
     glDrawBuffer(GL_NONE);
     glReadBuffer(GL_NONE);
     CheckFbo("shadow");
+    glClearDepth(1.0);
+    glClear(GL_DEPTH_BUFFER_BIT);  // unused corner: lit
   }
 
   // Light frame: rows are the light's x, y axes and the direction towards the sun.
@@ -1000,8 +1072,10 @@ class OsmesaRasterizer final : public Rasterizer {
   }
 
   void RenderShadow(ShadowMap* s) {
-    glBindFramebuffer(GL_FRAMEBUFFER, s->fbo);
-    glViewport(0, 0, s->size, s->size);
+    glBindFramebuffer(GL_FRAMEBUFFER, atlas_fbo_);
+    glViewport(s->x0, 0, s->size, s->size);
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(s->x0, 0, s->size, s->size);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glClearDepth(1.0);
@@ -1015,28 +1089,28 @@ class OsmesaRasterizer final : public Rasterizer {
       for (const GpuPart& p : *list)
         if (p.casts) Draw(p, f);
     glDisable(GL_POLYGON_OFFSET_FILL);
+    glDisable(GL_SCISSOR_TEST);
     s->valid = true;
   }
 
   void UpdateShadows(const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC, int W, int H, double cx, double cy) {
     if (lighting_.sun_e.maxCoeff() <= 0) {
-      // No sun: bind something valid, sampling is skipped by the shader.
-      EnsureShadow(&global_shadow_, 16);
+      // No sun: the shader variants without sun do not sample the atlas.
       detail_shadow_.valid = false;
       return;
     }
     const Eigen::AlignedBox3d b = ShadowBounds();
     double d0, d1;
     DepthRange(b, &d0, &d1);
+    EnsureShadowAtlas();
     if (!global_shadow_.valid) {
-      EnsureShadow(&global_shadow_, options_.shadow_map_size);
       std::vector<Eigen::Vector3d> corners;
       for (int c = 0; c < 8; ++c) corners.push_back(b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
       global_shadow_.clip = LightClip(corners, d0, d1, &global_shadow_.texel_m, global_shadow_.size);
       RenderShadow(&global_shadow_);
     }
     detail_shadow_.valid = false;
-    if (options_.detail_shadow_map_size <= 0) return;
+    if (detail_shadow_.size <= 0) return;
     // Detail cascade: the frustum slice [z_a, z_b] where the view enters the aircraft bounds.
     const Eigen::Isometry3d X_CA = X_AC.inverse();
     double zmin = 1e30, zmax = -1e30;
@@ -1056,9 +1130,8 @@ class OsmesaRasterizer final : public Rasterizer {
           pts.push_back(X_AC * Eigen::Vector3d(x * z, y * z, z));
         }
     float texel;
-    const Eigen::Matrix4d clip = LightClip(pts, d0, d1, &texel, options_.detail_shadow_map_size);
+    const Eigen::Matrix4d clip = LightClip(pts, d0, d1, &texel, detail_shadow_.size);
     if (texel > 0.5f * global_shadow_.texel_m) return;  // the global map is as good
-    EnsureShadow(&detail_shadow_, options_.detail_shadow_map_size);
     detail_shadow_.clip = clip;
     detail_shadow_.texel_m = texel;
     RenderShadow(&detail_shadow_);
@@ -1132,7 +1205,7 @@ class OsmesaRasterizer final : public Rasterizer {
   }
 
   void Resample(const CameraIntrinsics& k, int W, int H, const std::vector<uint8_t>& rgba,
-                const std::vector<uint16_t>& ids, const std::vector<float>& depth, RasterFrame* fr) const {
+                const std::vector<uint16_t>& ids, const std::vector<float>& depth, RasterFrame* fr) {
     const size_t n = static_cast<size_t>(k.width) * k.height;
     fr->rgb.resize(n * 3);
     fr->instance.resize(n);
@@ -1179,7 +1252,9 @@ class OsmesaRasterizer final : public Rasterizer {
       return;
     }
     // Bilinear remap straight from the bottom-up RGBA read-back (map_y_gl = H - 1 - map_y).
-    cv::Mat gl(H, W, CV_8UC4, const_cast<uint8_t*>(rgba.data())), out;
+    // (remap_out_ is kept across frames: remap reuses it when the size matches.)
+    cv::Mat gl(H, W, CV_8UC4, const_cast<uint8_t*>(rgba.data()));
+    cv::Mat& out = remap_out_;
     cv::remap(gl, out, maps_.fixed_xy, maps_.fixed_frac, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
     cv::Mat dst(k.height, k.width, CV_8UC3, fr->rgb.data());
     cv::cvtColor(out, dst, cv::COLOR_RGBA2RGB);
@@ -1249,7 +1324,9 @@ class OsmesaRasterizer final : public Rasterizer {
     // Per-id statistics in kStatBlocks fixed row blocks on the worker threads, merged in block
     // order (sums and min/max: the result does not depend on the split or the thread count).
     constexpr int kStatBlocks = 4;
-    std::vector<std::vector<Stats>> block_stats(kStatBlocks);
+    // Kept across frames (4 x 1.3 MB: fresh ones would page-fault every frame).
+    std::vector<std::vector<Stats>>& block_stats = gt_block_stats_;
+    block_stats.resize(kStatBlocks);
     cv::parallel_for_(cv::Range(0, kStatBlocks), [&](const cv::Range& r) {
       for (int bi = r.start; bi < r.end; ++bi) {
         std::vector<Stats>& st = block_stats[bi];
@@ -1392,6 +1469,8 @@ class OsmesaRasterizer final : public Rasterizer {
   std::vector<uint16_t> ids_buf_;
   std::vector<float> depth_buf_;
   std::vector<uint32_t> mask_buf_;
+  std::vector<std::vector<Stats>> gt_block_stats_;
+  cv::Mat remap_out_;
   GLuint empty_vao_ = 0;
   std::vector<GpuPart> parts_, env_parts_;
   raster_internal::SkinLayout skin_;
@@ -1403,6 +1482,9 @@ class OsmesaRasterizer final : public Rasterizer {
   Model env_model_;
   Lighting lighting_;
   ShadowMap global_shadow_, detail_shadow_;
+  GLuint atlas_tex_ = 0, atlas_fbo_ = 0;
+  GLuint ground_fine_tex_ = 0, ground_coarse_tex_ = 0;
+  int atlas_w_ = 0, atlas_h_ = 0;
   DistortionMaps maps_;
   int target_w_ = 0, target_h_ = 0;
   GLuint msaa_fbo_ = 0, resolve_fbo_ = 0, gt_fbo_ = 0, mask_fbo_ = 0, mask_tex_ = 0;

@@ -103,13 +103,16 @@ void main() {
   "  return c;\n"                                                                             \
   "}\n"
 
+// sRGB encoding: 1.055 c^(1/2.4) - 0.055 approximated by a sqrt chain (max error 0.25/255 on
+// [0.0031308, 1]; pow is exp2(log2) in llvmpipe, ~3x the cost of three sqrts).
 #define PREFLIGHT_TONEMAP_GLSL                                                     \
   "uniform float u_exposure;\n"                                                    \
   "vec3 Tonemap(vec3 c) {\n"                                                       \
   "  c *= u_exposure;\n"                                                           \
   "  c = clamp((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14), 0.0, 1.0);\n" \
   "  vec3 lo = c * 12.92;\n"                                                       \
-  "  vec3 hi = 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055;\n"                         \
+  "  vec3 s1 = sqrt(c), s2 = sqrt(s1), s3 = sqrt(s2);\n"                            \
+  "  vec3 hi = 0.662002687 * s1 + 0.684122060 * s2 - 0.323583601 * s3 - 0.0225411470 * c;\n" \
   "  return mix(lo, hi, step(vec3(0.0031308), c));\n"                              \
   "}\n"
 
@@ -137,10 +140,11 @@ uniform vec3 u_sun_e;         // sun irradiance (0 = off)
 uniform vec3 u_amb_top;       // hemispherical ambient irradiance, normal up
 uniform vec3 u_amb_bottom;    // ... normal down
 uniform float u_env_blur;     // extra blur of sky reflections (overcast)
-uniform sampler2DShadow u_shadow0;
-uniform sampler2DShadow u_shadow1;
-uniform mat4 u_shadow_mat0;
+uniform sampler2DShadow u_shadow;  // atlas of both cascades (osmesa_rasterizer.cc ShadowMap)
+uniform mat4 u_shadow_mat0;  // A -> cascade 0 region coordinates [0,1]^3
 uniform mat4 u_shadow_mat1;
+uniform vec4 u_shadow_rect0;  // region -> atlas: xy * rect.xy + rect.zw
+uniform vec4 u_shadow_rect1;
 uniform vec2 u_shadow_texel;  // world metres per texel (cascade 0, cascade 1)
 uniform float u_pcf_radius;   // in texels
 uniform int u_num_spots;
@@ -194,13 +198,26 @@ float Band(float x, float c, float hw, float fp) {
   return clamp((hw - abs(x - c)) / max(fp, 1e-4) + 0.5, 0.0, 1.0);
 }
 
+// Ground noise baked once into two tiling, mipmapped textures (kGroundBakeFragmentShader):
+// the mip chain does the footprint filtering the per-octave fades did.
+#if SURF_KIND == 1 || SURF_KIND == 2
+uniform sampler2D u_ground_fine;    // kGroundFineTileM tile: r tarmac grain, g marking wear, b hangar grain
+uniform sampler2D u_ground_coarse;  // kGroundCoarseTileM tile: r stains, g oil, b big blotches, a hangar cloud
+// (+0.5 LOD: the procedural octaves started fading at a footprint of 0.3 wavelengths)
+vec4 GroundFine(vec2 p) { return texture(u_ground_fine, p * (1.0 / GROUND_FINE_TILE), 0.5); }
+vec4 GroundCoarse(vec2 p) { return texture(u_ground_coarse, p * (1.0 / GROUND_COARSE_TILE)); }
+#endif
+
+#if SURF_KIND == 1
 void Tarmac(vec2 p, float fp, inout vec3 albedo, inout float rough) {
-  float grain = Fbm(p, 0.012, 4, fp);
-  float stains = Fbm(p, 2.5, 3, fp);
-  float big = ValueNoise(p / 23.0);
+  vec4 fine = GroundFine(p);
+  vec4 coarse = GroundCoarse(p);
+  float grain = fine.r;
+  float stains = coarse.r;
+  float big = coarse.b;
   albedo *= (0.55 + 0.9 * grain) * (0.75 + 0.5 * stains) * (0.85 + 0.3 * big);
   // Oil/rubber stains: dark blobs.
-  float oil = smoothstep(0.68, 0.78, Fbm(p + vec2(311.0, 97.0), 0.9, 2, fp));
+  float oil = smoothstep(0.68, 0.78, coarse.g);
   albedo *= 1.0 - 0.55 * oil;
   rough = mix(rough, 0.55, oil);
   // Painted markings (frame A): yellow lead-in centre line along Y = 0, stop bar ahead of the
@@ -209,15 +226,18 @@ void Tarmac(vec2 p, float fp, inout vec3 albedo, inout float rough) {
   yellow = max(yellow, Band(p.x, -4.0, 0.15, fp) * step(abs(p.y), 2.5));
   float white = Band(abs(p.y), 24.0, 0.08, fp) * step(-25.0, p.x) * step(p.x, 55.0);
   white = max(white, Band(p.x, -25.0, 0.08, fp) * step(abs(p.y), 24.0));
-  float wear = max(yellow, white) > 0.0 ? 0.55 + 0.45 * smoothstep(0.25, 0.6, Fbm(p, 0.05, 3, fp)) : 1.0;
+  // (wear only scales the markings: where there are none its value does not matter)
+  float wear = 0.55 + 0.45 * smoothstep(0.25, 0.6, fine.g);
   albedo = mix(albedo, vec3(0.62, 0.47, 0.05), yellow * wear);
   albedo = mix(albedo, vec3(0.70, 0.70, 0.68), white * wear);
   rough = mix(rough, 0.6, max(yellow, white) * wear);
 }
+#endif
 
+#if SURF_KIND == 2
 void HangarFloor(vec2 p, float fp, inout vec3 albedo, inout float rough) {
-  float grain = Fbm(p, 0.02, 4, fp);
-  float cloud = Fbm(p, 1.5, 3, fp);
+  float grain = GroundFine(p).b;
+  float cloud = GroundCoarse(p).a;
   albedo *= (0.8 + 0.35 * grain) * (0.8 + 0.4 * cloud);
   vec2 j = abs(fract(p / 6.0 + 0.5) - 0.5) * 6.0;  // distance to the slab joints (m)
   float joint = max(Band(j.x, 0.0, 0.006, fp), Band(j.y, 0.0, 0.006, fp));
@@ -226,6 +246,7 @@ void HangarFloor(vec2 p, float fp, inout vec3 albedo, inout float rough) {
   albedo = mix(albedo, vec3(0.65, 0.50, 0.04), yellow);
   rough = mix(0.35, 0.6, cloud);
 }
+#endif
 
 // ---- Procedural airframe skin (u_skin, shaders.h SkinClass). World-space detail in frame A:
 // painted-over panel joints and rivet rows, per-panel tint, grime, streaks and soot. Every
@@ -457,6 +478,12 @@ void SkinDetail(vec3 p, float fp, inout vec3 albedo, inout float rough, inout ve
   }
 }
 
+// (1 - x)^5 without pow (Schlick's Fresnel).
+float Pow5(float x) {
+  float t = 1.0 - x;
+  float t2 = t * t;
+  return t2 * t2 * t;
+}
 float D_GGX(float nh, float a) {
   float a2 = a * a;
   float d = nh * nh * (a2 - 1.0) + 1.0;
@@ -489,14 +516,21 @@ float InsideMap(vec3 q, float margin) {
   return step(margin, q.x) * step(q.x, 1.0 - margin) * step(margin, q.y) * step(q.y, 1.0 - margin) *
          step(q.z, 1.0);
 }
+// One cascade per pixel: the detail cascade where the point is inside it, else the global map
+// (lit outside both). The choice only selects coordinates, so there is a single PCF lookup.
 float SunShadow(vec3 p, vec3 n) {
+  vec3 q = (u_shadow_mat0 * vec4(p + n * (1.5 * u_shadow_texel.x), 1.0)).xyz;
+  float inside = InsideMap(q, 0.002);
+  vec4 rect = u_shadow_rect0;
 #if SURF_CASCADE1 != 0
-  vec4 q1 = u_shadow_mat1 * vec4(p + n * (1.5 * u_shadow_texel.y), 1.0);
-  if (InsideMap(q1.xyz, 0.01) > 0.5) return ShadowTap(u_shadow1, q1.xyz, u_pcf_radius);
+  vec3 q1 = (u_shadow_mat1 * vec4(p + n * (1.5 * u_shadow_texel.y), 1.0)).xyz;
+  bool use1 = InsideMap(q1, 0.01) > 0.5;
+  q = use1 ? q1 : q;
+  rect = use1 ? u_shadow_rect1 : rect;
+  inside = use1 ? 1.0 : inside;
 #endif
-  vec4 q0 = u_shadow_mat0 * vec4(p + n * (1.5 * u_shadow_texel.x), 1.0);
-  if (InsideMap(q0.xyz, 0.002) < 0.5) return 1.0;
-  return ShadowTap(u_shadow0, q0.xyz, u_pcf_radius);
+  float sh = ShadowTap(u_shadow, vec3(q.xy * rect.xy + rect.zw, q.z), u_pcf_radius);
+  return inside > 0.5 ? sh : 1.0;
 }
 
 void main() {
@@ -506,8 +540,11 @@ void main() {
   vec3 albedo = u_albedo;
   float rough = u_rough;
   float fp = length(fwidth(v_p));
-  if (u_kind == 1) Tarmac(v_p.xy, fp, albedo, rough);
-  if (u_kind == 2) HangarFloor(v_p.xy, fp, albedo, rough);
+#if SURF_KIND == 1
+  Tarmac(v_p.xy, fp, albedo, rough);
+#elif SURF_KIND == 2
+  HangarFloor(v_p.xy, fp, albedo, rough);
+#endif
   if (u_skin != 0) {
     SkinDetail(v_p, fp, albedo, rough, n);
     if (dot(n, V) < 0.02) n = normalize(n + (0.02 - dot(n, V)) * V);  // kinks never face away
@@ -527,14 +564,14 @@ void main() {
     if (nl > 0.0) {
       float sh = SunShadow(v_p, n);
       vec3 h = normalize(u_sun_dir + V);
-      vec3 F = f0 + (1.0 - f0) * pow(1.0 - max(dot(h, V), 0.0), 5.0);
+      vec3 F = f0 + (1.0 - f0) * Pow5(max(dot(h, V), 0.0));
       vec3 spec = F * D_GGX(max(dot(n, h), 0.0), a) * V_Smith(nl, nv, a) * 3.14159265;
       c += (diff * (1.0 - F) + spec) * u_sun_e * (nl * sh);
     }
 #endif
     // Sky / ambient: hemispherical diffuse + filtered sky reflection (split-sum style Fresnel).
     vec3 amb = mix(u_amb_bottom, u_amb_top, 0.5 + 0.5 * n.z);
-    vec3 Fa = f0 + (max(vec3(1.0 - rough), f0) - f0) * pow(1.0 - nv, 5.0);
+    vec3 Fa = f0 + (max(vec3(1.0 - rough), f0) - f0) * Pow5(nv);
     vec3 r = reflect(-V, n);
     vec3 env = SkyRadiance(r, clamp(rough * 1.3 + u_env_blur, 0.0, 1.0));
     env = mix(env, amb, smoothstep(0.3, 0.9, rough));
@@ -551,7 +588,7 @@ void main() {
       float cone = smoothstep(u_spot_cos[i].x, u_spot_cos[i].y, ca) * (0.3 + 0.7 * smoothstep(u_spot_cos[i].x, 1.0, ca));
       if (cone <= 0.0) continue;
       vec3 h = normalize(L + V);
-      vec3 F = f0 + (1.0 - f0) * pow(1.0 - max(dot(h, V), 0.0), 5.0);
+      vec3 F = f0 + (1.0 - f0) * Pow5(max(dot(h, V), 0.0));
       vec3 spec = F * D_GGX(max(dot(n, h), 0.0), a) * V_Smith(nl2, nv, a) * 3.14159265;
       c += (diff * (1.0 - F) + spec) * u_spot_i[i] * (nl2 * cone / d2);
     }
@@ -561,6 +598,59 @@ void main() {
   o_id = u_id;
   o_depth = v_z;
 #endif
+}
+)";
+
+// Ground noise bake: one texel per fragment at tile position x = uv * tile (metres). Value noise
+// whose lattice wraps with the tile (each octave's wavelength rounded so that a whole number of
+// cells fits), so the texture tiles seamlessly; octaves, weights and offsets as the procedural
+// versions in the surface shader (Fbm) had them.
+const char* const kGroundBakeFragmentShader = R"(#version 330 core
+layout(location = 0) out vec4 o_noise;
+uniform int u_layer;   // 0 fine tile, 1 coarse tile
+uniform float u_tile;  // tile size (m)
+uniform float u_size;  // texels per side
+uint Hash(uvec2 q) {
+  q = q * uvec2(1597334673u, 3812015801u);
+  uint n = (q.x ^ q.y) * 1597334673u;
+  n ^= n >> 16;
+  n *= 2246822519u;
+  n ^= n >> 13;
+  return n;
+}
+float HashCell(vec2 cell, float period) {
+  vec2 c = mod(cell, period);
+  return float(Hash(uvec2(ivec2(c) + 65536))) * (1.0 / 4294967296.0);
+}
+// Value noise at p (cell units) with a lattice of `period` cells.
+float PNoise(vec2 p, float period) {
+  vec2 i = floor(p);
+  vec2 f = p - i;
+  vec2 u = f * f * (3.0 - 2.0 * f);
+  float a = HashCell(i, period), b = HashCell(i + vec2(1, 0), period);
+  float c = HashCell(i + vec2(0, 1), period), d = HashCell(i + vec2(1, 1), period);
+  return mix(mix(a, b, u.x), mix(c, d, u.x), u.y);
+}
+float PFbm(vec2 x, float lambda0, int octaves) {
+  float s = 0.0, w = 0.5, lambda = lambda0, norm = 0.0;
+  for (int o = 0; o < octaves; ++o) {
+    float n = max(1.0, floor(u_tile / lambda + 0.5));
+    s += w * PNoise(x * (n / u_tile) + vec2(17.0 * float(o), 31.0 * float(o)), n);
+    norm += w;
+    w *= 0.55;
+    lambda *= 2.1;
+  }
+  return s / norm;
+}
+void main() {
+  vec2 x = gl_FragCoord.xy / u_size * u_tile;
+  if (u_layer == 0) {
+    o_noise = vec4(PFbm(x, 0.012, 4), PFbm(x, 0.05, 3), PFbm(x, 0.02, 4), 1.0);
+  } else {
+    float n = max(1.0, floor(u_tile / 23.0 + 0.5));
+    o_noise = vec4(PFbm(x, 2.5, 3), PFbm(x + vec2(311.0, 97.0), 0.9, 2), PNoise(x * (n / u_tile), n),
+                   PFbm(x, 1.5, 3));
+  }
 }
 )";
 

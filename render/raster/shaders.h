@@ -19,8 +19,21 @@ extern const char* const kMeshVertexShader;
 /// emissive), SURF_SKIN (SkinClass), SURF_SUN (0/1: sun or key light on), SURF_PCF_SOFT (0/1:
 /// 2x2 or 3x3 PCF taps) and SURF_CASCADE1 (0/1: detail shadow cascade valid): llvmpipe executes
 /// both sides of a branch under a lane mask, so one shader branching on uniforms made every
-/// pixel pay for every material's code, both PCF kernels and both cascades.
+/// pixel pay for every material's code, both PCF kernels and both cascades. Also needs
+/// GROUND_FINE_TILE / GROUND_COARSE_TILE (kGroundFineTileM / kGroundCoarseTileM). Samplers:
+/// u_shadow (one depth atlas holding both cascades, so a pixel does one PCF lookup in the
+/// cascade it picks), u_ground_fine / u_ground_coarse (baked ground noise).
 extern const char* const kSurfaceFragmentShader;
+/// Bakes the ground noise (fragment per texel of a u_size x u_size RGBA8 target, tile u_tile
+/// metres, u_layer 0 fine / 1 coarse; see the channel layout in the surface shader). Paired with
+/// kSkyVertexShader (full-screen triangle).
+extern const char* const kGroundBakeFragmentShader;
+/// Tile sizes (m) and resolutions (texels per side) of the baked ground textures. The surface
+/// shader gets the tile sizes as GROUND_FINE_TILE / GROUND_COARSE_TILE defines.
+constexpr float kGroundFineTileM = 4.0f;
+constexpr int kGroundFineSize = 1024;  // 3.9 mm texels: the finest grain octave (12 mm) resolved
+constexpr float kGroundCoarseTileM = 184.0f;
+constexpr int kGroundCoarseSize = 2048;  // 9 cm texels: the finest oil octave (0.9 m) resolved
 /// Ground-truth only: instance id (location 1, uint) and z_C (location 2, float); location 0 unused.
 extern const char* const kGroundTruthFragmentShader;
 /// Coverage bit mask: writes u_bit (location 0, uint) and is drawn with glLogicOp(GL_OR) and no
