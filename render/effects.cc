@@ -8,6 +8,10 @@
 #include <mutex>
 #include <sstream>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -393,9 +397,25 @@ void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t r
     uint64_t bits = rng.NextU64();
     for (; i < n; ++i, bits >>= kNormalBits) z[i] = table[bits & (kNormalSize - 1)];
   }
-  // Branch-free so the compiler vectorizes it. A saturated pixel stays at full scale: the ADC
-  // range ends below the full well.
-  for (int j = 0; j < n; ++j) {
+  // Branch-free. A saturated pixel stays at full scale: the ADC range ends below the full well.
+  // The compiler does not vectorize std::sqrt (errno), so the bulk is written with SSE; every
+  // operation is the same IEEE single-precision one as the scalar tail (sqrt is correctly
+  // rounded, max/min operands ordered as std::max/std::min), so the bytes do not change.
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+  const __m128 vifw = _mm_set1_ps(inv_full_well), vrv = _mm_set1_ps(read_var);
+  for (; j + 4 <= n; j += 4) {
+    // std::max(v, 0) == (0 > v ? 0 : v) == _mm_max_ps(0, v); std::min(v, 1) == _mm_min_ps(1, v).
+    const __m128 x = _mm_min_ps(one, _mm_max_ps(zero, _mm_loadu_ps(row + j)));
+    const __m128 sigma = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(x, vifw), vrv));
+    const __m128 y =
+        _mm_min_ps(one, _mm_max_ps(zero, _mm_add_ps(x, _mm_mul_ps(sigma, _mm_loadu_ps(&z[j])))));
+    const __m128 sat = _mm_cmpge_ps(x, one);
+    _mm_storeu_ps(row + j, _mm_or_ps(_mm_and_ps(sat, one), _mm_andnot_ps(sat, y)));
+  }
+#endif
+  for (; j < n; ++j) {
     const float x = std::min(std::max(row[j], 0.0f), 1.0f);
     const float sigma = std::sqrt(x * inv_full_well + read_var);
     const float y = std::min(std::max(x + sigma * z[j], 0.0f), 1.0f);
@@ -405,9 +425,16 @@ void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t r
 
 // Full-frame float buffers reused across calls on the same thread: a 1920×1080×3 float image
 // is 25 MB, and touching fresh pages for every frame costs more than several filter passes.
+// The JPEG strips' buffers are kept too: on this machine fresh pages are so expensive that a
+// codec round trip allocating ~12 MB per call costs several times the coding itself.
+struct JpegStripBuffers {
+  cv::Mat bgr, dec;
+  std::vector<uchar> code;
+};
 struct Workspace {
   std::vector<float> lin, tmp, acc;
   cv::Mat small, blurred, up;
+  std::array<JpegStripBuffers, 2> jpeg;  // one per strip (strips run on different threads)
 };
 Workspace& ThreadWorkspace() {
   thread_local Workspace ws;
@@ -509,6 +536,11 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
   LinearImage lin, tmp;
   const bool needs_tmp = p.defocus_mode != DefocusMode::kOff || MotionOn(p);
   std::vector<uint8_t> encode_lut;
+  // Row steps and bloom state referenced by the stages (they run after this block's scope).
+  std::function<void(int)> vignetting_row, exposure_row;
+  bool scale_in_box = false;  // vignetting + exposure scale run inside the bloom box average
+  cv::Mat bloom_halo;     // bloom: blurred energy above full scale, full resolution
+  bool bloom_any = false; // bloom: some pixel exceeds full scale (else the halo is not computed)
   if (LinearStageOn(p)) {
     Borrow(&lin, &ws.lin, w, h, c);
     // The second full-frame buffer only serves the filters (defocus, motion): a first call
@@ -579,19 +611,30 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
     if (VignettingOn(p)) {
       const double cx = p.vignetting_cx_px < 0 ? 0.5 * (w - 1) : p.vignetting_cx_px;
       const double cy = p.vignetting_cy_px < 0 ? 0.5 * (h - 1) : p.vignetting_cy_px;
-      stages.push_back({&t.vignetting_ms, [&, cx, cy](int y) {
+      vignetting_row = [&, cx, cy](int y) {
         float* d = lin.data.data() + y * row_len;
         const double dy = y - cy;
         if (p.vignetting_mode == VignettingMode::kCos4) {
           // cos θ = f / √(f² + r²) ⇒ cos⁴θ = (f² / (f² + r²))².
           const double f2 = p.focal_length_px * p.focal_length_px;
           const double s = p.vignetting_strength;
+          // Gains first (a plain loop the compiler vectorizes; same IEEE ops), then applied.
+          thread_local std::vector<float> gains;
+          gains.resize(w);
+          float* g = gains.data();
           for (int x = 0; x < w; ++x) {
             const double dx = x - cx;
             const double q = f2 / (f2 + dx * dx + dy * dy);
-            const float g = static_cast<float>(1.0 - s * (1.0 - q * q));
-            for (int ch = 0; ch < c; ++ch) d[x * c + ch] *= g;
+            g[x] = static_cast<float>(1.0 - s * (1.0 - q * q));
           }
+          if (c == 3)
+            for (int x = 0; x < w; ++x) {
+              d[3 * x] *= g[x];
+              d[3 * x + 1] *= g[x];
+              d[3 * x + 2] *= g[x];
+            }
+          else
+            for (int x = 0; x < w; ++x) d[x] *= g[x];
         } else {
           const double inv_r2 = 1.0 / (0.25 * (double(w) * w + double(h) * h));
           for (int x = 0; x < w; ++x) {
@@ -603,72 +646,115 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
             for (int ch = 0; ch < c; ++ch) d[x * c + ch] *= gf;
           }
         }
-      }, nullptr});
+      };
     }
 
     // 4. Exposure and saturation: scale in linear light, bloom the energy above full scale,
     // then clip at full scale (the full well).
+    const bool bloom = ExposureOn(p) && p.bloom_strength > 0;
     if (ExposureOn(p)) {
       const float k = static_cast<float>(std::exp2(p.exposure_ev));
-      const bool bloom = p.bloom_strength > 0;
-      stages.push_back({&t.exposure_ms, [&, k, bloom](int y) {
+      exposure_row = [&, k, bloom](int y) {
         float* d = lin.data.data() + y * row_len;
         if (bloom)
           for (size_t i = 0; i < row_len; ++i) d[i] *= k;
         else
           for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i] * k, 1.0f);
-      }, nullptr});
-      if (bloom) {
-        stages.push_back({&t.exposure_ms, nullptr, [&] {
-          // Energy above full scale, box-averaged onto a grid f times coarser (the halo is
-          // smooth, so it is blurred at reduced resolution and upsampled bilinearly).
-          const int f = std::clamp(static_cast<int>(p.bloom_radius_px / 2), 1, 8);
-          const int sw = (w + f - 1) / f, sh = (h + f - 1) / f;
-          ws.small.create(sh, sw, CV_32FC(c));
-          std::vector<char> row_any(sh, 0);
-          ForRows(sh, [&](int ys) {
-            float* d = ws.small.ptr<float>(ys);
-            const int y0 = ys * f, y1 = std::min(h, y0 + f);
+      };
+    }
+    // With bloom and fused passes, vignetting and the exposure scale run inside the bloom's box
+    // average, on each block of rows just before it is averaged (the rows are still in cache),
+    // instead of as a separate pass over the frame. Same operations on the same values.
+    scale_in_box = bloom && !separate;
+    if (vignetting_row && !scale_in_box) stages.push_back({&t.vignetting_ms, vignetting_row, nullptr});
+    if (exposure_row && !scale_in_box) stages.push_back({&t.exposure_ms, exposure_row, nullptr});
+    if (bloom) {
+      stages.push_back({&t.exposure_ms, nullptr, [&] {
+        // Energy above full scale, box-averaged onto a grid f times coarser (the halo is
+        // smooth, so it is blurred at reduced resolution and upsampled bilinearly).
+        const int f = std::clamp(static_cast<int>(p.bloom_radius_px / 2), 1, 8);
+        const int sw = (w + f - 1) / f, sh = (h + f - 1) / f;
+        ws.small.create(sh, sw, CV_32FC(c));
+        std::vector<char> row_any(sh, 0);
+        ForRows(sh, [&](int ys) {
+          float* d = ws.small.ptr<float>(ys);
+          const int y0 = ys * f, y1 = std::min(h, y0 + f);
+          if (scale_in_box)
+            for (int y = y0; y < y1; ++y) {
+              if (vignetting_row) vignetting_row(y);
+              exposure_row(y);
+            }
+          // Each cell's sum runs over its rows, then its columns, in that order (as a plain
+          // double loop per cell would); the cells of one grid row are accumulated side by side.
+          // Each cell sums its rows in order and, within a row, its columns in order (as one
+          // double loop per cell would). A row with nothing above full scale only adds +0 to
+          // sums that are +0 or positive, which changes no bit, so it is skipped.
+          std::fill(d, d + static_cast<size_t>(sw) * c, 0.0f);
+          thread_local std::vector<float> excess;
+          excess.resize(row_len);
+          float* e = excess.data();
+          for (int y = y0; y < y1; ++y) {
+            const float* r = lin.data.data() + static_cast<size_t>(y) * row_len;
+            float emax = 0.0f;
+            for (size_t i = 0; i < row_len; ++i) {
+              e[i] = std::max(r[i] - 1.0f, 0.0f);
+              emax = std::max(emax, e[i]);
+            }
+            if (!(emax > 0.0f)) continue;
             for (int xs = 0; xs < sw; ++xs) {
               const int x0 = xs * f, x1 = std::min(w, x0 + f);
-              const float inv = 1.0f / ((y1 - y0) * (x1 - x0));
-              for (int ch = 0; ch < c; ++ch) {
-                float sum = 0;
-                for (int y = y0; y < y1; ++y)
-                  for (int x = x0; x < x1; ++x)
-                    sum += std::max(lin.data[(static_cast<size_t>(y) * w + x) * c + ch] - 1.0f, 0.0f);
-                d[xs * c + ch] = sum * inv;
-                row_any[ys] |= sum > 0;
+              float* cell = d + xs * c;
+              if (c == 3) {
+                float a0 = cell[0], a1 = cell[1], a2 = cell[2];
+                for (int x = x0; x < x1; ++x) {
+                  a0 += e[3 * x];
+                  a1 += e[3 * x + 1];
+                  a2 += e[3 * x + 2];
+                }
+                cell[0] = a0, cell[1] = a1, cell[2] = a2;
+              } else {
+                float a = cell[0];
+                for (int x = x0; x < x1; ++x) a += e[x];
+                cell[0] = a;
               }
             }
-          });
-          const bool any = std::find(row_any.begin(), row_any.end(), 1) != row_any.end();
-          cv::Mat halo;
-          if (any) {
-            const double sigma = p.bloom_radius_px / f;
-            cv::GaussianBlur(ws.small, ws.blurred, cv::Size(0, 0), sigma, sigma,
-                             cv::BORDER_REFLECT_101);
-            halo = ws.blurred;
-            if (f > 1) {
-              cv::resize(ws.blurred, ws.up, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
-              halo = ws.up;
-            }
-            CV_Assert(halo.isContinuous() && halo.total() * halo.channels() == lin.data.size());
           }
-          const float s = static_cast<float>(p.bloom_strength);
-          ForRows(h, [&](int y) {
-            float* d = lin.data.data() + y * row_len;
-            if (any) {
-              const float* b = halo.ptr<float>(y);
-              for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i] + s * b[i], 1.0f);
-            } else {
-              for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i], 1.0f);
+          for (int xs = 0; xs < sw; ++xs) {
+            const int x0 = xs * f, x1 = std::min(w, x0 + f);
+            const float inv = 1.0f / ((y1 - y0) * (x1 - x0));
+            for (int ch = 0; ch < c; ++ch) {
+              const float sum = d[xs * c + ch];
+              d[xs * c + ch] = sum * inv;
+              row_any[ys] |= sum > 0;
             }
-          });
-        }});
-      }
+          }
+        });
+        bloom_any = std::find(row_any.begin(), row_any.end(), 1) != row_any.end();
+        if (bloom_any) {
+          const double sigma = p.bloom_radius_px / f;
+          cv::GaussianBlur(ws.small, ws.blurred, cv::Size(0, 0), sigma, sigma,
+                           cv::BORDER_REFLECT_101);
+          bloom_halo = ws.blurred;
+          if (f > 1) {
+            cv::resize(ws.blurred, ws.up, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+            bloom_halo = ws.up;
+          }
+          CV_Assert(bloom_halo.isContinuous() &&
+                    bloom_halo.total() * bloom_halo.channels() == lin.data.size());
+        }
+      }});
+      // Adding the halo and clipping is pointwise: it fuses with noise and encode.
+      const float s = static_cast<float>(p.bloom_strength);
+      stages.push_back({&t.exposure_ms, [&, s](int y) {
+        float* d = lin.data.data() + y * row_len;
+        if (bloom_any) {
+          const float* b = bloom_halo.ptr<float>(y);
+          for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i] + s * b[i], 1.0f);
+        } else {
+          for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i], 1.0f);
+        }
+      }, nullptr});
     }
-
     // 5. Shot and read noise.
     if (NoiseOn(p)) {
       const uint64_t noise_seed = DeriveSeed(seed, "noise");
@@ -689,7 +775,23 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
     stages.push_back({&t.encode_ms, [&](int y) {
       const float* s = lin.data.data() + y * row_len;
       uint8_t* d = out.data.data() + y * row_len;
-      for (size_t i = 0; i < row_len; ++i) d[i] = encode_lut[EncodeIndex(s[i])];
+      size_t i = 0;
+#if defined(__SSE2__)
+      // EncodeIndex four at a time (same clamp, multiply, add and truncation), then the lookups.
+      const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+      const __m128 scale = _mm_set1_ps(float(kEncodeLutMax)), half = _mm_set1_ps(0.5f);
+      alignas(16) int idx[4];
+      for (; i + 4 <= row_len; i += 4) {
+        const __m128 v = _mm_min_ps(one, _mm_max_ps(zero, _mm_loadu_ps(s + i)));
+        _mm_store_si128(reinterpret_cast<__m128i*>(idx),
+                        _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(v, scale), half)));
+        d[i] = encode_lut[idx[0]];
+        d[i + 1] = encode_lut[idx[1]];
+        d[i + 2] = encode_lut[idx[2]];
+        d[i + 3] = encode_lut[idx[3]];
+      }
+#endif
+      for (; i < row_len; ++i) d[i] = encode_lut[EncodeIndex(s[i])];
     }, nullptr});
     if (bias_gain_on && separate)
       stages.push_back({&t.bias_gain_ms, [&](int y) {
@@ -720,18 +822,22 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
         for (int sidx = r.start; sidx < r.end; ++sidx) {
           const int y0 = sidx == 0 ? 0 : seam, y1 = sidx == 0 ? seam : h;
           try {
+            JpegStripBuffers& jb = ws.jpeg[sidx];  // reused across calls (same size => no realloc)
             cv::Mat m(y1 - y0, w, c == 3 ? CV_8UC3 : CV_8UC1, out.data.data() + y0 * row_len);
             cv::Mat bgr;
-            if (c == 3)
-              cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);  // OpenCV's codec expects BGR order
-            else
+            if (c == 3) {
+              cv::cvtColor(m, jb.bgr, cv::COLOR_RGB2BGR);  // OpenCV's codec expects BGR order
+              bgr = jb.bgr;
+            } else {
               bgr = m;
-            std::vector<uint8_t> buf;
-            if (!cv::imencode(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, p.jpeg_quality})) {
+            }
+            if (!cv::imencode(".jpg", bgr, jb.code, {cv::IMWRITE_JPEG_QUALITY, p.jpeg_quality})) {
               errors[sidx] = "JPEG encoding failed";
               continue;
             }
-            cv::Mat dec = cv::imdecode(buf, c == 3 ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
+            const cv::Mat code(1, static_cast<int>(jb.code.size()), CV_8UC1, jb.code.data());
+            cv::Mat dec =
+                cv::imdecode(code, c == 3 ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE, &jb.dec);
             if (dec.empty() || dec.cols != w || dec.rows != y1 - y0 || dec.channels() != c) {
               errors[sidx] = "JPEG decoding failed";
               continue;

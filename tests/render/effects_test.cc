@@ -482,6 +482,28 @@ TEST(Determinism, ThreadCountAndTimingModeDoNotChangeBytes) {
   EXPECT_GT(t.jpeg_ms, 0);
 }
 
+// Grey frames, polynomial vignetting and a width that is not a multiple of the bloom grid step
+// take the other branches of the fused row passes (c == 1, the narrow last bloom cell).
+TEST(Determinism, GreyPolynomialBloomSameBytesFusedOrTimed) {
+  const Image8 rgb = Textured(331, 97);
+  Image8 in{rgb.width, rgb.height, 1, std::vector<uint8_t>(static_cast<size_t>(331) * 97)};
+  for (size_t i = 0; i < in.data.size(); ++i) in.data[i] = rgb.data[i * 3 + 2];
+  EffectsParams p = FullChain();
+  p.vignetting_mode = VignettingMode::kPolynomial;
+  p.vignetting_k1 = -0.3;
+  p.vignetting_k2 = 0.1;
+  p.exposure_ev = 1.2;  // plenty of pixels above full scale, so the halo is not empty
+  p.bloom_radius_px = 8;  // bloom grid step 4: 331 = 82·4 + 3
+  const Image8 one = ApplyEffects(in, nullptr, p, kSeed, nullptr, 1);
+  const Image8 two = ApplyEffects(in, nullptr, p, kSeed, nullptr, 2);
+  EffectsTimings t;
+  const Image8 timed = ApplyEffects(in, nullptr, p, kSeed, &t, 2);
+  ASSERT_EQ(one.channels, 1);
+  EXPECT_EQ(one.data, two.data);
+  EXPECT_EQ(one.data, timed.data);
+  EXPECT_NE(one.data, in.data);
+}
+
 // ----------------------------------- invalid parameters ------------------------------------
 
 TEST(EffectsParams, InvalidFieldsGiveSpecificMessages) {
