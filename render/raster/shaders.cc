@@ -84,6 +84,18 @@ void main() {
 }
 )";
 
+// Integer hash of a lattice cell, shared by the surface shader's procedural noise and the
+// ground bake (the baked textures must reproduce the same lattice).
+#define PREFLIGHT_HASH_GLSL                          \
+  "uint Hash(uvec2 q) {\n"                           \
+  "  q = q * uvec2(1597334673u, 3812015801u);\n"     \
+  "  uint n = (q.x ^ q.y) * 1597334673u;\n"          \
+  "  n ^= n >> 16;\n"                                \
+  "  n *= 2246822519u;\n"                            \
+  "  n ^= n >> 13;\n"                                \
+  "  return n;\n"                                    \
+  "}\n"
+
 // Shared sky model (also used for reflections and the sky pass).
 #define PREFLIGHT_SKY_GLSL                                                                    \
   "uniform vec3 u_sun_dir;\n"                                                                 \
@@ -153,15 +165,7 @@ uniform vec3 u_spot_dir[20];
 uniform vec2 u_spot_cos[20];  // cos(outer), cos(inner)
 uniform vec3 u_spot_i[20];    // intensity * colour
 
-uint Hash(uvec2 q) {
-  q = q * uvec2(1597334673u, 3812015801u);
-  uint n = (q.x ^ q.y) * 1597334673u;
-  n ^= n >> 16;
-  n *= 2246822519u;
-  n ^= n >> 13;
-  return n;
-}
-float Hash01(vec2 cell) { return float(Hash(uvec2(ivec2(cell) + 65536))) * (1.0 / 4294967296.0); }
+)" PREFLIGHT_HASH_GLSL R"(float Hash01(vec2 cell) { return float(Hash(uvec2(ivec2(cell) + 65536))) * (1.0 / 4294967296.0); }
 float ValueNoise(vec2 p) {
   vec2 i = floor(p);
   vec2 f = p - i;
@@ -610,15 +614,7 @@ layout(location = 0) out vec4 o_noise;
 uniform int u_layer;   // 0 fine tile, 1 coarse tile
 uniform float u_tile;  // tile size (m)
 uniform float u_size;  // texels per side
-uint Hash(uvec2 q) {
-  q = q * uvec2(1597334673u, 3812015801u);
-  uint n = (q.x ^ q.y) * 1597334673u;
-  n ^= n >> 16;
-  n *= 2246822519u;
-  n ^= n >> 13;
-  return n;
-}
-float HashCell(vec2 cell, float period) {
+)" PREFLIGHT_HASH_GLSL R"(float HashCell(vec2 cell, float period) {
   vec2 c = mod(cell, period);
   return float(Hash(uvec2(ivec2(c) + 65536))) * (1.0 / 4294967296.0);
 }
