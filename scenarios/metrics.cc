@@ -53,9 +53,15 @@ const std::vector<MetricField>& Fields() {
       PREFLIGHT_DBL(location_err_max_mm),
       PREFLIGHT_DBL(location_unexplained_max_mm),
       PREFLIGHT_DBL(dial_gauge_err_mean_pct),
+      PREFLIGHT_DBL(survey_depth_err_mean_pct),
+      PREFLIGHT_DBL(survey_depth_err_max_pct),
+      PREFLIGHT_INT(closeups),
+      PREFLIGHT_INT(closeups_merged),
+      PREFLIGHT_INT(closeups_refuted),
       PREFLIGHT_DBL(scan_mean_s),
       PREFLIGHT_DBL(inspect_mean_s),
       PREFLIGHT_DBL(inspect_max_s),
+      PREFLIGHT_DBL(closeup_mean_s),
       PREFLIGHT_DBL(d1_mean_s),
       PREFLIGHT_DBL(d2_mean_s),
       PREFLIGHT_DBL(d3_mean_s),
@@ -164,7 +170,7 @@ RunMetrics Aggregate(const std::vector<CloudScore>& clouds, const std::vector<De
   m.cases = static_cast<int>(cases.size());
   m.clouds = static_cast<int>(clouds.size());
 
-  double scan = 0, inspect = 0, d1 = 0, d2 = 0, d3 = 0, d4 = 0, c1 = 0, c2 = 0, c3 = 0, c4 = 0;
+  double scan = 0, inspect = 0, closeup = 0, d1 = 0, d2 = 0, d3 = 0, d4 = 0, c1 = 0, c2 = 0, c3 = 0, c4 = 0;
   for (const auto& c : clouds) {
     // "inconclusive" and "invalid_options" alike: no verdict was given on that cloud.
     if (c.status != "ok") ++m.inconclusive_clouds;
@@ -177,6 +183,10 @@ RunMetrics Aggregate(const std::vector<CloudScore>& clouds, const std::vector<De
     }
     scan += c.scan_s;
     inspect += c.inspect_s;
+    closeup += c.closeup_s;
+    m.closeups += c.closeups;
+    m.closeups_merged += c.closeups_merged;
+    m.closeups_refuted += c.closeups_refuted;
     d1 += c.d1_s, d2 += c.d2_s, d3 += c.d3_s, d4 += c.d4_s;
     c1 += c.c1_s, c2 += c.c2_s, c3 += c.c3_s, c4 += c.c4_s;
     m.inspect_max_s = std::max(m.inspect_max_s, c.inspect_s);
@@ -185,11 +195,12 @@ RunMetrics Aggregate(const std::vector<CloudScore>& clouds, const std::vector<De
     const double n = static_cast<double>(clouds.size());
     m.scan_mean_s = scan / n;
     m.inspect_mean_s = inspect / n;
+    m.closeup_mean_s = closeup / n;
     m.d1_mean_s = d1 / n, m.d2_mean_s = d2 / n, m.d3_mean_s = d3 / n, m.d4_mean_s = d4 / n;
     m.c1_mean_s = c1 / n, m.c2_mean_s = c2 / n, m.c3_mean_s = c3 / n, m.c4_mean_s = c4 / n;
   }
 
-  AbsStats depth_pct, depth_mm, orientation, location, unexplained;
+  AbsStats depth_pct, depth_mm, survey_pct, orientation, location, unexplained;
   double gauge_sum = 0;
   int gauge_n = 0;
   for (const auto& d : defects) {
@@ -205,6 +216,7 @@ RunMetrics Aggregate(const std::vector<CloudScore>& clouds, const std::vector<De
     if (std::isfinite(d.depth_error_pct)) {
       depth_pct.Add(d.depth_error_pct);
       depth_mm.Add(d.depth_error_mm);
+      survey_pct.Add(d.closeup ? d.survey_depth_error_pct : d.depth_error_pct);
     }
     orientation.Add(d.orientation_error_deg);
     location.Add(d.location_error_mm);
@@ -223,6 +235,8 @@ RunMetrics Aggregate(const std::vector<CloudScore>& clouds, const std::vector<De
   m.depth_err_max_pct = depth_pct.max;
   m.depth_err_mean_mm = depth_mm.Mean();
   m.depth_err_max_mm = depth_mm.max;
+  m.survey_depth_err_mean_pct = survey_pct.Mean();
+  m.survey_depth_err_max_pct = survey_pct.max;
   m.orientation_err_max_deg = orientation.max;
   m.location_err_max_mm = location.max;
   m.location_unexplained_max_mm = unexplained.max;
@@ -349,8 +363,12 @@ std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& m
                   {"false_defects", c.false_defects},
                   {"features_as_defects", c.features_as_defects},
                   {"angle_threshold_deg", Num(c.angle_threshold_deg)},
+                  {"closeups", c.closeups},
+                  {"closeups_merged", c.closeups_merged},
+                  {"closeups_refuted", c.closeups_refuted},
                   {"timings",
                    {{"scan_s", Num(c.scan_s)},
+                    {"closeup_s", Num(c.closeup_s)},
                     {"d1_s", Num(c.d1_s)},
                     {"d2_s", Num(c.d2_s)},
                     {"d3_s", Num(c.d3_s)},
@@ -383,7 +401,10 @@ std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& m
                   {"location_error_mm", Num(d.location_error_mm)},
                   {"pose_explained_location_error_mm", Num(d.pose_explained_location_error_mm)},
                   {"dial_gauge_depth_mm", Num(d.dial_gauge_depth_mm)},
-                  {"points", d.points}});
+                  {"points", d.points},
+                  {"closeup", d.closeup},
+                  {"survey_depth_mm", Num(d.survey_depth_mm)},
+                  {"survey_depth_error_pct", Num(d.survey_depth_error_pct)}});
   }
   j["defects"] = std::move(ds);
   // Invalid UTF-8 in ids (file names) is replaced rather than thrown on.

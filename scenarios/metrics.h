@@ -49,6 +49,11 @@ struct DefectScore {
   /// NaN for features it cannot measure (holes, scratches narrower than the probe, non-defects).
   double dial_gauge_depth_mm = std::numeric_limits<double>::quiet_NaN();
   int points = 0;               ///< cloud points on it (truth labels)
+  /// E9: the measured depth/size come from a close-up scan (inspect/cloud/closeup.h); the
+  /// survey scan's own depth and its error are kept (NaN when not detected).
+  bool closeup = false;
+  double survey_depth_mm = std::numeric_limits<double>::quiet_NaN();
+  double survey_depth_error_pct = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One inspected cloud.
@@ -65,8 +70,12 @@ struct CloudScore {
   int false_defects = 0;        ///< reports matching no truth at all
   int features_as_defects = 0;  ///< reports matching only a non-defect (screws, repair patch)
   double angle_threshold_deg = 0;  ///< αth the inspector used
+  int closeups = 0;             ///< close-up scans made for this survey cloud (E9)
+  int closeups_merged = 0;      ///< of those, measured there or recognized as a fastener (E9)
+  int closeups_refuted = 0;     ///< of those, nothing there: the survey report was dropped
   /// Wall time (s): scan simulation, and the inspector's stages.
   double scan_s = 0;
+  double closeup_s = 0;         ///< close-up scans + inspections, wall time (s)
   double d1_s = 0, d2_s = 0, d3_s = 0, d4_s = 0, c1_s = 0, c2_s = 0, c3_s = 0, c4_s = 0, inspect_s = 0;
 };
 
@@ -98,8 +107,15 @@ struct RunMetrics {
   /// part of the location error the pose error does not explain.
   double location_unexplained_max_mm = std::numeric_limits<double>::quiet_NaN();
   double dial_gauge_err_mean_pct = std::numeric_limits<double>::quiet_NaN();  ///< gauge vs truth
+  /// The depth error of the survey scans alone (before E9 close-ups replaced small defects'
+  /// depths): mean and max |survey_depth_error_pct|; the close-ups made and merged.
+  double survey_depth_err_mean_pct = std::numeric_limits<double>::quiet_NaN();
+  double survey_depth_err_max_pct = std::numeric_limits<double>::quiet_NaN();
+  int closeups = 0;
+  int closeups_merged = 0;
+  int closeups_refuted = 0;
   /// Mean wall time per cloud (s) of the scan and of each inspector stage, and the max total.
-  double scan_mean_s = 0, inspect_mean_s = 0, inspect_max_s = 0;
+  double scan_mean_s = 0, inspect_mean_s = 0, inspect_max_s = 0, closeup_mean_s = 0;
   double d1_mean_s = 0, d2_mean_s = 0, d3_mean_s = 0, d4_mean_s = 0;
   double c1_mean_s = 0, c2_mean_s = 0, c3_mean_s = 0, c4_mean_s = 0;
 };

@@ -1,5 +1,8 @@
 #include "scenarios/runner.h"
 
+#include <cstdio>
+#include <cstdlib>
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
@@ -213,6 +216,7 @@ RunOptions::RunOptions() : inspector(OptionsForScanner(BuiltinScannerRig())) {}
 
 bool RunOptions::IsValid(std::string* error) const {
   if (!inspector.IsValid(error)) return false;
+  if (!closeup.IsValid(error)) return false;
   if (!(depth_err_limit_pct > 0 && std::isfinite(depth_err_limit_pct))) {
     if (error) *error = "depth error limit " + std::to_string(depth_err_limit_pct) + " % must be > 0";
     return false;
@@ -337,6 +341,11 @@ void ScoreScan(const std::string& case_id, const ScanPlan& plan, const ScanResul
         s.depth_error_mm = std::abs(s.measured_depth_mm) - std::abs(s.true_depth_mm);
         s.depth_error_pct = 100.0 * s.depth_error_mm / std::abs(s.true_depth_mm);
       }
+      s.closeup = best->closeup;
+      s.survey_depth_mm = -(best->closeup ? best->survey_depth : best->depth) * 1e3;
+      if (std::isfinite(s.depth_error_pct))
+        s.survey_depth_error_pct =
+            100.0 * (std::abs(s.survey_depth_mm) - std::abs(s.true_depth_mm)) / std::abs(s.true_depth_mm);
       if (d.type == SkinFeatureType::kScratch)
         s.orientation_error_deg = LineAngleDeg(X_AS_true.linear() * best->direction_S, tr.dir_A, r.normal_A);
       // Location: the reported centre in A (believed pose) against the true centre; the pose
@@ -422,6 +431,8 @@ std::string VerdictJson(const CloudInspectionResult& v) {
     e["score"] = d.score;
     e["found_by_region_growing"] = d.found_by_region_growing;
     e["found_by_residual"] = d.found_by_residual;
+    // Only when E9 merged a close-up, so verdicts without close-ups keep their bytes.
+    if (d.closeup) e["closeup"] = {{"survey_depth_m", d.survey_depth}, {"closeup_point_count", d.closeup_point_count}};
     ds.push_back(std::move(e));
   }
   j["defects"] = ds;
@@ -492,9 +503,47 @@ CaseOutcome Runner::Run(const CaseRecord& record, const std::string& case_id, co
         return d;
       };
     so.verdict = inspector.Inspect(pts, so.plan.request.X_AS_believed, ref);
+
+    // E9: the robot re-scans the small defects it found from close up (inspect/cloud/closeup.h
+    // decides what and merges; the harness drives, aims and scans).
+    const auto t_cu = Clock::now();
+    const std::vector<CloseupRequest> requests = PlanCloseups(so.verdict, options_.closeup);
+    std::vector<int> refuted;
+    for (size_t k = 0; k < requests.size(); ++k) {
+      ScanOutcome::Closeup cu;
+      cu.defect_index = requests[k].defect_index;
+      cu.survey_defect = so.verdict.defects[cu.defect_index];
+      cu.plan = PlanCloseupScan(world, record.seed, so.plan, requests[k].target_A, options_.closeup.standoff,
+                                static_cast<int>(k));
+      if (!cu.plan.aim.reachable) {
+        cu.outcome = CloseupOutcome::kNotCovered;
+        cu.note = "not scanned: " + cu.plan.aim.reason;
+        so.closeups.push_back(std::move(cu));
+        continue;
+      }
+      cu.plan.request.num_threads = options_.scan_threads;
+      cu.scan = c.scanner->Scan(cu.plan.request);
+      std::vector<Eigen::Vector3d> cpts(cu.scan.cloud.size());
+      for (size_t i = 0; i < cpts.size(); ++i) cpts[i] = cu.scan.cloud.points_S[i].cast<double>();
+      cu.verdict = inspector.Inspect(cpts, cu.plan.request.X_AS_believed, ref);
+      cu.outcome = MergeCloseup(cu.verdict, cpts, cu.plan.request.X_AS_believed, options_.closeup,
+                                &so.verdict.defects[cu.defect_index]);
+      if (cu.outcome == CloseupOutcome::kRefuted) refuted.push_back(cu.defect_index);
+      so.closeups.push_back(std::move(cu));
+    }
+    // Refuted survey reports are dropped (descending indices: the others stay valid until here).
+    std::sort(refuted.rbegin(), refuted.rend());
+    for (int i : refuted) so.verdict.defects.erase(so.verdict.defects.begin() + i);
+    const double closeup_s = Seconds(t_cu);
     ScoreScan(case_id, so.plan, so.scan, so.verdict, options_, c.scanner.get(), &so.score, &so.defects,
               &so.failures);
     so.score.scan_s = scan_s;
+    so.score.closeup_s = closeup_s;
+    so.score.closeups = static_cast<int>(so.closeups.size());
+    for (const auto& cu : so.closeups) {
+      so.score.closeups_merged += cu.outcome == CloseupOutcome::kMeasured || cu.outcome == CloseupOutcome::kFeature;
+      so.score.closeups_refuted += cu.outcome == CloseupOutcome::kRefuted;
+    }
 
     for (double a : options_.alpha_study_deg) {
       CloudInspectorOptions o = options_.inspector;

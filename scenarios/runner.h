@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "inspect/cloud/closeup.h"
 #include "inspect/cloud/fuselage_inspector.h"
 #include "render/ray/aircraft_scan.h"
 #include "scenarios/case_record.h"
@@ -41,6 +42,8 @@ struct RunOptions {
   /// scanner's datasheet, not the scenario's noise.
   CloudInspectorOptions inspector;
   ReferencePolicy reference = ReferencePolicy::kRadome;
+  /// E9: close-up re-scans of the small defects the survey found (inspect/cloud/closeup.h).
+  CloseupPolicy closeup;
   std::optional<ScanMode> mode;       ///< overrides the case's scanner.mode
   /// A detected defect whose |depth error| exceeds this is a failure (case record written).
   double depth_err_limit_pct = 10.0;
@@ -69,6 +72,19 @@ struct ScanOutcome {
     double depth_err_mean_pct = 0;
   };
   std::vector<AlphaPoint> alpha_study;
+  /// E9 close-ups made for this survey, in PlanCloseups order. `verdict` above is the merged
+  /// one (what the robot reports: measured, reclassified, refuted reports dropped); each
+  /// close-up's own verdict is here.
+  struct Closeup {
+    int defect_index = -1;          ///< into the survey's verdict.defects before refuted ones were dropped
+    CloudDefect survey_defect;      ///< the survey's report, as it was before the close-up
+    ScanPlan plan;
+    ScanResult scan;                ///< empty when the rig could not reach the close-up aim
+    CloudInspectionResult verdict;
+    CloseupOutcome outcome = CloseupOutcome::kNotCovered;
+    std::string note;               ///< why it was not scanned (empty otherwise)
+  };
+  std::vector<Closeup> closeups;
 };
 
 struct CaseOutcome {

@@ -354,6 +354,46 @@ ScanPlan PlanScan(const ResolvedWorld& world, uint64_t seed, const WorldScanTarg
   return plan;
 }
 
+ScanPlan PlanCloseupScan(const ResolvedWorld& world, uint64_t seed, const ScanPlan& survey,
+                         const Eigen::Vector3d& target_A, double standoff_m, int index) {
+  const std::string id = survey.target.id + "/closeup/" + std::to_string(index);
+  ScanPlan plan;
+  plan.target = ScanTargetAt(world, target_A, id);
+  ScanRequest& req = plan.request;
+  req.mode = ScanMode::kOneShot;
+  req.scanner = survey.request.scanner;
+  req.sweep = survey.request.sweep;
+  req.defects = survey.request.defects;
+  req.seed = DeriveSeed(seed, "scan/" + id);
+
+  const StationPose p = PlanScanStation(plan.target, standoff_m, nullptr);
+  plan.station_id = "scan/" + id;
+  plan.station_planned = true;
+  plan.X_AR_believed = PlanarPose(p.x_m, p.y_m, p.heading_rad);
+  // The survey station's error (true − believed position in A, heading about the robot's Z)...
+  const Eigen::Vector3d dt = survey.X_AR_true.translation() - survey.X_AR_believed.translation();
+  const Eigen::Matrix3d dR = survey.X_AR_believed.linear().transpose() * survey.X_AR_true.linear();
+  LocalizationError e;
+  e.dx = dt.x();
+  e.dy = dt.y();
+  e.dheading = std::atan2(dR(1, 0), dR(0, 0));
+  // ...plus the odometry of the drive between the two stations.
+  const double driven = (plan.X_AR_believed.translation() - survey.X_AR_believed.translation()).head<2>().norm();
+  Rng rng(DeriveSeed(seed, "robot.odometry/" + id));
+  e.dx += rng.Normal(0.0, 0.01 * driven);
+  e.dy += rng.Normal(0.0, 0.01 * driven);
+  e.dheading += rng.Normal(0.0, 0.3 * kDegToRad * driven);
+  plan.X_AR_true = TruePose(plan.X_AR_believed, e);
+
+  const ScannerRigConfig rig = BuiltinScannerRig();
+  plan.aim = AimScanner(rig, plan.X_AR_believed, plan.target.p_A, plan.target.n_A, standoff_m);
+  const Eigen::Isometry3d X_RS_cmd = X_RS(rig, plan.aim.state);
+  req.X_AS_believed = plan.X_AR_believed * X_RS_cmd;
+  req.X_AS_true = plan.X_AR_true * X_RS_cmd;
+  plan.pose_error = req.X_AS_believed.inverse() * req.X_AS_true;
+  return plan;
+}
+
 ScanMode ParseScanMode(const std::string& text) {
   if (text == "one-shot") return ScanMode::kOneShot;
   if (text == "scanning") return ScanMode::kScanning;

@@ -109,6 +109,18 @@ struct ScanPlan {
 ScanPlan PlanScan(const ResolvedWorld& world, uint64_t seed, const WorldScanTarget& target,
                   std::optional<ScanMode> mode = std::nullopt);
 
+/// Plans the close-up scan (E9, inspect/cloud/closeup.h) of a point `target_A` the survey
+/// `survey` reported: a one-shot scan at `standoff_m` aimed from the believed pose at the
+/// point projected onto the assumed skin. The robot drives to the scan station planned for that
+/// target and standoff (PlanScanStation). Its localization error there is the survey station's
+/// (a localizer's error persists over a short drive) plus odometry noise over the distance d
+/// driven: σ = 1 % of d per axis and 0.3°/m of heading, drawn with
+/// DeriveSeed(seed, "robot.odometry/<close-up id>"). The close-up id is
+/// "<survey target id>/closeup/<index>"; the request's seed is DeriveSeed(seed, "scan/" + id).
+/// Scanner model and features as the survey's.
+ScanPlan PlanCloseupScan(const ResolvedWorld& world, uint64_t seed, const ScanPlan& survey,
+                         const Eigen::Vector3d& target_A, double standoff_m, int index);
+
 /// "one-shot" → kOneShot, "scanning" → kScanning. @throws InputError naming the valid values.
 ScanMode ParseScanMode(const std::string& text);
 

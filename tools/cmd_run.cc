@@ -61,6 +61,8 @@ struct LoopArgs {
   int64_t count = 0;
   bool has_count = false;
   bool all_scans = false;
+  bool no_closeup = false;
+  double closeup_standoff = CloseupPolicy{}.standoff;
 
   void AddCommon(CLI::App* cmd) {
     cmd->add_option("--out", out, "Output folder")->required();
@@ -73,6 +75,11 @@ struct LoopArgs {
                     "A depth error above this is a failure with a case record (default 10)");
     cmd->add_option("--gate", gate, "Pass/fail gate, e.g. \"fnr<=0,depth_err_max_pct<=10\" (exit 1 when it fails)");
     cmd->add_flag("--timings", timings, "Print the per-stage timings");
+    cmd->add_flag("--no-closeup", no_closeup,
+                  "Characterize every defect from the survey scan alone (default: small dents/protrusions are "
+                  "re-scanned from close up, E9)");
+    cmd->add_option("--closeup-standoff", closeup_standoff,
+                    "Scanner standoff of the close-up re-scans, metres (default 0.45; valid 0.4–1.0)");
   }
 
   RunOptions Options() const {
@@ -87,6 +94,10 @@ struct LoopArgs {
     if (!(depth_limit_pct > 0 && std::isfinite(depth_limit_pct)))
       throw InputError("--depth-limit-pct " + F(depth_limit_pct, 3) + " must be > 0");
     o.depth_err_limit_pct = depth_limit_pct;
+    o.closeup.enabled = !no_closeup;
+    o.closeup.standoff = closeup_standoff;
+    std::string err;
+    if (!o.closeup.IsValid(&err)) throw InputError("--closeup-standoff: " + err);
     return o;
   }
 };

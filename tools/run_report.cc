@@ -145,6 +145,10 @@ std::string RunOptionsJson(const RunOptions& o) {
   j["angle_threshold_deg"] = o.inspector.angle_threshold / kDegToRad;
   j["depth_err_limit_pct"] = o.depth_err_limit_pct;
   j["alpha_study_deg"] = o.alpha_study_deg;
+  j["closeup"] = {{"enabled", o.closeup.enabled},
+                  {"standoff_m", o.closeup.standoff},
+                  {"max_size_m", o.closeup.max_size},
+                  {"match_radius_m", o.closeup.match_radius}};
   return j.dump();
 }
 
@@ -159,9 +163,32 @@ RunOptions RunOptionsFromJson(const std::string& text, const std::string& source
   const std::vector<std::string> keys = {"mode", "reference", "angle_threshold_deg", "depth_err_limit_pct",
                                          "alpha_study_deg"};
   for (auto it = j.begin(); it != j.end(); ++it)
-    if (std::find(keys.begin(), keys.end(), it.key()) == keys.end())
+    if (std::find(keys.begin(), keys.end(), it.key()) == keys.end() && it.key() != "closeup")
       throw InputError(source + ": run_options." + it.key() +
-                       ": unknown key (valid: mode, reference, angle_threshold_deg, depth_err_limit_pct, alpha_study_deg)");
+                       ": unknown key (valid: mode, reference, angle_threshold_deg, depth_err_limit_pct, "
+                       "alpha_study_deg, closeup)");
+  // "closeup" is optional: a record written before E9 has none, and replays without close-ups,
+  // as it ran.
+  o.closeup.enabled = false;
+  if (j.contains("closeup")) {
+    const ordered_json& c = j["closeup"];
+    const std::vector<std::string> ck = {"enabled", "standoff_m", "max_size_m", "match_radius_m"};
+    if (!c.is_object()) throw InputError(source + ": run_options.closeup: not an object (keys: enabled, standoff_m, max_size_m, match_radius_m)");
+    for (auto it = c.begin(); it != c.end(); ++it)
+      if (std::find(ck.begin(), ck.end(), it.key()) == ck.end())
+        throw InputError(source + ": run_options.closeup." + it.key() +
+                         ": unknown key (valid: enabled, standoff_m, max_size_m, match_radius_m)");
+    for (const auto& k : ck)
+      if (!c.contains(k)) throw InputError(source + ": run_options.closeup." + k + ": missing");
+    try {
+      o.closeup.enabled = c["enabled"].get<bool>();
+      o.closeup.standoff = c["standoff_m"].get<double>();
+      o.closeup.max_size = c["max_size_m"].get<double>();
+      o.closeup.match_radius = c["match_radius_m"].get<double>();
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(source + ": run_options.closeup: wrong type: " + e.what());
+    }
+  }
   try {
     for (const auto& k : keys)
       if (!j.contains(k)) throw InputError(source + ": run_options." + k + ": missing");
@@ -231,6 +258,19 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
                                 std::to_string(s.score.false_defects + s.score.features_as_defects) + " false";
       dir_->Write(px + rel + "/height.png", ScanHeightMapPng(s.plan, s.scan, title, VerdictMarks(s.verdict)));
       r.picture = rel + "/height.png";
+      // E9 close-ups: closeup/<k>/ with the same files (no cloud when the rig could not aim).
+      for (size_t k = 0; k < s.closeups.size(); ++k) {
+        const ScanOutcome::Closeup& cu = s.closeups[k];
+        const std::string crel = rel + "/closeup/" + std::to_string(k);
+        if (cu.scan.cloud.size() == 0) continue;
+        WritePcd(dir_->Path(px + crel + "/cloud.pcd"), cu.scan.cloud, false);
+        WriteTruth(dir_->Path(px + crel + "/labels.bin"), cu.scan.cloud);
+        dir_->Write(px + crel + "/scan.json", ScanRecordJson(c.record, cu.plan, cu.scan, c.case_id));
+        dir_->Write(px + crel + "/verdict.json", VerdictJson(cu.verdict));
+        const std::string ct = c.case_id + " / " + cu.plan.target.id + " (survey defect " +
+                               std::to_string(cu.defect_index) + ": " + ToString(cu.outcome) + ")";
+        dir_->Write(px + crel + "/height.png", ScanHeightMapPng(cu.plan, cu.scan, ct, VerdictMarks(cu.verdict)));
+      }
     }
     if (failed) {
       const ScanHashes h = HashesOf(s);
@@ -322,6 +362,12 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
 
   // Table 4.1 analogue.
   b << "<h2>Defects: measured vs truth vs dial gauge (cf. thesis Table 4.1)</h2>";
+  b << "<p>E9: small dents and protrusions (≤ " << F(run_options_.closeup.max_size * 1e3, 0)
+    << " mm) found by the survey are re-scanned from " << F(run_options_.closeup.standoff, 2)
+    << " m and measured there (" << m.closeups_merged << " of " << m.closeups
+    << " close-ups merged); 'survey alone' is the survey cloud's own depth. Survey-only depth error: "
+    << F(m.survey_depth_err_mean_pct, 2) << " % mean, " << F(m.survey_depth_err_max_pct, 2) << " % max"
+    << (run_options_.closeup.enabled ? "" : " (close-ups off)") << ".</p>";
   b << "<p>Depths in mm, positive magnitudes. The simulated dial gauge has the AIRBUS 34 mm measuring stand "
        "(thesis §4.1.1): on defects wider than the stand it sinks in and under-reads.</p>";
   {
@@ -330,14 +376,18 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
       if (!d.is_defect) continue;
       rows.push_back({d.case_id, d.scan_id, "#" + std::to_string(d.truth_id), d.type, F(d.true_size_mm, 1),
                       F(std::abs(d.true_depth_mm), 3), d.detected ? F(std::abs(d.measured_depth_mm), 3) : "missed",
-                      F(d.depth_error_pct, 1), F(d.dial_gauge_depth_mm, 3),
+                      F(d.depth_error_pct, 1),
+                      d.closeup ? F(std::abs(d.survey_depth_mm), 3) + " (" + F(d.survey_depth_error_pct, 1) + " %)"
+                                : "–",
+                      F(d.dial_gauge_depth_mm, 3),
                       std::isfinite(d.dial_gauge_depth_mm) && d.true_depth_mm != 0
                           ? F(100.0 * (d.dial_gauge_depth_mm - std::abs(d.true_depth_mm)) / std::abs(d.true_depth_mm), 1)
                           : "–",
                       F(d.orientation_error_deg, 1), F(d.location_error_mm, 1),
                       F(d.pose_explained_location_error_mm, 1)});
     }
-    b << HtmlTable({"case", "scan", "truth", "type", "size mm", "true depth", "measured", "err %", "dial gauge",
+    b << HtmlTable({"case", "scan", "truth", "type", "size mm", "true depth", "measured", "err %",
+                    "survey alone (err %)", "dial gauge",
                     "gauge err %", "orient. err °", "loc. err mm", "pose-explained mm"},
                    rows);
     std::vector<std::vector<std::string>> frows;

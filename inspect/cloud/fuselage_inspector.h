@@ -173,6 +173,11 @@ struct CloudDefect {
   bool found_by_region_growing = false;  ///< the thesis's D3 flagged points of it
   bool found_by_residual = false;        ///< E4 flagged points of it
   bool found_by_line_detector = false;   ///< E8 (scratches): the line detector flagged it
+  /// E9 (inspect/cloud/closeup.h): depth, length, width and score come from a close-up scan
+  /// of this defect; the location (centre, deepest point, hull, direction) stays the survey's.
+  bool closeup = false;
+  double survey_depth = 0;             ///< the survey scan's depth when `closeup` (m)
+  int closeup_point_count = 0;         ///< point_count of the close-up report when `closeup`
 };
 
 /// Wall time per stage (seconds).

@@ -125,6 +125,26 @@ TEST(Metrics, AggregateKnownTotals) {
   EXPECT_EQ(m.d2_mean_s, 0);
 }
 
+// E9: the run's depth error is the merged (close-up) one; the survey-only error is kept beside
+// it, and the close-ups are counted.
+TEST(Metrics, AggregateKeepsTheSurveyDepthErrorBesideTheCloseups) {
+  Fixture f;
+  f.defects[0].closeup = true;
+  f.defects[0].survey_depth_error_pct = -30;  // the close-up's 10 % replaced a 30 % survey error
+  f.clouds[0].closeups = 2;
+  f.clouds[0].closeups_merged = 1;
+  f.clouds[0].closeups_refuted = 1;
+  f.clouds[0].closeup_s = 0.6;
+  const RunMetrics m = Aggregate(f.clouds, f.defects);
+  EXPECT_NEAR(m.depth_err_max_pct, 20, kTol);
+  EXPECT_NEAR(m.survey_depth_err_max_pct, 30, kTol);
+  EXPECT_NEAR(m.survey_depth_err_mean_pct, 25, kTol);  // |−30| and the scratch's own |−20|
+  EXPECT_EQ(m.closeups, 2);
+  EXPECT_EQ(m.closeups_merged, 1);
+  EXPECT_EQ(m.closeups_refuted, 1);
+  EXPECT_NEAR(m.closeup_mean_s, 0.2, kTol);
+}
+
 TEST(Metrics, AggregateUndefinedRatesAreNaN) {
   const RunMetrics empty = Aggregate({}, {});
   EXPECT_EQ(empty.clouds, 0);
@@ -177,9 +197,15 @@ TEST(Metrics, MetricValueCoversEveryField) {
       {"location_err_max_mm", m.location_err_max_mm = 0.5 + v++},
       {"location_unexplained_max_mm", m.location_unexplained_max_mm = 0.5 + v++},
       {"dial_gauge_err_mean_pct", m.dial_gauge_err_mean_pct = 0.5 + v++},
+      {"survey_depth_err_mean_pct", m.survey_depth_err_mean_pct = 0.5 + v++},
+      {"survey_depth_err_max_pct", m.survey_depth_err_max_pct = 0.5 + v++},
+      {"closeups", m.closeups = v++},
+      {"closeups_merged", m.closeups_merged = v++},
+      {"closeups_refuted", m.closeups_refuted = v++},
       {"scan_mean_s", m.scan_mean_s = 0.5 + v++},
       {"inspect_mean_s", m.inspect_mean_s = 0.5 + v++},
       {"inspect_max_s", m.inspect_max_s = 0.5 + v++},
+      {"closeup_mean_s", m.closeup_mean_s = 0.5 + v++},
       {"d1_mean_s", m.d1_mean_s = 0.5 + v++},
       {"d2_mean_s", m.d2_mean_s = 0.5 + v++},
       {"d3_mean_s", m.d3_mean_s = 0.5 + v++},

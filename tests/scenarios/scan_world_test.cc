@@ -121,6 +121,37 @@ TEST(ScanPlan, AimsFromTheBelievedPoseAndScansFromTheTrueOne) {
   EXPECT_THROW(ParseScanMode("sweep"), InputError);
 }
 
+// E9: the close-up of a survey report is a one-shot scan aimed (from the believed pose) at the
+// reported point at the close-up standoff, from a station whose localization error is the
+// survey's plus a little odometry, with its own seed.
+TEST(ScanPlan, CloseupAimsAtTheReportFromCloserWithTheSurveysPoseError) {
+  const ResolvedWorld w = Hangar();
+  const WorldScanTarget t = WorldScanTargets(w)[0];
+  const ScanPlan survey = PlanScan(w, 3, t, ScanMode::kScanning);
+  const Eigen::Vector3d report_A = t.p_A + 0.03 * (t.n_A.unitOrthogonal());
+  const ScanPlan cu = PlanCloseupScan(w, 3, survey, report_A, 0.45, 1);
+  EXPECT_EQ(cu.target.id, t.id + "/closeup/1");
+  EXPECT_EQ(cu.station_id, "scan/" + t.id + "/closeup/1");
+  EXPECT_EQ(cu.request.mode, ScanMode::kOneShot);  // whatever the survey's mode
+  EXPECT_EQ(cu.request.defects.size(), survey.request.defects.size());
+  EXPECT_NE(cu.request.seed, survey.request.seed);
+  ASSERT_TRUE(cu.aim.reachable) << cu.aim.reason;
+  const Eigen::Vector3d p_S = cu.request.X_AS_believed.inverse() * cu.target.p_A;
+  EXPECT_NEAR(p_S.z(), 0.45, 1e-6);
+  EXPECT_NEAR(std::hypot(p_S.x(), p_S.y()), 0.0, 1e-6);
+  EXPECT_LT((cu.target.p_A - report_A).norm(), 2e-3);  // projected on the assumed skin
+  // Same localization error as the survey station, up to the odometry of a short drive.
+  const Eigen::Vector3d e_survey = survey.X_AR_true.translation() - survey.X_AR_believed.translation();
+  const Eigen::Vector3d e_cu = cu.X_AR_true.translation() - cu.X_AR_believed.translation();
+  const double driven = (cu.X_AR_believed.translation() - survey.X_AR_believed.translation()).norm();
+  EXPECT_GT(driven, 0.1);  // it drove closer
+  EXPECT_LT((e_cu - e_survey).norm(), 0.05 * driven + 1e-9);  // ≤ 5σ of 1 % odometry per axis (3.5σ radial)
+  // Deterministic.
+  const ScanPlan again = PlanCloseupScan(w, 3, survey, report_A, 0.45, 1);
+  EXPECT_TRUE(again.request.X_AS_true.isApprox(cu.request.X_AS_true, 0));
+  EXPECT_EQ(again.request.seed, cu.request.seed);
+}
+
 TEST(ScanPlan, ScanCarriesTheScenarioDentWithItsDepth) {
   const ResolvedWorld w = Hangar();
   const ScanPlan plan = PlanScan(w, 3, WorldScanTargets(w)[0]);

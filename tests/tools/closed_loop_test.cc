@@ -20,34 +20,80 @@ using testing_cli::TempDir;
 std::string Src(const std::string& rel) { return (fs::path(PREFLIGHT_SOURCE_DIR) / rel).string(); }
 
 // The CI gate: every dent and protrusion of the acceptance envelope (0.3–3 mm deep, 15–100 mm
-// wide, fuselage and radome, σ = 0.1 mm, one-shot at 0.7 m) is found over 100 clouds (200
-// defects), nothing false is reported, the mean depth error is within the issue's 3 % and the
-// worst within 16 %. The issue's 8 % worst case is NOT met: a 0.3–0.6 mm × 15–25 mm defect in a
-// one-shot cloud at 1.9 mm spacing has only ≈ 50–150 points, and the depth noise bound σ/√Σg² of
-// a fit that knew the shape is already ≈ 3–6 % (1σ); the E6 bowl fit is at 1.6× that bound
-// (tests/inspect/profile_fit_test.cc). 16 % is the measured worst (15.1 %) rounded up: a
-// regression gate, see the README's measured numbers. 100 clouds rather than 20, because a
+// wide, fuselage and radome, σ = 0.1 mm, one-shot survey at 0.7 m) is found over 100 clouds
+// (200 defects), nothing false is reported, and the depth error is within the issue's 3 % mean
+// and 8 % worst. The small defects (≤ 40 mm) get there through the E9 close-up re-scan at
+// 0.45 m (inspect/cloud/closeup.h): from the survey cloud alone their worst case is ≈ 15 %,
+// the noise bound of ≈ 50 points (README, measured numbers), kept here as a regression gate
+// on the survey depths (survey_depth_err_max_pct ≤ 16). 100 clouds rather than 20, because a
 // worst case over 40 defects says little about the tail.
 TEST(ClosedLoopGate, AcceptanceSweepPasses) {
   const fs::path out = TempDir("gate_acceptance");
   const CliRun r = Preflight("sweep " + Src("scenarios/examples/hangar_acceptance_sweep.yaml") +
                                  " --count 50 --jobs 2 --out " + out.string() +
                                  " --gate \"fnr<=0,false_defects<=0,features_as_defects<=0,depth_err_mean_pct<=3,"
-                                 "depth_err_max_pct<=16\"",
+                                 "depth_err_max_pct<=8,survey_depth_err_max_pct<=16\"",
                              "gate");
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("gate passed"), std::string::npos) << r.out;
   const auto m = nlohmann::json::parse(ReadFile(out / "metrics.json"));
   EXPECT_EQ(m["totals"]["clouds"].get<int>(), 100);
   EXPECT_GE(m["totals"]["defects"].get<int>(), 190);  // 2 per cloud; a few may fall off the cloud edge
+  // Every small defect was re-scanned and merged (about half of the envelope is ≤ 40 mm).
+  EXPECT_GE(m["totals"]["closeups"].get<int>(), 60);
+  EXPECT_EQ(m["totals"]["closeups_merged"].get<int>(), m["totals"]["closeups"].get<int>());
+  fs::remove_all(out);
+}
+
+// Defect-free clouds with a row of 0.3 mm screw heads and a repair patch (the non-defects that
+// fool the thesis method): nothing is reported as a defect. At the survey's 1.9 mm spacing only
+// some heads of the row pass detection, and E1 needs 3 in a row to call it a fastener row; the
+// E9 close-up of such a blob sees the row (or sees that the blob was noise).
+TEST(ClosedLoopGate, CleanSweepReportsNoDefects) {
+  const fs::path out = TempDir("gate_clean");
+  const CliRun r = Preflight("sweep " + Src("scenarios/examples/hangar_clean_sweep.yaml") + " --jobs 2 --out " +
+                                 out.string() + " --gate \"false_defects<=0,features_as_defects<=0\"",
+                             "clean");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  const auto m = nlohmann::json::parse(ReadFile(out / "metrics.json"));
+  EXPECT_EQ(m["totals"]["clouds"].get<int>(), 20);
+  EXPECT_EQ(m["totals"]["clean_clouds"].get<int>(), 20);
+  EXPECT_GE(m["totals"]["closeups"].get<int>(), 1);  // the blobs the survey alone would report
+  fs::remove_all(out);
+}
+
+// The radome example (the thesis's stated limitation, strong curvature; CAD reference E2) meets
+// the issue's bounds with the close-ups: all 5 found, nothing false, ≤ 3 % mean, ≤ 8 % worst.
+// Its 0.3 mm × 15 mm nose dent reads 32 % deep from the survey alone (the frozen failure below).
+TEST(ClosedLoop, RadomeExampleMeetsTheDepthBoundsWithCloseups) {
+  const fs::path out = TempDir("radome_closeup");
+  const CliRun r = Preflight("run " + Src("scenarios/examples/hangar_radome_scan.yaml") + " --no-alpha-study --out " +
+                                 out.string() +
+                                 " --gate \"fnr<=0,false_defects<=0,features_as_defects<=0,depth_err_mean_pct<=3,"
+                                 "depth_err_max_pct<=8\"",
+                             "radome");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  const auto m = nlohmann::json::parse(ReadFile(out / "metrics.json"));
+  EXPECT_EQ(m["totals"]["defects"].get<int>(), 5);
+  bool nose = false;
+  for (const auto& d : m["defects"]) {
+    if (d["truth_id"].get<int>() != 4) continue;
+    nose = true;
+    EXPECT_TRUE(d["closeup"].get<bool>());
+    EXPECT_LE(std::abs(d["depth_error_pct"].get<double>()), 8.0);
+    EXPECT_GT(std::abs(d["survey_depth_error_pct"].get<double>()), 10.0);  // as frozen below
+  }
+  EXPECT_TRUE(nose);
   fs::remove_all(out);
 }
 
 // A frozen failure: a 0.3 mm deep, 15 mm wide dent on the nose in a one-shot cloud (1.9 mm point
 // spacing, σ = 0.1 mm) is found but its depth is over-read by more than 10 % (25 % when it was
 // frozen: the noise maximum over ~50 points; 32 % with the E6 bowl fit, which is noise-limited
-// there, see the gate above). This test asserts the failure is STILL there; when
-// it fails, the inspector has been fixed — move the record to a passing regression test.
+// there, see the gate above). The record predates E9, so it replays without close-ups (its
+// run_options have no "closeup"): it measures the survey-only characterization, which the
+// close-up test above works around rather than fixes. This test asserts the failure is STILL
+// there; when it fails, the survey fit has been fixed — move the record to a passing test.
 TEST(FrozenFailures, SmallNoseDentDepthIsStillOverRead) {
   const fs::path out = TempDir("frozen_nose");
   const CliRun r = Preflight("reproduce " + Src("tests/data/frozen/small_nose_dent_depth.json") + " --out " + out.string(),

@@ -402,6 +402,9 @@ TEST_F(LoopCli, RunWritesAFailureRecordPerFailingScan) {
   EXPECT_EQ(f["case"]["format"], "preflight-case/1");
   EXPECT_DOUBLE_EQ(f["run_options"]["angle_threshold_deg"].get<double>(), 0.25);
   EXPECT_DOUBLE_EQ(f["run_options"]["depth_err_limit_pct"].get<double>(), 0.001);  // replayed as run
+  // E9 close-ups are part of the run options, so reproduce re-makes them.
+  EXPECT_TRUE(f["run_options"]["closeup"]["enabled"].get<bool>());
+  EXPECT_DOUBLE_EQ(f["run_options"]["closeup"]["standoff_m"].get<double>(), 0.45);
   // Each failure is a JUnit failure and is listed in the report with its replay command.
   const std::string junit = ReadFile(Out("run_s1") / "junit.xml");
   EXPECT_TRUE(Contains(junit, "<failure"));
@@ -521,6 +524,26 @@ TEST_F(LoopCli, TamperedRecordIsNotReproduced) {
   // The sweep's record itself replays: the cloud is the recorded one, only the fake hash differs.
   EXPECT_TRUE(Contains(r.out, "cloud " + cloud + " (recorded " + fake + ")")) << r.out;
   EXPECT_TRUE(Contains(r.out, "verdict " + verdict + " (recorded " + verdict + ")")) << r.out;
+}
+
+TEST_F(LoopCli, RecordWithABadCloseupKeyIsRejected) {
+  ASSERT_EQ(SweepJobs1().code, 0) << SweepJobs1().err;
+  const auto failures = FilesUnder(Out("sweep_j1") / "failures");
+  ASSERT_FALSE(failures.empty());
+  json f = json::parse(failures.begin()->second);
+  f["run_options"]["closeup"]["standof_m"] = 0.5;
+  const fs::path bad = Out("bad_closeup.json");
+  WriteFileAtomic(bad, f.dump(2) + "\n");
+  const CliRun& r = Once("reproduce_bad_closeup", "reproduce " + bad.string());
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_TRUE(Contains(r.err, "run_options.closeup.standof_m: unknown key")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "standoff_m")) << r.err;
+  f["run_options"]["closeup"].erase("standof_m");
+  f["run_options"]["closeup"]["standoff_m"] = 0.2;
+  WriteFileAtomic(bad, f.dump(2) + "\n");
+  const CliRun& r2 = Once("reproduce_bad_closeup2", "reproduce " + bad.string());
+  EXPECT_EQ(r2.code, 2) << r2.out << r2.err;
+  EXPECT_TRUE(Contains(r2.err, "working range 0.4")) << r2.err;
 }
 
 TEST_F(LoopCli, ReproduceAPlainCaseJson) {
