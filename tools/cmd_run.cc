@@ -115,7 +115,9 @@ int Report(const RunCollector::Summary& s, const std::string& out, bool timings)
     msg += "\ntimings per cloud: scan " + F(m.scan_mean_s * 1e3, 1) + " ms, inspect " + F(m.inspect_mean_s * 1e3, 1) +
            " ms (D1 " + F(m.d1_mean_s * 1e3, 1) + ", D2 " + F(m.d2_mean_s * 1e3, 1) + ", D3 " + F(m.d3_mean_s * 1e3, 1) +
            ", D4 " + F(m.d4_mean_s * 1e3, 1) + ", C1 " + F(m.c1_mean_s * 1e3, 1) + ", C2 " + F(m.c2_mean_s * 1e3, 1) +
-           ", C3 " + F(m.c3_mean_s * 1e3, 1) + ", C4 " + F(m.c4_mean_s * 1e3, 1) + ")";
+           ", C3 " + F(m.c3_mean_s * 1e3, 1) + ", C4 " + F(m.c4_mean_s * 1e3, 1) + "), close-ups " +
+           F(m.closeup_mean_s * 1e3, 1) + " ms (" + std::to_string(m.closeups) + " in all: " +
+           std::to_string(m.closeups_merged) + " merged, " + std::to_string(m.closeups_refuted) + " refuted)";
   PrintOut(msg);
   if (!s.gate_passed) {
     std::string g = "gate FAILED:";
