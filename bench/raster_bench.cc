@@ -7,7 +7,11 @@
 //   build-raster/bench/preflight_raster_bench
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <string>
 
 #include "assets/a320.h"
 #include "assets/mesh_builder.h"
@@ -82,6 +86,12 @@ Eigen::Isometry3d View() {
   return MakePose(R, eye);
 }
 
+double ProcessCpuMs() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return 1e3 * (u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-3 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 void BM_RasterFrame(benchmark::State& state) {
   const Scene& scene = GetScene();
   RasterOptions opt;
@@ -93,8 +103,15 @@ void BM_RasterFrame(benchmark::State& state) {
   r->SetEnvironment(env);
   const CameraIntrinsics k = WideCamera();
   const RasterFrame first = r->Render(k, View());  // includes the cached global shadow map
+  // PREFLIGHT_BENCH_DUMP=DIR writes the benchmark frame (DIR/raster_rgb.png, raster_ids.png) to
+  // look at what is being timed.
+  if (const char* dir = std::getenv("PREFLIGHT_BENCH_DUMP")) {
+    WriteRasterPng(std::string(dir) + "/raster_rgb.png", first.width, first.height, first.rgb.data(), 3);
+    WriteRasterPng16(std::string(dir) + "/raster_ids.png", first.width, first.height, first.instance.data());
+  }
   double render = 0, gt = 0;
   int n = 0;
+  const double cpu0 = ProcessCpuMs();
   for (auto _ : state) {
     const RasterFrame f = r->Render(k, View());
     benchmark::DoNotOptimize(f.rgb.data());
@@ -102,6 +119,9 @@ void BM_RasterFrame(benchmark::State& state) {
     gt += f.ground_truth_ms;
     ++n;
   }
+  // CPU time of the whole process (all llvmpipe and OpenCV threads) per frame: less sensitive
+  // to other load on the machine than the wall time.
+  state.counters["process_cpu_ms"] = (ProcessCpuMs() - cpu0) / n;
   state.counters["first_frame_ms"] = first.render_ms + first.ground_truth_ms;
   state.counters["render_ms"] = render / n;
   state.counters["ground_truth_ms"] = gt / n;

@@ -5,10 +5,16 @@
 //     environment and the sun do not change) and a view-fitted detail cascade covering the near
 //     part of the view frustum inside the aircraft bounds, so open doors and vents shadow their
 //     cavities at high zoom;
-//  2. RGB pass (MSAA when msaa_samples > 1), front-to-back, sky last where nothing was drawn;
-//  3. ground-truth pass (single-sample, pixel centres): instance id (R16UI) and z_C (R32F)
-//     written as an attribute (exact, not linearized from the depth buffer); with
-//     msaa_samples == 1 this is the same pass as 2 (MRT);
+//  2. single-sample (msaa_samples == 1), deferred: a G-buffer pass, front-to-back, writes the
+//     ground truth — instance id (R16UI) and z_C (R32F) as attributes (exact, not linearized
+//     from the depth buffer) — plus the two-sided shading normal (RGBA16F) and tags each pixel's
+//     shader variant in the stencil; then every variant shades its pixels once in a scissored
+//     full-screen pass (stencil test equal to its code), reading the material of the pixel's instance id from a
+//     table. llvmpipe shades whole 8-pixel vectors, so forward shading of the small triangles
+//     paid for every partly covered vector (and branches are not skipped: the stencil does the
+//     branching). Back faces of closed parts are culled (IsClosedOutward: no pixel changes);
+//  3. MSAA (msaa_samples > 1): forward RGB pass, then a single-sample ground-truth pass;
+//     sky last where nothing was drawn;
 //  4. read back, flip GL's bottom-left origin, crop or remap with the lens distortion
 //     (RGB bilinear, ids/depth nearest);
 //  5. per part / item statistics, contours (cv::findContours) and occlusion: every visible item
@@ -26,8 +32,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -85,6 +93,49 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
+// PREFLIGHT_RASTER_PROFILE=1: per-pass wall times (glFinish after each GL pass) and the number
+// of fragments that passed the depth test in the main pass, printed to stderr per frame.
+// Debug aid only: the glFinish calls serialize the passes (the images do not change).
+struct PassProfile {
+  bool on = false;
+  Clock::time_point last;
+  std::string line;
+  void Start() {
+    static const bool enabled = [] {
+      const char* e = std::getenv("PREFLIGHT_RASTER_PROFILE");
+      return e && *e && std::string(e) != "0";
+    }();
+    on = enabled;
+    line.clear();
+    last = Clock::now();
+  }
+  void Mark(const char* what, bool gl = true, size_t* tris = nullptr) {
+    if (!on) return;
+    if (gl) glFinish();
+    const auto now = Clock::now();
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), " %s %.1f", what, Ms(last, now));
+    line += buf;
+    if (tris) {
+      std::snprintf(buf, sizeof(buf), " (%zuk tris)", *tris / 3000);
+      *tris = 0;
+    } else {
+      buf[0] = 0;
+    }
+    line += buf;
+    last = Clock::now();
+  }
+  void Note(const char* what, double v) {
+    if (!on) return;
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), " %s %.3g", what, v);
+    line += buf;
+  }
+  void Flush() {
+    if (on) std::fprintf(stderr, "raster profile:%s\n", line.c_str());
+  }
+};
+
 using Mat4f = Eigen::Matrix<float, 4, 4, Eigen::ColMajor>;
 
 // Frustum planes from a clip matrix (Gribb–Hartmann), for culling boxes in frame A.
@@ -129,6 +180,10 @@ struct GpuPart {
   int skin = raster_internal::kSkinNone;  // weathering / panel-line class (shaders.h)
   uint16_t id = 0;
   bool casts = true;
+  // Closed, consistently wound, outward-facing mesh (IsClosedOutward): from outside, its back
+  // faces are always hidden by its own front faces, so they can be culled without changing
+  // any pixel of the colour, id, depth or coverage images.
+  bool closed = false;
 };
 
 // Splits a mesh into spatially coherent chunks (median kd split on triangle centroids) so that
@@ -172,6 +227,56 @@ void BuildChunks(const TriangleMesh& m, std::vector<uint32_t>* indices, std::vec
     stack.push_back({mid, r.b});
     stack.push_back({r.a, mid});
   }
+}
+
+// Whether every connected piece of the mesh is closed (each edge used once in each direction,
+// vertices welded by exact position, degenerate triangles ignored) and encloses a positive
+// volume (counter-clockwise seen from outside).
+bool IsClosedOutward(const TriangleMesh& m) {
+  if (m.triangles.empty()) return false;
+  std::unordered_map<uint64_t, int> weld;
+  std::vector<int> vid(m.positions.size());
+  auto key = [](const Eigen::Vector3f& p) {
+    uint32_t b[3];
+    std::memcpy(b, p.data(), sizeof(b));
+    uint64_t h = 1469598103934665603ull;
+    for (uint32_t x : b) h = (h ^ x) * 1099511628211ull;
+    return h;
+  };
+  // (hash collisions only merge distinct points, which can only make a mesh look open)
+  for (size_t i = 0; i < m.positions.size(); ++i)
+    vid[i] = weld.emplace(key(m.positions[i]), static_cast<int>(weld.size())).first->second;
+  std::unordered_map<uint64_t, int> edges;  // directed edge -> use count
+  std::vector<std::array<int, 3>> tris;
+  for (const auto& t : m.triangles) {
+    const int a = vid[t[0]], b = vid[t[1]], c = vid[t[2]];
+    if (a == b || b == c || a == c) continue;
+    tris.push_back({a, b, c});
+    for (int k = 0; k < 3; ++k) {
+      const uint64_t u = static_cast<uint32_t>(tris.back()[k]), v = static_cast<uint32_t>(tris.back()[(k + 1) % 3]);
+      if (++edges[(u << 32) | v] > 1) return false;
+    }
+  }
+  for (const auto& [e, n] : edges)
+    if (!edges.count((e << 32) | (e >> 32))) return false;
+  // Signed volume per connected piece (union-find over shared vertices).
+  std::vector<int> parent(weld.size());
+  for (size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
+  std::function<int(int)> find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const auto& t : tris) {
+    parent[find(t[1])] = find(t[0]);
+    parent[find(t[2])] = find(t[0]);
+  }
+  std::vector<Eigen::Vector3d> pos(weld.size());
+  for (size_t i = 0; i < m.positions.size(); ++i) pos[vid[i]] = m.positions[i].cast<double>();
+  std::unordered_map<int, double> volume;
+  for (const auto& t : tris) volume[find(t[0])] += pos[t[0]].dot(pos[t[1]].cross(pos[t[2]]));
+  for (const auto& [root, v] : volume)
+    if (!(v > 0)) return false;
+  return true;
 }
 
 // Lighting constants of one environment (see shaders.cc for the radiometric convention).
@@ -382,11 +487,17 @@ class OsmesaRasterizer final : public Rasterizer {
     glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
     samples_ = std::clamp(options_.msaa_samples, 1, std::max(1, static_cast<int>(max_samples)));
     gt_ = Link(raster_internal::kMeshVertexShader, raster_internal::kGroundTruthFragmentShader);
+    gbuf_ = Link(raster_internal::kMeshVertexShader, raster_internal::kGBufferFragmentShader);
     mask_ = Link(raster_internal::kMeshVertexShader, raster_internal::kCoverageMaskFragmentShader);
     shadow_ = Link(raster_internal::kShadowVertexShader, raster_internal::kShadowFragmentShader);
     sky_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, false));
     sky_gt_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, true));
     glGenVertexArrays(1, &empty_vao_);
+    // Counter-clockwise seen from outside (IsClosedOutward) stays counter-clockwise in window
+    // coordinates: C is right-handed with +y down, and the projection flips y back up.
+    // Culling is enabled per draw only.
+    glFrontFace(GL_CCW);
+    glCullFace(GL_BACK);
     BuildGround();
     CheckGl("context setup");
   }
@@ -401,7 +512,8 @@ class OsmesaRasterizer final : public Rasterizer {
       if (*t) glDeleteTextures(1, t);
     FreeTargets();
     for (auto& [key, p] : surfaces_) glDeleteProgram(p.id);
-    for (Program* p : {&gt_, &mask_, &shadow_, &sky_, &sky_gt_}) glDeleteProgram(p->id);
+    for (Program* p : {&gt_, &gbuf_, &mask_, &shadow_, &sky_, &sky_gt_}) glDeleteProgram(p->id);
+    if (materials_tex_) glDeleteTextures(1, &materials_tex_);
     glDeleteVertexArrays(1, &empty_vao_);
     OSMesaDestroyContext(ctx_);
   }
@@ -424,6 +536,7 @@ class OsmesaRasterizer final : public Rasterizer {
       part_items_.push_back(part.item_id);
     }
     skin_ = raster_internal::ComputeSkinLayout(model);
+    materials_dirty_ = true;
     RebuildEnvironment();
     CheckGl("SetModel");
   }
@@ -439,6 +552,7 @@ class OsmesaRasterizer final : public Rasterizer {
   RasterFrame DoRender(const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC) override {
     MakeCurrent();
     const auto t0 = Clock::now();
+    prof_.Start();
     if (!env_set_) {
       env_set_ = true;
       RebuildEnvironment();
@@ -475,7 +589,10 @@ class OsmesaRasterizer final : public Rasterizer {
     const Frustum view(cull_clip);
     const Eigen::Vector3d cam = X_AC.translation();
 
+    prof_.Mark("setup");
+    drawn_indices_ = 0;
     UpdateShadows(k, X_AC, W, H, cx, cy);
+    prof_.Mark("shadows", true, &drawn_indices_);
 
     // Front-to-back order (early depth test saves shading in llvmpipe).
     std::vector<const GpuPart*> order;
@@ -498,37 +615,130 @@ class OsmesaRasterizer final : public Rasterizer {
     const float clear_depth = reverse_z_ ? 0.0f : 1.0f;
     const bool single_pass = samples_ <= 1;
 
-    // RGB (and, single-sample, GT by MRT).
-    glBindFramebuffer(GL_FRAMEBUFFER, single_pass ? gt_fbo_ : msaa_fbo_);
-    if (single_pass) GtDrawBuffers(true);
-    const float black[4] = {0, 0, 0, 1};
-    glClearBufferfv(GL_COLOR, 0, black);
-    glClearBufferfv(GL_DEPTH, 0, &clear_depth);
-    if (single_pass) ClearGt(/*first_buffer=*/1);
     ++frame_counter_;
-    Program* current = nullptr;
-    for (const GpuPart* p : sorted) {
-      if (p == &ground_ && !env_.draw_ground) continue;
-      if (p->chunks.empty() || view.Classify(p->box) == 0) continue;
-      // One specialized surface program per material class (see SurfaceKey); the per-frame
-      // uniforms are set once per variant and frame.
-      Program* surf = &Surface(*p, single_pass);
-      if (surf != current) {
+    const bool sky = env_.site == RasterSite::kTarmac && env_.draw_sky;
+    GLuint query = 0;
+    if (prof_.on) {
+      glGenQueries(1, &query);
+      glBeginQuery(GL_SAMPLES_PASSED, query);
+    }
+    auto end_query = [&](const char* what) {
+      if (!prof_.on) return;
+      glEndQuery(GL_SAMPLES_PASSED);
+      GLuint passed = 0;
+      glGetQueryObjectuiv(query, GL_QUERY_RESULT, &passed);
+      glDeleteQueries(1, &query);
+      prof_.Mark(what, true, &drawn_indices_);
+      prof_.Note("overdraw", static_cast<double>(passed) / (double(W) * H));
+    };
+    if (single_pass) {
+      // Deferred: G-buffer pass (id, z_C, normal; stencil = shader variant), then each variant
+      // shades its pixels once in a full-screen pass. llvmpipe shades whole 8-pixel vectors, so
+      // shading in the geometry pass paid for every partly covered vector of every small
+      // triangle; full-screen passes shade dense vectors (and only visible pixels).
+      glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
+      const GLenum gbufs[4] = {GL_NONE, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3};
+      glDrawBuffers(4, gbufs);
+      glClearBufferfi(GL_DEPTH_STENCIL, 0, clear_depth, 0);
+      ClearGt(/*first_buffer=*/1);
+      glEnable(GL_STENCIL_TEST);
+      glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+      glStencilMask(0xFF);
+      gbuf_.Use();
+      SetViewUniforms(&gbuf_, mvp, X_CA, cam);
+      std::vector<const GpuPart*> variants;  // one part per variant drawn, by stencil code
+      std::map<int, Eigen::AlignedBox2d> variant_rect;  // window pixels a variant may cover
+      for (const GpuPart* p : sorted) {
+        if (p == &ground_ && !env_.draw_ground) continue;
+        if (p->chunks.empty() || view.Classify(p->box) == 0) continue;
+        const int code = VariantCode(*p);
+        if (std::none_of(variants.begin(), variants.end(), [&](const GpuPart* q) { return VariantCode(*q) == code; }))
+          variants.push_back(p);
+        variant_rect[code].extend(WindowRect(p->box, mvp, X_CA, W, H));
+        glStencilFunc(GL_ALWAYS, code, 0xFF);
+        glUniform1ui(gbuf_.Loc("u_id"), p->id);
+        Draw(*p, view, MayCull(*p, X_CA));
+      }
+      end_query("gbuffer");
+      glEnable(GL_STENCIL_TEST);
+      std::sort(variants.begin(), variants.end(),
+                [](const GpuPart* a, const GpuPart* b) { return VariantCode(*a) < VariantCode(*b); });
+      RebuildMaterials();
+      glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo_);
+      const GLenum cbuf = GL_COLOR_ATTACHMENT0;
+      glDrawBuffers(1, &cbuf);
+      const float black[4] = {0, 0, 0, 1};
+      glClearBufferfv(GL_COLOR, 0, black);
+      glDisable(GL_DEPTH_TEST);
+      BindGBuffer();
+      glBindVertexArray(empty_vao_);
+      glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+      glStencilMask(0);
+      glEnable(GL_SCISSOR_TEST);
+      Eigen::Matrix3d Kp;
+      Kp << k.fx, k.skew, cx, 0, k.fy, cy, 0, 0, 1;
+      const Eigen::Matrix3f ray = (X_AC.linear() * Kp.inverse()).cast<float>();
+      for (const GpuPart* v : variants) {
+        const Eigen::AlignedBox2d& rect = variant_rect[VariantCode(*v)];
+        glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
+                  static_cast<GLsizei>(rect.max().x() - rect.min().x()), static_cast<GLsizei>(rect.max().y() - rect.min().y()));
+        Program* surf = &Surface(VariantKind(*v), VariantSkin(*v), kDeferred);
         surf->Use();
-        current = surf;
         uint64_t& stamp = surface_frame_[surf->id];
         if (stamp != frame_counter_) {
           stamp = frame_counter_;
           SetViewUniforms(surf, mvp, X_CA, cam);
           SetLightUniforms(surf);
           SetSkinUniforms(surf);
+          glUniformMatrix3fv(surf->Loc("u_ray"), 1, GL_FALSE, ray.data());
+          glUniform1f(surf->Loc("u_height"), static_cast<float>(H));
+          glUniform1i(surf->Loc("u_env_row0"), env_row0_);
+          glUniform1i(surf->Loc("u_g_normal"), 4);
+          glUniform1i(surf->Loc("u_g_z"), 5);
+          glUniform1i(surf->Loc("u_g_id"), 6);
+          glUniform1i(surf->Loc("u_materials"), 7);
         }
+        glStencilFunc(GL_EQUAL, VariantCode(*v), 0xFF);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
       }
-      SetMaterial(surf, *p, single_pass);
-      Draw(*p, view);
+      glDisable(GL_SCISSOR_TEST);
+      glStencilMask(0xFF);
+      glDisable(GL_STENCIL_TEST);
+      glEnable(GL_DEPTH_TEST);
+      prof_.Mark("shade");
+      // Sky where nothing was drawn (the GT buffers were cleared to id 0, z +inf: the same).
+      if (sky) DrawSky(&sky_, X_AC, k, W, H, cx, cy);
+    } else {
+      // Forward MSAA RGB pass; the GT comes from a single-sample pass below.
+      glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo_);
+      const float black[4] = {0, 0, 0, 1};
+      glClearBufferfv(GL_COLOR, 0, black);
+      glClearBufferfv(GL_DEPTH, 0, &clear_depth);
+      Program* current = nullptr;
+      for (const GpuPart* p : sorted) {
+        if (p == &ground_ && !env_.draw_ground) continue;
+        if (p->chunks.empty() || view.Classify(p->box) == 0) continue;
+        // One specialized surface program per material class (see SurfaceKey); the per-frame
+        // uniforms are set once per variant and frame.
+        Program* surf = &Surface(*p, false);
+        if (surf != current) {
+          surf->Use();
+          current = surf;
+          uint64_t& stamp = surface_frame_[surf->id];
+          if (stamp != frame_counter_) {
+            stamp = frame_counter_;
+            SetViewUniforms(surf, mvp, X_CA, cam);
+            SetLightUniforms(surf);
+            SetSkinUniforms(surf);
+          }
+        }
+        SetMaterial(surf, *p, false);
+        Draw(*p, view);
+      }
+      end_query("main");
+      if (sky) DrawSky(&sky_, X_AC, k, W, H, cx, cy);
     }
-    const bool sky = env_.site == RasterSite::kTarmac && env_.draw_sky;
-    if (sky) DrawSky(single_pass ? &sky_gt_ : &sky_, X_AC, k, W, H, cx, cy);
+    prof_.Mark("sky");
     if (!single_pass) {
       glBindFramebuffer(GL_READ_FRAMEBUFFER, msaa_fbo_);
       glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo_);
@@ -567,14 +777,17 @@ class OsmesaRasterizer final : public Rasterizer {
     glReadBuffer(GL_COLOR_ATTACHMENT2);
     glReadPixels(0, 0, W, H, GL_RED, GL_FLOAT, depth.data());
     CheckGl("read back");
+    prof_.Mark("readback");
 
     RasterFrame frame;
     frame.width = k.width;
     frame.height = k.height;
     Resample(k, W, H, rgba, ids, depth, &frame);
+    prof_.Mark("resample", false);
     const auto t1 = Clock::now();
     GroundTruth(k, W, H, view, mvp, X_CA, &frame);
     const auto t2 = Clock::now();
+    prof_.Flush();
     frame.render_ms = Ms(t0, t1);
     frame.ground_truth_ms = Ms(t1, t2);
     return frame;
@@ -607,6 +820,7 @@ class OsmesaRasterizer final : public Rasterizer {
     }
     std::vector<uint32_t> indices;
     BuildChunks(mesh, &indices, &g.chunks);
+    g.closed = IsClosedOutward(mesh);
     glGenVertexArrays(1, &g.vao);
     glBindVertexArray(g.vao);
     glGenBuffers(1, &g.vbo);
@@ -664,6 +878,7 @@ class OsmesaRasterizer final : public Rasterizer {
     ground_.material = *FindMaterial(hangar ? "hangar_concrete" : "tarmac_asphalt");
     ground_.kind = hangar ? kHangarFloor : kTarmac;
     lighting_ = ComputeLighting(env_, model_bounds_);
+    materials_dirty_ = true;
     global_shadow_.valid = false;
     BakeGround();
   }
@@ -712,12 +927,21 @@ class OsmesaRasterizer final : public Rasterizer {
   // Surface shader variant of a part for the current lighting and shadow state. The variant's
   // compile-time constants select the material code (ground kind, skin class), the PCF kernel
   // and the shadow cascades; the output is the same as one shader branching on uniforms.
+  // mode: kForward (RGB only, MSAA pass), kForwardGt (RGB + GT by MRT) or kDeferred (full-screen
+  // shading of one variant from the G-buffer).
+  enum SurfaceMode { kForward = 0, kForwardGt = 1, kDeferred = 2 };
+  static int VariantKind(const GpuPart& p) { return p.kind; }
+  static int VariantSkin(const GpuPart& p) { return p.kind == kSurface ? p.skin : 0; }
+  // Stencil code of a part's variant in the deferred path (1..31; 0 = nothing drawn).
+  static int VariantCode(const GpuPart& p) { return 1 + VariantKind(p) * 8 + VariantSkin(p); }
   Program& Surface(const GpuPart& p, bool with_gt) {
+    return Surface(VariantKind(p), VariantSkin(p), with_gt ? kForwardGt : kForward);
+  }
+  Program& Surface(int kind, int skin, SurfaceMode mode) {
     const bool sun = lighting_.sun_e.maxCoeff() > 0;
-    const int kind = p.kind, skin = p.kind == kSurface ? p.skin : 0;
     const bool soft = lighting_.pcf_radius > 2.0f;
     const bool cascade1 = sun && detail_shadow_.valid;
-    const int key = kind | (skin << 2) | (with_gt << 6) | (sun << 7) | (soft << 8) | (cascade1 << 9);
+    const int key = kind | (skin << 2) | (mode << 6) | (sun << 8) | (soft << 9) | (cascade1 << 10);
     auto it = surfaces_.find(key);
     if (it != surfaces_.end()) return it->second;
     const std::string defs = "#define SURF_KIND " + std::to_string(kind) + "\n#define SURF_SKIN " +
@@ -725,10 +949,30 @@ class OsmesaRasterizer final : public Rasterizer {
                              "\n#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n#define SURF_CASCADE1 " +
                              std::to_string(int(cascade1)) + "\n#define GROUND_FINE_TILE " +
                              std::to_string(raster_internal::kGroundFineTileM) + "\n#define GROUND_COARSE_TILE " +
-                             std::to_string(raster_internal::kGroundCoarseTileM) + "\n";
-    Program prog = Link(raster_internal::kMeshVertexShader,
-                        WithHeader(raster_internal::kSurfaceFragmentShader, with_gt, defs));
+                             std::to_string(raster_internal::kGroundCoarseTileM) + "\n" +
+                             (mode == kDeferred ? "#define DEFERRED\n" : "");
+    Program prog = Link(mode == kDeferred ? raster_internal::kSkyVertexShader : raster_internal::kMeshVertexShader,
+                        WithHeader(raster_internal::kSurfaceFragmentShader, mode == kForwardGt, defs));
     return surfaces_.emplace(key, std::move(prog)).first->second;
+  }
+
+  // Back faces of a closed part may be culled when its whole box lies in front of the camera
+  // by kCullMinDepthM: the camera is then outside the part, the near plane cannot open it, and
+  // no triangle of it is clipped (clipping re-computes a shared silhouette edge per triangle,
+  // so the front face alone could leave a crack where the back face used to cover a pixel).
+  static constexpr double kCullMinDepthM = 0.5;
+  bool MayCull(const GpuPart& p, const Eigen::Isometry3d& X_CA) const {
+    if (!p.closed) return false;
+    const Eigen::AlignedBox3d b = p.box.cast<double>();
+    for (int c = 0; c < 8; ++c)
+      if ((X_CA * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c))).z() < kCullMinDepthM) return false;
+    return true;
+  }
+
+  void Draw(const GpuPart& p, const Frustum& f, bool cull) const {
+    if (cull) glEnable(GL_CULL_FACE);
+    Draw(p, f);
+    if (cull) glDisable(GL_CULL_FACE);
   }
 
   void Draw(const GpuPart& p, const Frustum& f) const {
@@ -738,6 +982,7 @@ class OsmesaRasterizer final : public Rasterizer {
     glBindVertexArray(p.vao);
     if (c == 2) {
       glDrawElements(GL_TRIANGLES, p.chunks.back().first + p.chunks.back().count, GL_UNSIGNED_INT, nullptr);
+      drawn_indices_ += p.chunks.back().first + p.chunks.back().count;
       return;
     }
     size_t i = 0;
@@ -750,7 +995,66 @@ class OsmesaRasterizer final : public Rasterizer {
       GLsizei count = 0;
       while (i < p.chunks.size() && f.Classify(p.chunks[i].box) != 0) count += p.chunks[i++].count;
       glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, reinterpret_cast<void*>(first * sizeof(uint32_t)));
+      drawn_indices_ += count;
     }
+  }
+
+  // Material rows of the deferred shader (u_materials, 4 RGBA32F texels per row: albedo +
+  // roughness, metallic + specular, part box min, part box max): row 0 the ground, row id the
+  // model part with instance id `id`, rows env_row0_ + k the clutter parts.
+  void RebuildMaterials() {
+    if (!materials_dirty_ && materials_tex_) return;
+    materials_dirty_ = false;
+    const size_t rows = 1 + parts_.size() + env_parts_.size();
+    env_row0_ = static_cast<int>(1 + parts_.size());
+    const size_t texels = rows * 4;
+    const int tw = 1024, th = static_cast<int>((texels + tw - 1) / tw);
+    std::vector<float> data(static_cast<size_t>(tw) * th * 4, 0.0f);
+    auto put = [&](size_t row, const GpuPart& g) {
+      float* t = &data[row * 16];
+      const Material& m = g.material;
+      t[0] = m.albedo[0], t[1] = m.albedo[1], t[2] = m.albedo[2], t[3] = m.roughness;
+      t[4] = m.metallic, t[5] = m.specular;
+      if (!g.box.isEmpty())
+        for (int a = 0; a < 3; ++a) t[8 + a] = g.box.min()[a], t[12 + a] = g.box.max()[a];
+    };
+    put(0, ground_);
+    for (size_t i = 0; i < parts_.size(); ++i) put(1 + i, parts_[i]);
+    for (size_t i = 0; i < env_parts_.size(); ++i) put(env_row0_ + i, env_parts_[i]);
+    if (!materials_tex_) glGenTextures(1, &materials_tex_);
+    glActiveTexture(GL_TEXTURE7);
+    glBindTexture(GL_TEXTURE_2D, materials_tex_);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, tw, th, 0, GL_RGBA, GL_FLOAT, data.data());
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glActiveTexture(GL_TEXTURE0);
+  }
+
+  // Window-pixel rectangle (integer bounds, GL origin) covering the projection of box b, or
+  // the whole target when a corner is not in front of the camera.
+  static Eigen::AlignedBox2d WindowRect(const Eigen::AlignedBox3f& b, const Eigen::Matrix4d& mvp,
+                                        const Eigen::Isometry3d& X_CA, int W, int H) {
+    Eigen::AlignedBox2d r(Eigen::Vector2d(0, 0), Eigen::Vector2d(W, H)), out;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d p = b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>();
+      if ((X_CA * p).z() < 1e-3) return r;
+      const Eigen::Vector4d q = mvp * p.homogeneous();
+      out.extend(Eigen::Vector2d((q.x() / q.w() + 1) * 0.5 * W, (q.y() / q.w() + 1) * 0.5 * H));
+    }
+    out.min() = (out.min().array() - 2).floor().matrix();
+    out.max() = (out.max().array() + 2).ceil().matrix();
+    out = out.intersection(r);
+    return out.isEmpty() ? Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0)) : out;
+  }
+
+  // G-buffer textures on units 4 (normal), 5 (z_C), 6 (id); materials on 7.
+  void BindGBuffer() {
+    const GLuint tex[4] = {gt_normal_, gt_z_, gt_id_, materials_tex_};
+    for (int i = 0; i < 4; ++i) {
+      glActiveTexture(GL_TEXTURE4 + i);
+      glBindTexture(GL_TEXTURE_2D, tex[i]);
+    }
+    glActiveTexture(GL_TEXTURE0);
   }
 
   // GT target draw buffers: colour + id + z (single-pass MRT) or id + z only.
@@ -893,7 +1197,7 @@ class OsmesaRasterizer final : public Rasterizer {
 
   // ---- render targets ----
   void FreeTargets() {
-    for (GLuint* f : {&msaa_fbo_, &resolve_fbo_, &gt_fbo_, &mask_fbo_}) {
+    for (GLuint* f : {&msaa_fbo_, &resolve_fbo_, &gt_fbo_, &shade_fbo_, &mask_fbo_}) {
       if (*f) glDeleteFramebuffers(1, f);
       *f = 0;
     }
@@ -901,7 +1205,7 @@ class OsmesaRasterizer final : public Rasterizer {
       if (*r) glDeleteRenderbuffers(1, r);
       *r = 0;
     }
-    for (GLuint* t : {&resolve_color_, &gt_color_, &gt_id_, &gt_z_, &mask_tex_}) {
+    for (GLuint* t : {&resolve_color_, &gt_color_, &gt_id_, &gt_z_, &gt_normal_, &mask_tex_}) {
       if (*t) glDeleteTextures(1, t);
       *t = 0;
     }
@@ -928,6 +1232,8 @@ class OsmesaRasterizer final : public Rasterizer {
     if (W == target_w_ && H == target_h_) return;
     FreeTargets();
     const GLenum depth_format = reverse_z_ ? GL_DEPTH_COMPONENT32F : GL_DEPTH_COMPONENT24;
+    // The single-sample target also has stencil: the deferred path tags each pixel's variant.
+    const GLenum depth_stencil_format = reverse_z_ ? GL_DEPTH32F_STENCIL8 : GL_DEPTH24_STENCIL8;
     // GT (and single-sample RGB) target: colour, id, z_C, depth.
     glGenFramebuffers(1, &gt_fbo_);
     glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
@@ -937,11 +1243,18 @@ class OsmesaRasterizer final : public Rasterizer {
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gt_color_, 0);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, gt_id_, 0);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_TEXTURE_2D, gt_z_, 0);
+    gt_normal_ = Tex(GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT, W, H);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT3, GL_TEXTURE_2D, gt_normal_, 0);
     glGenRenderbuffers(1, &gt_depth_);
     glBindRenderbuffer(GL_RENDERBUFFER, gt_depth_);
-    glRenderbufferStorage(GL_RENDERBUFFER, depth_format, W, H);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, gt_depth_);
+    glRenderbufferStorage(GL_RENDERBUFFER, depth_stencil_format, W, H);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, gt_depth_);
     CheckFbo("ground truth");
+    glGenFramebuffers(1, &shade_fbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo_);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gt_color_, 0);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, gt_depth_);
+    CheckFbo("deferred shading");
     // Occlusion GT: 32 items' coverage bits per pass.
     glGenFramebuffers(1, &mask_fbo_);
     glBindFramebuffer(GL_FRAMEBUFFER, mask_fbo_);
@@ -1396,6 +1709,7 @@ class OsmesaRasterizer final : public Rasterizer {
                  &fr->items[i]);
       }
     });
+    prof_.Mark("gt_stats", false);
     if (options_.compute_occlusion) {
       // Occlusion GT: each visible item drawn alone. Coverage does not depend on the depth test,
       // so 32 items are drawn per pass without one, each OR-ing its bit into an R32UI target
@@ -1414,11 +1728,22 @@ class OsmesaRasterizer final : public Rasterizer {
         glClearBufferuiv(GL_COLOR, 0, zero);
         glEnable(GL_COLOR_LOGIC_OP);
         glLogicOp(GL_OR);
+        // Each item drawn with a scissor on its parts' projected boxes (its coverage lies inside:
+        // exact), so llvmpipe bins only the triangles there.
+        glEnable(GL_SCISSOR_TEST);
         for (size_t j = 0; j < nb; ++j) {
           glUniform1ui(mask_.Loc("u_bit"), 1u << j);
-          for (uint16_t id : *visible_ids[b0 + j]) Draw(parts_[id - 1], view);
+          Eigen::AlignedBox2d rect;
+          for (uint16_t id : *visible_ids[b0 + j]) rect.extend(WindowRect(parts_[id - 1].box, mvp, X_CA, W, H));
+          if (rect.isEmpty()) continue;
+          glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
+                    static_cast<GLsizei>(rect.max().x() - rect.min().x()),
+                    static_cast<GLsizei>(rect.max().y() - rect.min().y()));
+          for (uint16_t id : *visible_ids[b0 + j]) Draw(parts_[id - 1], view, MayCull(parts_[id - 1], X_CA));
         }
+        glDisable(GL_SCISSOR_TEST);
         glDisable(GL_COLOR_LOGIC_OP);
+        prof_.Mark("occ_draw", true, &drawn_indices_);
         glBindFramebuffer(GL_READ_FRAMEBUFFER, mask_fbo_);
         glReadBuffer(GL_COLOR_ATTACHMENT0);
         glReadPixels(0, 0, W, H, GL_RED_INTEGER, GL_UNSIGNED_INT, mask_buf_.data());
@@ -1451,16 +1776,24 @@ class OsmesaRasterizer final : public Rasterizer {
         }
       }
       glEnable(GL_DEPTH_TEST);
+      prof_.Mark("occlusion");
+      prof_.Note("items", static_cast<double>(fr->items.size()));
     }
     CheckGl("ground truth");
   }
 
   RasterOptions options_;
+  PassProfile prof_;
+  mutable size_t drawn_indices_ = 0;  // profile: indices drawn since the last Mark
   OSMesaContext ctx_ = nullptr;
   std::vector<uint8_t> dummy_;
   bool reverse_z_ = false;
   int samples_ = 1;
-  Program gt_, mask_, shadow_, sky_, sky_gt_;
+  Program gt_, gbuf_, mask_, shadow_, sky_, sky_gt_;
+  // Deferred path: per-row material texture (RebuildMaterials), rebuilt when parts change.
+  GLuint materials_tex_ = 0;
+  bool materials_dirty_ = true;
+  int env_row0_ = 0;
   // Surface shader variants by SurfaceKey, compiled on first use (llvmpipe JITs each once).
   std::map<int, Program> surfaces_;
   std::map<int, uint64_t> surface_frame_;  // frame whose per-frame uniforms a variant holds
@@ -1489,7 +1822,8 @@ class OsmesaRasterizer final : public Rasterizer {
   int target_w_ = 0, target_h_ = 0;
   GLuint msaa_fbo_ = 0, resolve_fbo_ = 0, gt_fbo_ = 0, mask_fbo_ = 0, mask_tex_ = 0;
   GLuint msaa_color_ = 0, msaa_depth_ = 0, gt_depth_ = 0;
-  GLuint resolve_color_ = 0, gt_color_ = 0, gt_id_ = 0, gt_z_ = 0;
+  GLuint resolve_color_ = 0, gt_color_ = 0, gt_id_ = 0, gt_z_ = 0, gt_normal_ = 0;
+  GLuint shade_fbo_ = 0;  // gt_color_ + the GT depth-stencil: deferred shading target
 };
 
 }  // namespace

@@ -61,8 +61,8 @@ struct RasterOptions {
   /// separate single-sample pass at pixel centres, so they are exact (never blended).
   /// Default 1 (owner's decision, issue 4 performance): llvmpipe runs the fragment shader once
   /// per *sample*, so 4 samples cost ~3.8x the single-sample frame (measured 3657 vs 960 ms)
-  /// and needs a second geometry pass for the ground truth; with 1 sample the RGB and the GT
-  /// come from one MRT pass. Surface detail is already footprint-filtered in the shader (no
+  /// and needs a second geometry pass for the ground truth; with 1 sample the GT comes from the
+  /// G-buffer pass of the deferred shading (osmesa_rasterizer.cc). Surface detail is already footprint-filtered in the shader (no
   /// texture aliasing); only geometric edges lose anti-aliasing, and the camera's effects chain
   /// (defocus, JPEG) softens those. Ask for 4 when edge quality matters more than time.
   int msaa_samples = 1;

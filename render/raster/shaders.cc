@@ -96,7 +96,9 @@ void main() {
   "  return n;\n"                                    \
   "}\n"
 
-// Shared sky model (also used for reflections and the sky pass).
+// Shared sky model (also used for reflections and the sky pass). `blur` (0 sharp .. 1 fully
+// diffuse) widens the horizon band as the reflection lobe of a rough surface would (a rough
+// metal or paint must not mirror a crisp horizon line: it read as chrome).
 #define PREFLIGHT_SKY_GLSL                                                                    \
   "uniform vec3 u_sun_dir;\n"                                                                 \
   "uniform vec3 u_sky_zenith;\n"                                                              \
@@ -105,7 +107,8 @@ void main() {
   "uniform vec3 u_sun_disc;\n"                                                                \
   "uniform vec3 u_sun_glow;\n"                                                                \
   "vec3 SkyRadiance(vec3 d, float blur) {\n"                                                  \
-  "  if (d.z < 0.0) return mix(u_sky_horizon, u_sky_below, smoothstep(0.0, 0.08, -d.z));\n"  \
+  "  float hw = 0.08 + 0.9 * blur * blur;\n"                                                \
+  "  if (d.z < 0.0) return mix(u_sky_horizon, u_sky_below, smoothstep(0.0, hw, -d.z));\n"        \
   "  vec3 c = mix(u_sky_horizon, u_sky_zenith, pow(clamp(d.z, 0.0, 1.0), 0.45));\n"          \
   "  float cs = max(dot(d, u_sun_dir), 0.0);\n"                                               \
   "  float e = mix(12.0, 3.0, blur);\n"                                                       \
@@ -129,10 +132,26 @@ void main() {
   "}\n"
 
 const char* const kSurfaceFragmentShader =
+    "layout(location = 0) out vec4 o_color;\n"
+    "#ifdef DEFERRED\n"
+    "uniform sampler2D u_g_normal;\n"
+    "uniform sampler2D u_g_z;\n"
+    "uniform usampler2D u_g_id;\n"
+    "uniform sampler2D u_materials;\n"
+    "uniform mat3 u_ray;\n"
+    "uniform float u_height;\n"
+    "uniform int u_env_row0;\n"
+    "#else\n"
     "in vec3 v_p;\n"
     "in vec3 v_n;\n"
     "in float v_z;\n"
-    "layout(location = 0) out vec4 o_color;\n"
+    "uniform vec3 u_albedo;\n"
+    "uniform float u_rough;\n"
+    "uniform float u_metal;\n"
+    "uniform float u_spec;\n"
+    "uniform vec3 u_box_min;\n"
+    "uniform vec3 u_box_max;\n"
+    "#endif\n"
     "#ifdef WITH_GT\n"
     "layout(location = 1) out uint o_id;\n"
     "layout(location = 2) out float o_depth;\n"
@@ -140,14 +159,16 @@ const char* const kSurfaceFragmentShader =
     "#endif\n"
     PREFLIGHT_SKY_GLSL PREFLIGHT_TONEMAP_GLSL R"(
 uniform vec3 u_cam;
+// Per-pixel surface data shared by the forward and the deferred variant: position derivatives
+// per pixel (forward: dFdx/dFdy; deferred: analytic, of the tangent plane) and the part's box.
+vec3 g_dpdx, g_dpdy;
+vec3 g_box_min, g_box_max;
+// fwidth of a linear function of the position with gradient g.
+float Fw(vec3 g) { return abs(dot(g, g_dpdx)) + abs(dot(g, g_dpdy)); }
 // Specialization constants (set by the rasterizer as #defines, see shaders.h): llvmpipe runs
 // both sides of every branch under a lane mask, so features of other materials, the unused PCF
 // kernel and the unused shadow cascade would otherwise be paid by every pixel.
 const int u_kind = SURF_KIND;  // 0 surface, 1 tarmac, 2 hangar floor, 3 emissive
-uniform vec3 u_albedo;
-uniform float u_rough;
-uniform float u_metal;
-uniform float u_spec;
 uniform vec3 u_sun_e;         // sun irradiance (0 = off)
 uniform vec3 u_amb_top;       // hemispherical ambient irradiance, normal up
 uniform vec3 u_amb_bottom;    // ... normal down
@@ -208,8 +229,16 @@ float Band(float x, float c, float hw, float fp) {
 uniform sampler2D u_ground_fine;    // kGroundFineTileM tile: r tarmac grain, g marking wear, b hangar grain
 uniform sampler2D u_ground_coarse;  // kGroundCoarseTileM tile: r stains, g oil, b big blotches, a hangar cloud
 // (+0.5 LOD: the procedural octaves started fading at a footprint of 0.3 wavelengths)
-vec4 GroundFine(vec2 p) { return texture(u_ground_fine, p * (1.0 / GROUND_FINE_TILE), 0.5); }
-vec4 GroundCoarse(vec2 p) { return texture(u_ground_coarse, p * (1.0 / GROUND_COARSE_TILE)); }
+// (explicit gradients of the tangent plane, so the deferred pass has no derivative jumps at
+// object edges; x sqrt(2) = the +0.5 LOD bias)
+vec4 GroundFine(vec2 p) {
+  const float s = 1.41421356 / GROUND_FINE_TILE;
+  return textureGrad(u_ground_fine, p * (1.0 / GROUND_FINE_TILE), g_dpdx.xy * s, g_dpdy.xy * s);
+}
+vec4 GroundCoarse(vec2 p) {
+  const float s = 1.0 / GROUND_COARSE_TILE;
+  return textureGrad(u_ground_coarse, p * s, g_dpdx.xy * s, g_dpdy.xy * s);
+}
 #endif
 
 #if SURF_KIND == 1
@@ -257,8 +286,6 @@ void HangarFloor(vec2 p, float fp, inout vec3 albedo, inout float rough) {
 // feature is box-filtered against the pixel footprint, so it fades out (to its mean) instead of
 // aliasing when it gets smaller than a pixel.
 const int u_skin = SURF_SKIN;
-uniform vec3 u_box_min;      // part bounds (frame A)
-uniform vec3 u_box_max;
 uniform vec4 u_fus;          // fuselage axis z, skin x begin, x end, half width
 uniform vec3 u_apu;          // APU exhaust centre
 uniform int u_num_doors;
@@ -311,8 +338,8 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
   float cphi = yz.y / rad;
   vec3 e_x = vec3(1.0, 0.0, 0.0);
   vec3 e_s = vec3(0.0, yz.y, -yz.x) / rad;  // d/dphi direction
-  float wx = max(fwidth(p.x), 1e-5);
-  float ws = max(length(fwidth(yz)), 1e-5);
+  float wx = max(Fw(vec3(1.0, 0.0, 0.0)), 1e-5);
+  float ws = max(length(vec2(Fw(vec3(0.0, 1.0, 0.0)), Fw(vec3(0.0, 0.0, 1.0)))), 1e-5);
   float xf = p.x - kX0;
   float dframe = Periodic(xf, kPitch);
   float dbutt = Periodic(xf, 4.0 * kPitch);
@@ -443,11 +470,11 @@ void LiftingSkin(float sp, float q, vec3 e_sp, vec3 e_q, float fp, float wsp, fl
 }
 
 void NacelleSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout vec3 n) {
-  float len = max(u_box_max.x - u_box_min.x, 0.1);
-  float t = (p.x - u_box_min.x) / len;
-  vec2 yz = p.yz - 0.5 * (u_box_min.yz + u_box_max.yz);
+  float len = max(g_box_max.x - g_box_min.x, 0.1);
+  float t = (p.x - g_box_min.x) / len;
+  vec2 yz = p.yz - 0.5 * (g_box_min.yz + g_box_max.yz);
   float ang = atan(yz.x, yz.y);
-  float wx = max(fwidth(p.x), 1e-5);
+  float wx = max(Fw(vec3(1.0, 0.0, 0.0)), 1e-5);
   // Cowl split lines (inlet / fan cowl / thrust reverser), slightly wider gaps than the fuselage.
   float kink = 0.0;
   float dark = 0.0;
@@ -468,12 +495,12 @@ void SkinDetail(vec3 p, float fp, inout vec3 albedo, inout float rough, inout ve
     FuselageSkin(p, fp, albedo, rough, n);
   } else if (u_skin == 2) {
     float sp = abs(p.y), q = p.x - 0.466 * sp;  // 25 deg quarter-chord sweep
-    LiftingSkin(sp, q, vec3(0.0, sign(p.y), 0.0), vec3(1.0, 0.0, 0.0), fp, max(fwidth(sp), 1e-5),
-                max(fwidth(q), 1e-5), albedo, rough, n);
+    LiftingSkin(sp, q, vec3(0.0, sign(p.y), 0.0), vec3(1.0, 0.0, 0.0), fp, max(Fw(vec3(0.0, 1.0, 0.0)), 1e-5),
+                max(Fw(vec3(1.0, -0.466 * sign(p.y), 0.0)), 1e-5), albedo, rough, n);
   } else if (u_skin == 3) {
     float sp = p.z, q = p.x - 0.70 * sp;  // ~35 deg fin sweep
-    LiftingSkin(sp, q, vec3(0.0, 0.0, 1.0), vec3(1.0, 0.0, 0.0), fp, max(fwidth(sp), 1e-5),
-                max(fwidth(q), 1e-5), albedo, rough, n);
+    LiftingSkin(sp, q, vec3(0.0, 0.0, 1.0), vec3(1.0, 0.0, 0.0), fp, max(Fw(vec3(0.0, 0.0, 1.0)), 1e-5),
+                max(Fw(vec3(1.0, 0.0, -0.70)), 1e-5), albedo, rough, n);
   } else if (u_skin == 4) {
     NacelleSkin(p, fp, albedo, rough, n);
   } else if (u_skin == 5) {
@@ -537,20 +564,56 @@ float SunShadow(vec3 p, vec3 n) {
   return inside > 0.5 ? sh : 1.0;
 }
 
+#ifdef DEFERRED
+vec4 MaterialTexel(int row, int k) {
+  int i = row * 4 + k;
+  return texelFetch(u_materials, ivec2(i & 1023, i >> 10), 0);
+}
+#endif
+
 void main() {
+#ifdef DEFERRED
+  // One full-screen pass per variant (stencil = variant): the G-buffer holds z_C, the
+  // two-sided shading normal and the instance id, whose row of u_materials has the material.
+  ivec2 px = ivec2(gl_FragCoord.xy);
+  float z = texelFetch(u_g_z, px, 0).r;
+  vec3 n = normalize(texelFetch(u_g_normal, px, 0).xyz);
+  uint id = texelFetch(u_g_id, px, 0).r;
+  int row = id == 65535u ? 0 : (id >= 60000u ? u_env_row0 + int(id - 60000u) : int(id));
+  vec4 m0 = MaterialTexel(row, 0), m1 = MaterialTexel(row, 1);
+  g_box_min = MaterialTexel(row, 2).xyz;
+  g_box_max = MaterialTexel(row, 3).xyz;
+  vec3 albedo = m0.rgb;
+  float rough = m0.a, m_metal = m1.x, m_spec = m1.y;
+  vec2 uv = vec2(gl_FragCoord.x - 0.5, u_height - gl_FragCoord.y - 0.5);
+  vec3 ray = u_ray * vec3(uv, 1.0);  // p = cam + z_C * ray
+  vec3 P = u_cam + z * ray;
+  // Derivatives of the point on the tangent plane per pixel step in u and v.
+  float nr = dot(n, ray);
+  nr = (nr < 0.0 ? -1.0 : 1.0) * max(abs(nr), 1e-3 * length(ray));
+  g_dpdx = z * (u_ray[0] - ray * (dot(n, u_ray[0]) / nr));
+  g_dpdy = z * (u_ray[1] - ray * (dot(n, u_ray[1]) / nr));
+  vec3 V = normalize(u_cam - P);
+#else
+  vec3 P = v_p;
   vec3 V = normalize(u_cam - v_p);
   vec3 n = normalize(v_n);
   if (dot(n, V) < 0.0) n = -n;  // two-sided: thin panels and open meshes
   vec3 albedo = u_albedo;
-  float rough = u_rough;
-  float fp = length(fwidth(v_p));
+  float rough = u_rough, m_metal = u_metal, m_spec = u_spec;
+  g_dpdx = dFdx(v_p);
+  g_dpdy = dFdy(v_p);
+  g_box_min = u_box_min;
+  g_box_max = u_box_max;
+#endif
+  float fp = length(abs(g_dpdx) + abs(g_dpdy));
 #if SURF_KIND == 1
-  Tarmac(v_p.xy, fp, albedo, rough);
+  Tarmac(P.xy, fp, albedo, rough);
 #elif SURF_KIND == 2
-  HangarFloor(v_p.xy, fp, albedo, rough);
+  HangarFloor(P.xy, fp, albedo, rough);
 #endif
   if (u_skin != 0) {
-    SkinDetail(v_p, fp, albedo, rough, n);
+    SkinDetail(P, fp, albedo, rough, n);
     if (dot(n, V) < 0.02) n = normalize(n + (0.02 - dot(n, V)) * V);  // kinks never face away
   }
   vec3 c;
@@ -559,14 +622,14 @@ void main() {
   } else {
     float a = max(rough * rough, 0.0025);
     float nv = max(dot(n, V), 1e-3);
-    vec3 f0 = mix(vec3(0.08 * u_spec), albedo, u_metal);
-    vec3 diff = albedo * (1.0 - u_metal);
+    vec3 f0 = mix(vec3(0.08 * m_spec), albedo, m_metal);
+    vec3 diff = albedo * (1.0 - m_metal);
     c = vec3(0.0);
     // Sun (or the hangar's overhead key light) with shadows.
 #if SURF_SUN != 0
     float nl = dot(n, u_sun_dir);
     if (nl > 0.0) {
-      float sh = SunShadow(v_p, n);
+      float sh = SunShadow(P, n);
       vec3 h = normalize(u_sun_dir + V);
       vec3 F = f0 + (1.0 - f0) * Pow5(max(dot(h, V), 0.0));
       vec3 spec = F * D_GGX(max(dot(n, h), 0.0), a) * V_Smith(nl, nv, a) * 3.14159265;
@@ -582,7 +645,7 @@ void main() {
     c += diff * (1.0 - Fa) * amb + Fa * env;
     // Spot lights (no shadows).
     for (int i = 0; i < u_num_spots; ++i) {
-      vec3 d = u_spot_pos[i] - v_p;
+      vec3 d = u_spot_pos[i] - P;
       float d2 = max(dot(d, d), 1e-4);
       vec3 L = d * inversesqrt(d2);
       float nl2 = dot(n, L);
@@ -660,6 +723,24 @@ uniform uint u_id;
 void main() {
   o_id = u_id;
   o_depth = v_z;
+}
+)";
+
+const char* const kGBufferFragmentShader = R"(#version 330 core
+in vec3 v_p;
+in vec3 v_n;
+in float v_z;
+layout(location = 1) out uint o_id;
+layout(location = 2) out float o_depth;
+layout(location = 3) out vec4 o_normal;
+uniform uint u_id;
+uniform vec3 u_cam;
+void main() {
+  vec3 n = normalize(v_n);
+  if (dot(n, u_cam - v_p) < 0.0) n = -n;  // two-sided: thin panels and open meshes
+  o_id = u_id;
+  o_depth = v_z;
+  o_normal = vec4(n, 0.0);
 }
 )";
 

@@ -23,6 +23,12 @@ extern const char* const kMeshVertexShader;
 /// GROUND_FINE_TILE / GROUND_COARSE_TILE (kGroundFineTileM / kGroundCoarseTileM). Samplers:
 /// u_shadow (one depth atlas holding both cascades, so a pixel does one PCF lookup in the
 /// cascade it picks), u_ground_fine / u_ground_coarse (baked ground noise).
+/// With "#define DEFERRED" it is a full-screen pass (with kSkyVertexShader) that shades from the
+/// G-buffer (kGBufferFragmentShader) instead of varyings: u_g_normal, u_g_z, u_g_id, the
+/// material table u_materials (4 RGBA32F texels per row: albedo + roughness, metallic +
+/// specular, part box min, part box max; row 0 ground, row id model part, u_env_row0 + k
+/// clutter part k), u_ray (pinhole pixel (u, v, 1) -> ray with z_C = 1, frame A) and u_height.
+/// The position derivatives (footprint filtering) are then those of the tangent plane.
 extern const char* const kSurfaceFragmentShader;
 /// Bakes the ground noise (fragment per texel of a u_size x u_size RGBA8 target, tile u_tile
 /// metres, u_layer 0 fine / 1 coarse; see the channel layout in the surface shader). Paired with
@@ -36,6 +42,10 @@ constexpr float kGroundCoarseTileM = 184.0f;
 constexpr int kGroundCoarseSize = 2048;  // 9 cm texels: the finest oil octave (0.9 m) resolved
 /// Ground-truth only: instance id (location 1, uint) and z_C (location 2, float); location 0 unused.
 extern const char* const kGroundTruthFragmentShader;
+/// G-buffer pass of the deferred (single-sample) path: instance id (location 1, uint), z_C
+/// (location 2, float) and the two-sided shading normal in A (location 3, RGBA16F). The surface
+/// shader compiled with "#define DEFERRED" then shades each pixel once from these buffers.
+extern const char* const kGBufferFragmentShader;
 /// Coverage bit mask: writes u_bit (location 0, uint) and is drawn with glLogicOp(GL_OR) and no
 /// depth test, so each bit of the R32UI target marks the pixels one item covers when drawn alone.
 extern const char* const kCoverageMaskFragmentShader;
