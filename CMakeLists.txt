@@ -29,6 +29,7 @@ find_package(embree 3 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d ximgproc)
 find_package(PCL 1.12 REQUIRED COMPONENTS common kdtree search features surface segmentation filters io)
 find_package(PkgConfig REQUIRED)
+find_package(JPEG REQUIRED)  # render/effects.cc codes JPEG with libjpeg directly
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 if(PREFLIGHT_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -8,6 +8,9 @@
 // BM_FullChain: the fused chain as the renderer runs it (argument = threads).
 // BM_FullChainTimed: the same with a timings struct; counters give the per-effect split (ms).
 // BM_Single/<effect>: one effect alone (2 threads), to see what each costs on its own.
+// BM_JpegCodec/<codec>: the JPEG round trip through libjpeg directly vs through OpenCV.
+// The fused chain runs its linear stages band by band, so BM_FullChain/2 is well below the sum of
+// BM_FullChainTimed's split (which runs every effect as a whole-frame pass, for timing).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -158,6 +161,18 @@ BENCHMARK_CAPTURE(BM_Single, bias_gain, Only([](EffectsParams* p) {
   p->bias = 0.45; p->gain = 0.45; }), false)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_Single, jpeg90, Only([](EffectsParams* p) { p->jpeg_quality = 90; }), false)
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Step 7 alone through each codec implementation (same bytes; kOpenCv converts RGB<->BGR).
+void BM_JpegCodec(benchmark::State& state, JpegCodec codec) {
+  for (auto _ : state) {
+    Image8 out = JpegRoundTrip(Frame(), 90, codec);
+    benchmark::DoNotOptimize(out.data.data());
+  }
+}
+BENCHMARK_CAPTURE(BM_JpegCodec, direct_libjpeg, JpegCodec::kAuto)
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_JpegCodec, opencv, JpegCodec::kOpenCv)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

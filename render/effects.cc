@@ -5,12 +5,22 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <sstream>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+
+// libjpeg (see LibJpeg below); without its header, OpenCV's codec is used.
+// libjpeg is linked directly (render/CMakeLists.txt: JPEG::JPEG, Debian libjpeg62-turbo-dev,
+// the library OpenCV's imgcodecs uses too).
+#define PREFLIGHT_DIRECT_LIBJPEG 1
+#include <csetjmp>
+#include <cstdio>  // jpeglib.h needs FILE and size_t
+#include <jpeglib.h>
+#include <type_traits>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -367,11 +377,12 @@ cv::Mat Wrap(LinearImage* im) {
 // thread). A block is a ROI of the whole image, and OpenCV reads the pixels outside a ROI from
 // its parent before it applies the border rule (no BORDER_ISOLATED), so every block computes
 // exactly the rows the whole-image call would: the output does not depend on the split.
+constexpr int kFilterBlockRows = 64;
 void ParallelFilter2D(LinearImage* src, LinearImage* dst, const cv::Mat& kernel) {
   const cv::Mat s = Wrap(src);
   cv::Mat d = Wrap(dst);
   const int h = src->height;
-  constexpr int kBlockRows = 64;
+  constexpr int kBlockRows = kFilterBlockRows;
   const int blocks = (h + kBlockRows - 1) / kBlockRows;
   cv::parallel_for_(cv::Range(0, blocks), [&](const cv::Range& r) {
     for (int b = r.start; b < r.end; ++b) {
@@ -430,16 +441,221 @@ void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t r
 struct JpegStripBuffers {
   cv::Mat bgr, dec;
   std::vector<uchar> code;
+#if PREFLIGHT_DIRECT_LIBJPEG
+  std::vector<JSAMPROW> rows;
+#endif
 };
+#if PREFLIGHT_DIRECT_LIBJPEG
+// JPEG through libjpeg itself instead of cv::imencode / cv::imdecode. OpenCV's codec wants BGR
+// and swaps it back to RGB row by row in plain scalar code (plus our two cvtColor passes); on a
+// 1920×1080 frame that is about 40 % of the round trip. Coded here with the same library and the
+// settings OpenCV uses (jpeg_set_defaults, baseline jpeg_set_quality, 4:2:0, no restart markers,
+// no Huffman optimization; decoder defaults), the decoded pixels are the same bytes (a test
+// compares them with cv::imencode / cv::imdecode). A probe at first use checks (jpeg_Create*
+// compares the library version and struct sizes with this header) that the linked library is
+// the one this header describes; if it is not, OpenCV's codec is used.
+struct LibJpeg {
+  struct jpeg_error_mgr* (*std_error)(struct jpeg_error_mgr*);
+  void (*create_compress)(j_compress_ptr, int, size_t);
+  void (*set_defaults)(j_compress_ptr);
+  void (*set_quality)(j_compress_ptr, int, boolean);
+  void (*start_compress)(j_compress_ptr, boolean);
+  JDIMENSION (*write_scanlines)(j_compress_ptr, JSAMPARRAY, JDIMENSION);
+  void (*finish_compress)(j_compress_ptr);
+  void (*destroy_compress)(j_compress_ptr);
+  void (*create_decompress)(j_decompress_ptr, int, size_t);
+  void (*mem_src)(j_decompress_ptr, const unsigned char*, unsigned long);
+  int (*read_header)(j_decompress_ptr, boolean);
+  boolean (*start_decompress)(j_decompress_ptr);
+  JDIMENSION (*read_scanlines)(j_decompress_ptr, JSAMPARRAY, JDIMENSION);
+  boolean (*finish_decompress)(j_decompress_ptr);
+  void (*destroy_decompress)(j_decompress_ptr);
+  bool ok = false;
+};
+
+struct JpegError {
+  struct jpeg_error_mgr pub;
+  std::jmp_buf jump;
+  bool out_of_memory = false;
+};
+
+[[noreturn]] void JpegErrorExit(j_common_ptr cinfo) {
+  std::longjmp(reinterpret_cast<JpegError*>(cinfo->err)->jump, 1);
+}
+void JpegSilent(j_common_ptr, int) {}  // warnings (e.g. corrupt data) are not printed
+
+// Creates and destroys one compressor and one decompressor: libjpeg rejects (error_exit) a
+// caller built against another version or struct layout.
+bool ProbeLibJpeg(const LibJpeg& lib) {
+  {
+    struct jpeg_compress_struct cinfo;
+    JpegError err;
+    cinfo.err = lib.std_error(&err.pub);
+    err.pub.error_exit = JpegErrorExit;
+    err.pub.emit_message = JpegSilent;
+    if (setjmp(err.jump)) return false;
+    lib.create_compress(&cinfo, JPEG_LIB_VERSION, sizeof(cinfo));
+    lib.destroy_compress(&cinfo);
+  }
+  {
+    struct jpeg_decompress_struct dinfo;
+    JpegError err;
+    dinfo.err = lib.std_error(&err.pub);
+    err.pub.error_exit = JpegErrorExit;
+    err.pub.emit_message = JpegSilent;
+    if (setjmp(err.jump)) return false;
+    lib.create_decompress(&dinfo, JPEG_LIB_VERSION, sizeof(dinfo));
+    lib.destroy_decompress(&dinfo);
+  }
+  return true;
+}
+
+const LibJpeg& GetLibJpeg() {
+  static const LibJpeg lib = [] {
+    LibJpeg l{};
+    l.std_error = &jpeg_std_error;
+    l.create_compress = &jpeg_CreateCompress;
+    l.set_defaults = &jpeg_set_defaults;
+    l.set_quality = &jpeg_set_quality;
+    l.start_compress = &jpeg_start_compress;
+    l.write_scanlines = &jpeg_write_scanlines;
+    l.finish_compress = &jpeg_finish_compress;
+    l.destroy_compress = &jpeg_destroy_compress;
+    l.create_decompress = &jpeg_CreateDecompress;
+    l.mem_src = &jpeg_mem_src;
+    l.read_header = &jpeg_read_header;
+    l.start_decompress = &jpeg_start_decompress;
+    l.read_scanlines = &jpeg_read_scanlines;
+    l.finish_decompress = &jpeg_finish_decompress;
+    l.destroy_decompress = &jpeg_destroy_decompress;
+    l.ok = ProbeLibJpeg(l);
+    return l;
+  }();
+  return lib;
+}
+
+// Destination manager appending to a reused std::vector.
+struct JpegVectorDest {
+  struct jpeg_destination_mgr pub;
+  std::vector<uchar>* buf;
+};
+void JpegDestInit(j_compress_ptr cinfo) {
+  auto* d = reinterpret_cast<JpegVectorDest*>(cinfo->dest);
+  if (d->buf->size() < 65536) d->buf->resize(65536);
+  d->pub.next_output_byte = d->buf->data();
+  d->pub.free_in_buffer = d->buf->size();
+}
+boolean JpegDestGrow(j_compress_ptr cinfo) {
+  auto* d = reinterpret_cast<JpegVectorDest*>(cinfo->dest);
+  const size_t used = d->buf->size();
+  try {
+    d->buf->resize(2 * used);
+  } catch (const std::bad_alloc&) {
+    reinterpret_cast<JpegError*>(cinfo->err)->out_of_memory = true;
+    std::longjmp(reinterpret_cast<JpegError*>(cinfo->err)->jump, 1);
+  }
+  d->pub.next_output_byte = d->buf->data() + used;
+  d->pub.free_in_buffer = d->buf->size() - used;
+  return TRUE;
+}
+void JpegDestTerm(j_compress_ptr) {}
+
+// Encodes `rows` rows of `w` pixels (c = 1 grey or 3 RGB, no padding) at `quality` and decodes
+// the stream back in place. Returns "" or an error message. No C++ object with a destructor
+// lives between setjmp and a longjmp.
+std::string JpegRoundTripDirect(const LibJpeg& lib, uint8_t* pixels, int w, int rows, int c,
+                                int quality, std::vector<uchar>* code,
+                                std::vector<JSAMPROW>* row_ptrs) {
+  const size_t row_len = static_cast<size_t>(w) * c;
+  row_ptrs->resize(rows);
+  for (int y = 0; y < rows; ++y) (*row_ptrs)[y] = pixels + y * row_len;
+  JSAMPROW* rp = row_ptrs->data();
+  size_t code_size = 0;
+  {
+    struct jpeg_compress_struct cinfo;
+    JpegError err;
+    JpegVectorDest dest;
+    cinfo.err = lib.std_error(&err.pub);
+    err.pub.error_exit = JpegErrorExit;
+    err.pub.emit_message = JpegSilent;
+    if (setjmp(err.jump)) {
+      lib.destroy_compress(&cinfo);
+      return err.out_of_memory ? "JPEG encoding failed: out of memory" : "JPEG encoding failed";
+    }
+    lib.create_compress(&cinfo, JPEG_LIB_VERSION, sizeof(cinfo));
+    dest.pub.init_destination = JpegDestInit;
+    dest.pub.empty_output_buffer = JpegDestGrow;
+    dest.pub.term_destination = JpegDestTerm;
+    dest.buf = code;
+    cinfo.dest = &dest.pub;
+    cinfo.image_width = static_cast<JDIMENSION>(w);
+    cinfo.image_height = static_cast<JDIMENSION>(rows);
+    cinfo.input_components = c;
+    cinfo.in_color_space = c == 3 ? JCS_RGB : JCS_GRAYSCALE;
+    lib.set_defaults(&cinfo);
+    cinfo.restart_interval = 0;
+    lib.set_quality(&cinfo, quality, TRUE /* baseline tables, as OpenCV */);
+    lib.start_compress(&cinfo, TRUE);
+    while (cinfo.next_scanline < cinfo.image_height)
+      lib.write_scanlines(&cinfo, rp + cinfo.next_scanline, cinfo.image_height - cinfo.next_scanline);
+    lib.finish_compress(&cinfo);
+    code_size = code->size() - dest.pub.free_in_buffer;
+    lib.destroy_compress(&cinfo);
+  }
+  {
+    struct jpeg_decompress_struct dinfo;
+    JpegError err;
+    dinfo.err = lib.std_error(&err.pub);
+    err.pub.error_exit = JpegErrorExit;
+    err.pub.emit_message = JpegSilent;
+    if (setjmp(err.jump)) {
+      lib.destroy_decompress(&dinfo);
+      return "JPEG decoding failed";
+    }
+    lib.create_decompress(&dinfo, JPEG_LIB_VERSION, sizeof(dinfo));
+    lib.mem_src(&dinfo, code->data(), static_cast<unsigned long>(code_size));
+    lib.read_header(&dinfo, TRUE);
+    dinfo.out_color_space = c == 3 ? JCS_RGB : JCS_GRAYSCALE;
+    lib.start_decompress(&dinfo);
+    if (dinfo.output_width != static_cast<JDIMENSION>(w) ||
+        dinfo.output_height != static_cast<JDIMENSION>(rows) || dinfo.output_components != c) {
+      lib.destroy_decompress(&dinfo);
+      return "JPEG decoding failed";
+    }
+    while (dinfo.output_scanline < dinfo.output_height)
+      lib.read_scanlines(&dinfo, rp + dinfo.output_scanline,
+                         dinfo.output_height - dinfo.output_scanline);
+    lib.finish_decompress(&dinfo);
+    lib.destroy_decompress(&dinfo);
+  }
+  return "";
+}
+#endif  // PREFLIGHT_DIRECT_LIBJPEG
+
 struct Workspace {
   std::vector<float> lin, tmp, acc;
-  cv::Mat small, blurred, up;
+  cv::Mat small, blurred, halo_rows;  // bloom grid, blurred grid, grid rows at full width
   std::array<JpegStripBuffers, 2> jpeg;  // one per strip (strips run on different threads)
 };
 Workspace& ThreadWorkspace() {
   thread_local Workspace ws;
   return ws;
 }
+
+// Bilinear interpolation tap: value = (1 − w1)·src[i0] + w1·src[i1].
+struct Tap {
+  int i0, i1;
+  float w1;
+};
+
+// Band pass (fused chain): rows per band (one task), and rows per chunk within a band (a chunk's
+// float rows in the three band buffers stay in a core's L2 cache); both are rounded to
+// multiples of the bloom grid step. Larger bands recompute fewer margin rows.
+constexpr int kBandRows = 64;
+constexpr int kChunkRows = 16;
+// Largest defocus + motion kernel half-height (rows) filtered band by band; longer kernels
+// would recompute too many margin rows per band and take the whole-frame passes instead.
+constexpr int kMaxBandMargin = 24;
 
 // Gives `im` the size (w, h, c) using `storage`'s capacity; contents unspecified.
 void Borrow(LinearImage* im, std::vector<float>* storage, int w, int h, int c) {
@@ -450,6 +666,62 @@ void Borrow(LinearImage* im, std::vector<float>* storage, int w, int h, int c) {
   im->data.resize(static_cast<size_t>(w) * h * c);
 }
 
+
+// One strip's JPEG round trip in place (`rows` rows of RGB or grey pixels). Returns "" or the
+// error. `opencv_codec` forces cv::imencode / cv::imdecode (the reference and the fallback).
+std::string JpegStripRoundTrip(uint8_t* pixels, int w, int rows, int c, int quality,
+                               bool opencv_codec, JpegStripBuffers* jb) {
+#if PREFLIGHT_DIRECT_LIBJPEG
+  if (!opencv_codec && GetLibJpeg().ok)
+    return JpegRoundTripDirect(GetLibJpeg(), pixels, w, rows, c, quality, &jb->code, &jb->rows);
+#endif
+  try {
+    cv::Mat m(rows, w, c == 3 ? CV_8UC3 : CV_8UC1, pixels);
+    cv::Mat bgr;
+    if (c == 3) {
+      cv::cvtColor(m, jb->bgr, cv::COLOR_RGB2BGR);  // OpenCV's codec expects BGR order
+      bgr = jb->bgr;
+    } else {
+      bgr = m;
+    }
+    if (!cv::imencode(".jpg", bgr, jb->code, {cv::IMWRITE_JPEG_QUALITY, quality}))
+      return "JPEG encoding failed";
+    const cv::Mat code(1, static_cast<int>(jb->code.size()), CV_8UC1, jb->code.data());
+    cv::Mat dec = cv::imdecode(code, c == 3 ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE, &jb->dec);
+    if (dec.empty() || dec.cols != w || dec.rows != rows || dec.channels() != c)
+      return "JPEG decoding failed";
+    if (c == 3)
+      cv::cvtColor(dec, m, cv::COLOR_BGR2RGB);  // writes into `pixels`
+    else
+      dec.copyTo(m);
+  } catch (const cv::Exception& e) {
+    return std::string("OpenCV JPEG codec: ") + e.what();
+  }
+  return "";
+}
+
+// 7. JPEG (the camera's encoder, then the consumer's decoder) in place. The frame is coded as
+// two independent horizontal strips split on a 16-row MCU boundary, in parallel: DCT blocks,
+// quantization and 4:2:0 chroma averaging are identical to one whole-frame stream; only the
+// decoder's chroma upsampling at the one seam row pair uses edge replication instead of the
+// neighbouring strip. The split depends on the image height only, never on the thread count.
+void JpegStrips(Image8* im, int quality, bool opencv_codec, Workspace* ws) {
+  const int w = im->width, h = im->height, c = im->channels;
+  const size_t row_len = static_cast<size_t>(w) * c;
+  const int seam = h >= 64 ? (h / 2) / 16 * 16 : h;
+  const int strips = seam < h ? 2 : 1;
+  std::vector<std::string> errors(strips);
+  cv::parallel_for_(cv::Range(0, strips), [&](const cv::Range& r) {
+    for (int sidx = r.start; sidx < r.end; ++sidx) {
+      const int y0 = sidx == 0 ? 0 : seam, y1 = sidx == 0 ? seam : h;
+      // Buffers reused across calls (same size => no realloc).
+      errors[sidx] = JpegStripRoundTrip(im->data.data() + y0 * row_len, w, y1 - y0, c, quality,
+                                        opencv_codec, &ws->jpeg[sidx]);
+    }
+  }, strips);
+  for (const std::string& e : errors)
+    if (!e.empty()) throw RuntimeFailure("camera effects: " + e);
+}
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -479,6 +751,16 @@ double CircleOfConfusionRadiusPx(const EffectsParams& p, double depth_m) {
   const double r = 0.5 * p.aperture_diameter_m * p.focal_length_px *
                    std::abs(1.0 / p.focus_distance_m - inv_d);
   return std::min(r, p.defocus_max_radius_px);
+}
+
+Image8 JpegRoundTrip(const Image8& image, int quality, JpegCodec codec) {
+  if (!image.IsWellFormed()) throw InputError("JpegRoundTrip: image is not well formed");
+  if (quality < 1 || quality > 100)
+    throw InputError("JpegRoundTrip: quality = " + std::to_string(quality) +
+                     " is invalid: valid range is 1..100");
+  Image8 out = image;
+  JpegStrips(&out, quality, codec == JpegCodec::kOpenCv, &ThreadWorkspace());
+  return out;
 }
 
 void AddSensorNoise(LinearImage* image, double full_well_e, double read_noise_dn,
@@ -534,84 +816,51 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
 
   Workspace& ws = ThreadWorkspace();
   LinearImage lin, tmp;
-  const bool needs_tmp = p.defocus_mode != DefocusMode::kOff || MotionOn(p);
-  std::vector<uint8_t> encode_lut;
+  // Fused calls run decode, defocus, motion blur, vignetting, exposure and the bloom's box
+  // average band by band (BandPass below) when the filter margins are small; the timed path,
+  // kDepth and very long kernels run them as whole-frame passes. Same bytes either way.
+  const cv::Mat defocus_kernel =
+      p.defocus_mode == DefocusMode::kUniform ? DiscKernel(p.defocus_radius_px) : cv::Mat();
+  const cv::Mat motion_kernel =
+      MotionOn(p) ? MotionKernel(p.motion_length_px, p.motion_angle_deg) : cv::Mat();
+  const int rd = defocus_kernel.empty() ? 0 : defocus_kernel.rows / 2;
+  const int rm = motion_kernel.empty() ? 0 : motion_kernel.rows / 2;
+  const bool banded = LinearStageOn(p) && !separate && p.defocus_mode != DefocusMode::kDepth &&
+                      rd + rm <= kMaxBandMargin;
+  const bool needs_tmp = !banded && (DefocusOn(p) || MotionOn(p));
+  std::vector<uint8_t> encode_lut_v;
   // Row steps and bloom state referenced by the stages (they run after this block's scope).
-  std::function<void(int)> vignetting_row, exposure_row;
-  bool scale_in_box = false;  // vignetting + exposure scale run inside the bloom box average
-  cv::Mat bloom_halo;     // bloom: blurred energy above full scale, full resolution
-  bool bloom_any = false; // bloom: some pixel exceeds full scale (else the halo is not computed)
+  std::function<void(int)> vignetting_row, exposure_row, box_row;
+  std::vector<char> row_any;  // bloom: grid row has energy above full scale
+  bool bloom_any = false;     // bloom: some pixel exceeds full scale (else no halo is computed)
+  std::vector<Tap> xtaps, ytaps;           // bloom: bilinear taps, grid -> image
+  int gauss_r = 0;                         // bloom: Gaussian reach in grid rows
+  std::vector<char> halo_nz;               // bloom: blurred grid row is not exactly 0
+  std::vector<float> zero_row;             // bloom: a row of zeros
+  std::function<void(int, int)> blur_rows; // bloom: blur grid rows [g0, g1), interpolate them
+  std::function<void(int)> band_a;         // band pass part A for one band
+  int band_rows = 0;                       // band pass: rows per band
+  std::vector<std::function<void(int)>> tail_rows;  // band pass part C: row steps
   if (LinearStageOn(p)) {
     Borrow(&lin, &ws.lin, w, h, c);
-    // The second full-frame buffer only serves the filters (defocus, motion): a first call
-    // without them does not touch (page-fault in) another 25 MB for nothing.
+    // The second full-frame buffer only serves the whole-frame filters (defocus, motion): a
+    // call without them does not touch (page-fault in) another 25 MB for nothing.
     if (needs_tmp) Borrow(&tmp, &ws.tmp, w, h, c);
     const auto& dec = DecodeLut();
-    stages.push_back({&t.decode_ms, [&](int y) {
-      const uint8_t* s = image.data.data() + y * row_len;
-      float* d = lin.data.data() + y * row_len;
-      for (size_t i = 0; i < row_len; ++i) d[i] = dec[s[i]];
-    }, nullptr});
-
-    // 1. Defocus.
-    if (p.defocus_mode == DefocusMode::kUniform) {
-      stages.push_back({&t.defocus_ms, nullptr, [&] {
-        ParallelFilter2D(&lin, &tmp, DiscKernel(p.defocus_radius_px));
-        std::swap(lin.data, tmp.data);
-      }});
-    } else if (p.defocus_mode == DefocusMode::kDepth) {
-      // Layered gather: blur with discs of radius k·step (k = 0..K) and blend, per pixel, the
-      // two layers bracketing its circle of confusion (tent weights). An approximation: it
-      // does not model occlusion at depth edges (a blurred background leaks over a sharp
-      // foreground edge and vice versa).
-      stages.push_back({&t.defocus_ms, nullptr, [&] {
-        std::vector<float> coc(npix);
-        float cmax = 0;
-        for (size_t i = 0; i < npix; ++i) {
-          coc[i] = static_cast<float>(CircleOfConfusionRadiusPx(p, (*depth_m)[i]));
-          cmax = std::max(cmax, coc[i]);
-        }
-        constexpr int kMaxLayers = 8;  // cost grows with the layer count; 8 keeps step ≤ R/8
-        const int layers = std::max(1, std::min(kMaxLayers, static_cast<int>(std::ceil(cmax))));
-        const float step = cmax > 0 ? cmax / layers : 1.0f;
-        for (float& v : coc) v /= step;  // in layer units
-        std::vector<float> acc;
-        acc.swap(ws.acc);
-        acc.assign(lin.data.size(), 0.0f);
-        for (int k = 0; k <= layers; ++k) {
-          const float* src = lin.data.data();
-          if (k > 0) {
-            ParallelFilter2D(&lin, &tmp, DiscKernel(k * step));
-            src = tmp.data.data();
-          }
-          ForRows(h, [&](int y) {
-            for (int x = 0; x < w; ++x) {
-              const size_t pi = static_cast<size_t>(y) * w + x;
-              const float wk = std::max(0.0f, 1.0f - std::abs(coc[pi] - k));
-              if (wk == 0) continue;
-              for (int ch = 0; ch < c; ++ch) acc[pi * c + ch] += wk * src[pi * c + ch];
-            }
-          });
-        }
-        std::swap(lin.data, acc);
-        acc.swap(ws.acc);
-      }});
-    }
-
-    // 2. Motion blur.
-    if (MotionOn(p)) {
-      stages.push_back({&t.motion_ms, nullptr, [&] {
-        ParallelFilter2D(&lin, &tmp, MotionKernel(p.motion_length_px, p.motion_angle_deg));
-        std::swap(lin.data, tmp.data);
-      }});
-    }
 
     // 3. Vignetting: optical falloff, so it acts on the irradiance before the sensor saturates
     // and adds noise (a deliberate change of SPEC §5's listing order, which put it after JPEG).
     if (VignettingOn(p)) {
       const double cx = p.vignetting_cx_px < 0 ? 0.5 * (w - 1) : p.vignetting_cx_px;
       const double cy = p.vignetting_cy_px < 0 ? 0.5 * (h - 1) : p.vignetting_cy_px;
-      vignetting_row = [&, cx, cy](int y) {
+      // cos⁴ per column: f² + dx² (the first addition of f² + dx² + dy², same IEEE ops).
+      auto f2_plus_dx2 = std::make_shared<std::vector<double>>(w);
+      for (int x = 0; x < w; ++x) {
+        const double dx = x - cx;
+        (*f2_plus_dx2)[x] = p.focal_length_px * p.focal_length_px + dx * dx;
+      }
+      const bool mirrored_x = cx == 0.5 * (w - 1);
+      vignetting_row = [&, cx, cy, f2_plus_dx2, mirrored_x](int y) {
         float* d = lin.data.data() + y * row_len;
         const double dy = y - cy;
         if (p.vignetting_mode == VignettingMode::kCos4) {
@@ -619,22 +868,30 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
           const double f2 = p.focal_length_px * p.focal_length_px;
           const double s = p.vignetting_strength;
           // Gains first (a plain loop the compiler vectorizes; same IEEE ops), then applied.
+          // The division dominates; about the default centre column the gains are mirror
+          // images (x − cx and (w−1−x) − cx are exact negatives), so half a row is computed.
           thread_local std::vector<float> gains;
           gains.resize(w);
           float* g = gains.data();
-          for (int x = 0; x < w; ++x) {
-            const double dx = x - cx;
-            const double q = f2 / (f2 + dx * dx + dy * dy);
+          const double dy2 = dy * dy;
+          const int xn = mirrored_x ? (w + 1) / 2 : w;
+          const double* fdx = f2_plus_dx2->data();  // f2 + dx², as the sum's first addition
+          for (int x = 0; x < xn; ++x) {
+            const double q = f2 / (fdx[x] + dy2);
             g[x] = static_cast<float>(1.0 - s * (1.0 - q * q));
           }
-          if (c == 3)
-            for (int x = 0; x < w; ++x) {
-              d[3 * x] *= g[x];
-              d[3 * x + 1] *= g[x];
-              d[3 * x + 2] *= g[x];
-            }
-          else
+          for (int x = xn; x < w; ++x) g[x] = g[w - 1 - x];
+          if (c == 3) {
+            // Per channel, so the multiply is one contiguous loop (the stride-3 form is not
+            // vectorized).
+            thread_local std::vector<float> gains3;
+            gains3.resize(row_len);
+            float* g3 = gains3.data();
+            for (int x = 0; x < w; ++x) g3[3 * x] = g3[3 * x + 1] = g3[3 * x + 2] = g[x];
+            for (size_t i = 0; i < row_len; ++i) d[i] *= g3[i];
+          } else {
             for (int x = 0; x < w; ++x) d[x] *= g[x];
+          }
         } else {
           const double inv_r2 = 1.0 / (0.25 * (double(w) * w + double(h) * h));
           for (int x = 0; x < w; ++x) {
@@ -662,98 +919,341 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
           for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i] * k, 1.0f);
       };
     }
-    // With bloom and fused passes, vignetting and the exposure scale run inside the bloom's box
-    // average, on each block of rows just before it is averaged (the rows are still in cache),
-    // instead of as a separate pass over the frame. Same operations on the same values.
-    scale_in_box = bloom && !separate;
-    if (vignetting_row && !scale_in_box) stages.push_back({&t.vignetting_ms, vignetting_row, nullptr});
-    if (exposure_row && !scale_in_box) stages.push_back({&t.exposure_ms, exposure_row, nullptr});
+    // Bloom: the energy above full scale is box-averaged onto a grid bf times coarser (the halo
+    // is smooth, so it is blurred at reduced resolution and interpolated back bilinearly).
+    const int bf = bloom ? std::clamp(static_cast<int>(p.bloom_radius_px / 2), 1, 8) : 1;
+    const int sw = (w + bf - 1) / bf, sh = (h + bf - 1) / bf;
     if (bloom) {
-      stages.push_back({&t.exposure_ms, nullptr, [&] {
-        // Energy above full scale, box-averaged onto a grid f times coarser (the halo is
-        // smooth, so it is blurred at reduced resolution and upsampled bilinearly).
-        const int f = std::clamp(static_cast<int>(p.bloom_radius_px / 2), 1, 8);
-        const int sw = (w + f - 1) / f, sh = (h + f - 1) / f;
-        ws.small.create(sh, sw, CV_32FC(c));
-        std::vector<char> row_any(sh, 0);
-        ForRows(sh, [&](int ys) {
-          float* d = ws.small.ptr<float>(ys);
-          const int y0 = ys * f, y1 = std::min(h, y0 + f);
-          if (scale_in_box)
-            for (int y = y0; y < y1; ++y) {
-              if (vignetting_row) vignetting_row(y);
-              exposure_row(y);
-            }
-          // Each cell's sum runs over its rows, then its columns, in that order (as a plain
-          // double loop per cell would); the cells of one grid row are accumulated side by side.
-          // Each cell sums its rows in order and, within a row, its columns in order (as one
-          // double loop per cell would). A row with nothing above full scale only adds +0 to
-          // sums that are +0 or positive, which changes no bit, so it is skipped.
-          std::fill(d, d + static_cast<size_t>(sw) * c, 0.0f);
-          thread_local std::vector<float> excess;
-          excess.resize(row_len);
-          float* e = excess.data();
-          for (int y = y0; y < y1; ++y) {
-            const float* r = lin.data.data() + static_cast<size_t>(y) * row_len;
-            float emax = 0.0f;
-            for (size_t i = 0; i < row_len; ++i) {
-              e[i] = std::max(r[i] - 1.0f, 0.0f);
-              emax = std::max(emax, e[i]);
-            }
-            if (!(emax > 0.0f)) continue;
-            for (int xs = 0; xs < sw; ++xs) {
-              const int x0 = xs * f, x1 = std::min(w, x0 + f);
-              float* cell = d + xs * c;
-              if (c == 3) {
-                float a0 = cell[0], a1 = cell[1], a2 = cell[2];
-                for (int x = x0; x < x1; ++x) {
-                  a0 += e[3 * x];
-                  a1 += e[3 * x + 1];
-                  a2 += e[3 * x + 2];
-                }
-                cell[0] = a0, cell[1] = a1, cell[2] = a2;
-              } else {
-                float a = cell[0];
-                for (int x = x0; x < x1; ++x) a += e[x];
-                cell[0] = a;
-              }
-            }
+      ws.small.create(sh, sw, CV_32FC(c));
+      row_any.assign(sh, 0);
+      // Grid row ys from image rows [ys·bf, ys·bf + bf) (already vignetted and scaled). Each
+      // cell sums its rows in order and, within a row, its columns in order (as one double
+      // loop per cell would); the cells of one grid row are accumulated side by side. A row
+      // with nothing above full scale only adds +0 to sums that are +0 or positive, which
+      // changes no bit, so it is skipped.
+      box_row = [&, bf, sw](int ys) {
+        float* d = ws.small.ptr<float>(ys);
+        const int y0 = ys * bf, y1 = std::min(h, y0 + bf);
+        std::fill(d, d + static_cast<size_t>(sw) * c, 0.0f);
+        thread_local std::vector<float> excess;
+        excess.resize(row_len);
+        float* e = excess.data();
+        for (int y = y0; y < y1; ++y) {
+          const float* r = lin.data.data() + static_cast<size_t>(y) * row_len;
+          // e = std::max(r − 1, 0) ≥ +0; `any` ORs the bit patterns (only +0 has none), which
+          // keeps the loop free of a serial max chain.
+          size_t i = 0;
+          uint32_t any = 0;
+#if defined(__SSE2__)
+          const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+          __m128 bits = zero;
+          for (; i + 4 <= row_len; i += 4) {
+            // std::max(v, 0) == (0 > v ? 0 : v) == _mm_max_ps(0, v).
+            const __m128 v = _mm_max_ps(zero, _mm_sub_ps(_mm_loadu_ps(r + i), one));
+            _mm_storeu_ps(e + i, v);
+            bits = _mm_or_ps(bits, v);
           }
+          any = _mm_movemask_epi8(_mm_cmpeq_epi32(_mm_castps_si128(bits), _mm_setzero_si128())) !=
+                0xFFFF;
+#endif
+          for (; i < row_len; ++i) {
+            e[i] = std::max(r[i] - 1.0f, 0.0f);
+            any |= e[i] > 0.0f;
+          }
+          if (!any) continue;
           for (int xs = 0; xs < sw; ++xs) {
-            const int x0 = xs * f, x1 = std::min(w, x0 + f);
-            const float inv = 1.0f / ((y1 - y0) * (x1 - x0));
-            for (int ch = 0; ch < c; ++ch) {
-              const float sum = d[xs * c + ch];
-              d[xs * c + ch] = sum * inv;
-              row_any[ys] |= sum > 0;
+            const int x0 = xs * bf, x1 = std::min(w, x0 + bf);
+            float* cell = d + xs * c;
+            if (c == 3) {
+              float a0 = cell[0], a1 = cell[1], a2 = cell[2];
+              for (int x = x0; x < x1; ++x) {
+                a0 += e[3 * x];
+                a1 += e[3 * x + 1];
+                a2 += e[3 * x + 2];
+              }
+              cell[0] = a0, cell[1] = a1, cell[2] = a2;
+            } else {
+              float a = cell[0];
+              for (int x = x0; x < x1; ++x) a += e[x];
+              cell[0] = a;
             }
           }
-        });
-        bloom_any = std::find(row_any.begin(), row_any.end(), 1) != row_any.end();
-        if (bloom_any) {
-          const double sigma = p.bloom_radius_px / f;
-          cv::GaussianBlur(ws.small, ws.blurred, cv::Size(0, 0), sigma, sigma,
-                           cv::BORDER_REFLECT_101);
-          bloom_halo = ws.blurred;
-          if (f > 1) {
-            cv::resize(ws.blurred, ws.up, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
-            bloom_halo = ws.up;
-          }
-          CV_Assert(bloom_halo.isContinuous() &&
-                    bloom_halo.total() * bloom_halo.channels() == lin.data.size());
         }
-      }});
-      // Adding the halo and clipping is pointwise: it fuses with noise and encode.
-      const float s = static_cast<float>(p.bloom_strength);
-      stages.push_back({&t.exposure_ms, [&, s](int y) {
+        char any = 0;
+        for (int xs = 0; xs < sw; ++xs) {
+          const int x0 = xs * bf, x1 = std::min(w, x0 + bf);
+          const float inv = 1.0f / ((y1 - y0) * (x1 - x0));
+          for (int ch = 0; ch < c; ++ch) {
+            const float sum = d[xs * c + ch];
+            d[xs * c + ch] = sum * inv;
+            any |= sum > 0;
+          }
+        }
+        row_any[ys] = any;
+      };
+    }
+
+    if (banded) {
+      // Band pass, part A: every band of rows is decoded with the filters' margin rows into a
+      // per-thread buffer, defocused and motion-blurred there, and only its own rows reach
+      // `lin`, where vignetting, exposure and the box average follow while they are in cache.
+      // Each filter's source is a ROI of its margin buffer, and OpenCV reads the pixels outside
+      // a ROI from its parent before it applies the border rule, so a band gets exactly the
+      // rows the whole-frame filter gives (as in ParallelFilter2D); at the true image edges the
+      // margin is cut, the parent ends there and BORDER_REFLECT_101 applies as for the whole
+      // frame. The margin is at least one row, so a band is always a strict ROI and OpenCV
+      // uses its direct (not DFT) filter, as ParallelFilter2D's blocks do; a frame of at most
+      // kFilterBlockRows rows is one band, as it is one block there. Bands hold whole bloom
+      // grid rows. The layout depends on the image and the parameters only.
+      const int band = h <= kFilterBlockRows ? h : bf * std::max(1, kBandRows / bf);
+      const int md = defocus_kernel.empty() ? 0 : std::max(rd, 1);
+      const int mm = motion_kernel.empty() ? 0 : std::max(rm, 1);
+      band_rows = band;
+      // Within a band, rows go through in chunks of about kChunkRows, each decoded, filtered
+      // and scaled only as far as the next chunk needs, so the rows a step reads were written
+      // moments before (the band's three buffers together would not stay in L2). Each filter
+      // call is again a ROI of its band buffer; the rows beyond the ones it needs are not read.
+      const int chunk = h <= kFilterBlockRows ? h : bf * std::max(1, kChunkRows / bf);
+      band_a = [&, band, chunk, md, mm, bf](int b) {
+        const int type = CV_32FC(c);
+        const bool has_d = !defocus_kernel.empty(), has_m = !motion_kernel.empty();
+        thread_local std::vector<float> decoded, defocused;
+        const int y0 = b * band, y1 = std::min(h, y0 + band);
+        const int ma = has_m ? std::max(0, y0 - mm) : y0;  // motion input rows [ma, mb)
+        const int mb = has_m ? std::min(h, y1 + mm) : y1;
+        const int da = std::max(0, ma - md), db = std::min(h, mb + md);  // decoded rows
+        cv::Mat dec_m, def_m;  // decoded rows [da, db); defocused rows [ma, mb) (both filters)
+        if (has_d || has_m) {
+          decoded.resize(static_cast<size_t>(db - da) * row_len);
+          dec_m = cv::Mat(db - da, w, type, decoded.data());
+        }
+        if (has_d && has_m) {
+          defocused.resize(static_cast<size_t>(mb - ma) * row_len);
+          def_m = cv::Mat(mb - ma, w, type, defocused.data());
+        }
+        auto decode = [&](int r0, int r1, float* d) {
+          const uint8_t* s = image.data.data() + static_cast<size_t>(r0) * row_len;
+          for (size_t i = 0, n = static_cast<size_t>(r1 - r0) * row_len; i < n; ++i) d[i] = dec[s[i]];
+        };
+        int dec_done = da, def_done = ma;
+        for (int cy0 = y0; cy0 < y1; cy0 += chunk) {
+          const int cy1 = std::min(y1, cy0 + chunk);
+          float* rows = lin.data.data() + static_cast<size_t>(cy0) * row_len;
+          if (!has_d && !has_m) {
+            decode(cy0, cy1, rows);
+          } else {
+            const int need_m = has_m ? std::min(mb, cy1 + mm) : cy1;  // motion input rows
+            const int need_dec = has_d ? std::min(db, need_m + md) : need_m;
+            if (need_dec > dec_done) {
+              decode(dec_done, need_dec, decoded.data() + (dec_done - da) * row_len);
+              dec_done = need_dec;
+            }
+            if (has_d && !has_m) {
+              cv::Mat dst(cy1 - cy0, w, type, rows);
+              cv::filter2D(dec_m.rowRange(cy0 - da, cy1 - da), dst, -1, defocus_kernel,
+                           cv::Point(-1, -1), 0, cv::BORDER_REFLECT_101);
+            }
+            if (has_d && has_m && need_m > def_done) {
+              cv::Mat dst = def_m.rowRange(def_done - ma, need_m - ma);
+              cv::filter2D(dec_m.rowRange(def_done - da, need_m - da), dst, -1, defocus_kernel,
+                           cv::Point(-1, -1), 0, cv::BORDER_REFLECT_101);
+              def_done = need_m;
+            }
+            if (has_m) {
+              const cv::Mat& src = has_d ? def_m : dec_m;
+              const int base = has_d ? ma : da;
+              cv::Mat dst(cy1 - cy0, w, type, rows);
+              cv::filter2D(src.rowRange(cy0 - base, cy1 - base), dst, -1, motion_kernel,
+                           cv::Point(-1, -1), 0, cv::BORDER_REFLECT_101);
+            }
+          }
+          for (int y = cy0; y < cy1; ++y) {
+            if (vignetting_row) vignetting_row(y);
+            if (exposure_row) exposure_row(y);
+          }
+          if (box_row)
+            for (int ys = cy0 / bf; ys < (cy1 + bf - 1) / bf; ++ys) box_row(ys);
+        }
+      };
+    } else {
+      stages.push_back({&t.decode_ms, [&](int y) {
+        const uint8_t* s = image.data.data() + y * row_len;
         float* d = lin.data.data() + y * row_len;
-        if (bloom_any) {
-          const float* b = bloom_halo.ptr<float>(y);
+        for (size_t i = 0; i < row_len; ++i) d[i] = dec[s[i]];
+      }, nullptr});
+
+      // 1. Defocus.
+      if (p.defocus_mode == DefocusMode::kUniform) {
+        stages.push_back({&t.defocus_ms, nullptr, [&] {
+          ParallelFilter2D(&lin, &tmp, defocus_kernel);
+          std::swap(lin.data, tmp.data);
+        }});
+      } else if (p.defocus_mode == DefocusMode::kDepth) {
+        // Layered gather: blur with discs of radius k·step (k = 0..K) and blend, per pixel, the
+        // two layers bracketing its circle of confusion (tent weights). An approximation: it
+        // does not model occlusion at depth edges (a blurred background leaks over a sharp
+        // foreground edge and vice versa).
+        stages.push_back({&t.defocus_ms, nullptr, [&] {
+          std::vector<float> coc(npix);
+          float cmax = 0;
+          for (size_t i = 0; i < npix; ++i) {
+            coc[i] = static_cast<float>(CircleOfConfusionRadiusPx(p, (*depth_m)[i]));
+            cmax = std::max(cmax, coc[i]);
+          }
+          constexpr int kMaxLayers = 8;  // cost grows with the layer count; 8 keeps step ≤ R/8
+          const int layers = std::max(1, std::min(kMaxLayers, static_cast<int>(std::ceil(cmax))));
+          const float step = cmax > 0 ? cmax / layers : 1.0f;
+          for (float& v : coc) v /= step;  // in layer units
+          std::vector<float> acc;
+          acc.swap(ws.acc);
+          acc.assign(lin.data.size(), 0.0f);
+          for (int k = 0; k <= layers; ++k) {
+            const float* src = lin.data.data();
+            if (k > 0) {
+              ParallelFilter2D(&lin, &tmp, DiscKernel(k * step));
+              src = tmp.data.data();
+            }
+            ForRows(h, [&](int y) {
+              for (int x = 0; x < w; ++x) {
+                const size_t pi = static_cast<size_t>(y) * w + x;
+                const float wk = std::max(0.0f, 1.0f - std::abs(coc[pi] - k));
+                if (wk == 0) continue;
+                for (int ch = 0; ch < c; ++ch) acc[pi * c + ch] += wk * src[pi * c + ch];
+              }
+            });
+          }
+          std::swap(lin.data, acc);
+          acc.swap(ws.acc);
+        }});
+      }
+
+      // 2. Motion blur.
+      if (MotionOn(p)) {
+        stages.push_back({&t.motion_ms, nullptr, [&] {
+          ParallelFilter2D(&lin, &tmp, motion_kernel);
+          std::swap(lin.data, tmp.data);
+        }});
+      }
+
+      // With bloom and fused passes, vignetting and the exposure scale run inside the bloom's
+      // box average, on each block of rows just before it is averaged (the rows are still in
+      // cache), instead of as a separate pass over the frame. Same operations on the same values.
+      const bool scale_in_box = bloom && !separate;
+      if (vignetting_row && !scale_in_box)
+        stages.push_back({&t.vignetting_ms, vignetting_row, nullptr});
+      if (exposure_row && !scale_in_box) stages.push_back({&t.exposure_ms, exposure_row, nullptr});
+      if (bloom)
+        stages.push_back({&t.exposure_ms, nullptr, [&, scale_in_box, bf, sh] {
+          ForRows(sh, [&](int ys) {
+            if (scale_in_box)
+              for (int y = ys * bf; y < std::min(h, ys * bf + bf); ++y) {
+                if (vignetting_row) vignetting_row(y);
+                exposure_row(y);
+              }
+            box_row(ys);
+          });
+        }});
+    }
+
+    // Row steps after the bloom's box average. The whole-frame paths run them as stages (fused
+    // per row unless timed); the band pass runs them itself, a few bands behind part A (below).
+    auto push_row = [&](double* timing, std::function<void(int)> fn) {
+      if (banded)
+        tail_rows.push_back(std::move(fn));
+      else
+        stages.push_back({timing, std::move(fn), nullptr});
+    };
+
+    if (bloom) {
+      // Blur the grid, then interpolate it bilinearly back to full resolution inside the add
+      // and clip row step (pixel centres aligned as cv::resize's INTER_LINEAR: source coordinate
+      // (x + ½)·sw/w − ½, clamped at the edges). The horizontal half is done once per grid row
+      // (ws.halo_rows, full width); each image row then blends two of those rows.
+      auto taps = [](int dst, int src) {
+        std::vector<Tap> t(dst);
+        const double scale = static_cast<double>(src) / dst;
+        for (int i = 0; i < dst; ++i) {
+          const double f = (i + 0.5) * scale - 0.5;
+          int i0 = static_cast<int>(std::floor(f));
+          double frac = f - i0;
+          if (i0 < 0) i0 = 0, frac = 0;
+          if (i0 >= src - 1) i0 = src - 1, frac = 0;
+          t[i] = {i0, std::min(i0 + 1, src - 1), static_cast<float>(frac)};
+        }
+        return t;
+      };
+      if (bf > 1) xtaps = taps(w, sw), ytaps = taps(h, sh);
+      // Gaussian size as OpenCV derives it from sigma for float images, given explicitly so the
+      // reach `gauss_r` (grid rows) is known: a grid row farther than that from every cell with
+      // energy above full scale blurs to exactly 0 (`halo_nz` false), and the band pass knows
+      // which rows of the box average a block of blurred rows needs.
+      const double sigma = p.bloom_radius_px / bf;
+      const int gk = cvRound(sigma * 4 * 2 + 1) | 1;
+      gauss_r = gk / 2;
+      ws.blurred.create(sh, sw, CV_32FC(c));
+      if (bf > 1) ws.halo_rows.create(sh, w, CV_32FC(c));
+      halo_nz.assign(sh, 0);
+      zero_row.assign(row_len, 0.0f);
+      // Blurred grid rows [g0, g1) (their box-average rows within gauss_r must be done). A ROI
+      // of the grid reads the rows around it from its parent, so blocks of rows give the bytes
+      // of one whole-grid call.
+      blur_rows = [&, gk, sigma, bf, sh](int g0, int g1) {
+        cv::Mat dst = ws.blurred.rowRange(g0, g1);
+        cv::GaussianBlur(ws.small.rowRange(g0, g1), dst, cv::Size(gk, gk), sigma, sigma,
+                         cv::BORDER_REFLECT_101);
+        for (int g = g0; g < g1; ++g) {
+          char nz = 0;
+          for (int k = std::max(0, g - gauss_r); k <= std::min(sh - 1, g + gauss_r); ++k)
+            nz |= row_any[k];
+          halo_nz[g] = nz;
+        }
+        if (bf == 1) return;  // the grid is the image: no interpolation
+        ForRows(g1 - g0, [&](int i) {
+          const int ys = g0 + i;
+          if (!halo_nz[ys]) return;
+          const float* s = ws.blurred.ptr<float>(ys);
+          float* d = ws.halo_rows.ptr<float>(ys);
+          const Tap* tx = xtaps.data();
+          if (c == 3)
+            for (int x = 0; x < w; ++x) {
+              const float w1 = tx[x].w1, w0 = 1.0f - w1;
+              const float* a = s + tx[x].i0 * 3;
+              const float* b = s + tx[x].i1 * 3;
+              d[3 * x] = w0 * a[0] + w1 * b[0];
+              d[3 * x + 1] = w0 * a[1] + w1 * b[1];
+              d[3 * x + 2] = w0 * a[2] + w1 * b[2];
+            }
+          else
+            for (int x = 0; x < w; ++x) {
+              const float w1 = tx[x].w1;
+              d[x] = (1.0f - w1) * s[tx[x].i0] + w1 * s[tx[x].i1];
+            }
+        });
+      };
+      if (!banded)
+        stages.push_back({&t.exposure_ms, nullptr, [&, sh] {
+          bloom_any = std::find(row_any.begin(), row_any.end(), 1) != row_any.end();
+          if (bloom_any) blur_rows(0, sh);
+        }});
+      // Adding the halo and clipping is pointwise: it fuses with noise and encode. A row whose
+      // halo is exactly 0 is only clipped (d + s·0 = d: d is never −0 here).
+      const float s = static_cast<float>(p.bloom_strength);
+      push_row(&t.exposure_ms, [&, s, bf](int y) {
+        float* d = lin.data.data() + y * row_len;
+        const Tap ty = bf > 1 ? ytaps[y] : Tap{y, y, 0.0f};
+        if (!bloom_any || (!halo_nz[ty.i0] && !halo_nz[ty.i1])) {
+          for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i], 1.0f);
+        } else if (bf == 1) {
+          const float* b = ws.blurred.ptr<float>(y);
           for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i] + s * b[i], 1.0f);
         } else {
-          for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i], 1.0f);
+          const float* b0 = halo_nz[ty.i0] ? ws.halo_rows.ptr<float>(ty.i0) : zero_row.data();
+          const float* b1 = halo_nz[ty.i1] ? ws.halo_rows.ptr<float>(ty.i1) : zero_row.data();
+          const float w1 = ty.w1, w0 = 1.0f - w1;
+          for (size_t i = 0; i < row_len; ++i)
+            d[i] = std::min(d[i] + s * (w0 * b0[i] + w1 * b1[i]), 1.0f);
         }
-      }, nullptr});
+      });
     }
     // 5. Shot and read noise.
     if (NoiseOn(p)) {
@@ -761,20 +1261,23 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
       const float inv_fw = p.full_well_e > 0 ? static_cast<float>(1.0 / p.full_well_e) : 0.0f;
       const float read_sigma = static_cast<float>(p.read_noise_dn / 4095.0);
       const float read_var = read_sigma * read_sigma;
-      stages.push_back({&t.noise_ms, [&, noise_seed, inv_fw, read_var](int y) {
+      push_row(&t.noise_ms, [&, noise_seed, inv_fw, read_var](int y) {
         NoiseRow(lin.data.data() + y * row_len, static_cast<int>(row_len), inv_fw, read_var,
                  DeriveSeed(noise_seed, static_cast<uint64_t>(y)));
-      }, nullptr});
+      });
     }
 
     // Encode to sRGB8 (fused with the bias/gain table unless the stages are timed apart).
     const bool fuse_bg = bias_gain_on && !separate;
-    encode_lut = EncodeLut();
+    encode_lut_v = EncodeLut();
     if (fuse_bg)
-      for (auto& v : encode_lut) v = bg[v];
-    stages.push_back({&t.encode_ms, [&](int y) {
+      for (auto& v : encode_lut_v) v = bg[v];
+    push_row(&t.encode_ms, [&](int y) {
       const float* s = lin.data.data() + y * row_len;
       uint8_t* d = out.data.data() + y * row_len;
+      // A local pointer: the byte stores below may alias anything, so the vector's data
+      // pointer would be reloaded for every lookup.
+      const uint8_t* const encode_lut = encode_lut_v.data();
       size_t i = 0;
 #if defined(__SSE2__)
       // EncodeIndex four at a time (same clamp, multiply, add and truncation), then the lookups.
@@ -792,7 +1295,26 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
       }
 #endif
       for (; i < row_len; ++i) d[i] = encode_lut[EncodeIndex(s[i])];
-    }, nullptr});
+    });
+    if (banded) {
+      // Band pass: part A on all bands, the bloom's blur, then the row steps (adding the halo,
+      // noise, encoding) in blocks of rows. (Running the row steps a few bands behind part A,
+      // while the rows are still in cache, was tried: the extra synchronization cost more than
+      // the memory traffic it saved on this 2-core machine.)
+      stages.push_back({nullptr, nullptr, [&, bloom, sh] {
+        const int subs = (h + band_rows - 1) / band_rows;
+        cv::parallel_for_(cv::Range(0, subs), [&](const cv::Range& r) {
+          for (int b = r.start; b < r.end; ++b) band_a(b);
+        }, subs);
+        if (bloom) {
+          bloom_any = std::find(row_any.begin(), row_any.end(), 1) != row_any.end();
+          if (bloom_any) blur_rows(0, sh);
+        }
+        ForRows(h, [&](int y) {
+          for (const auto& fn : tail_rows) fn(y);
+        });
+      }});
+    }
     if (bias_gain_on && separate)
       stages.push_back({&t.bias_gain_ms, [&](int y) {
         uint8_t* d = out.data.data() + y * row_len;
@@ -815,44 +1337,7 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
   // neighbouring strip. The split depends on the image height only, never on the thread count.
   if (JpegOn(p)) {
     stages.push_back({&t.jpeg_ms, nullptr, [&] {
-      const int seam = h >= 64 ? (h / 2) / 16 * 16 : h;
-      const int strips = seam < h ? 2 : 1;
-      std::vector<std::string> errors(strips);
-      cv::parallel_for_(cv::Range(0, strips), [&](const cv::Range& r) {
-        for (int sidx = r.start; sidx < r.end; ++sidx) {
-          const int y0 = sidx == 0 ? 0 : seam, y1 = sidx == 0 ? seam : h;
-          try {
-            JpegStripBuffers& jb = ws.jpeg[sidx];  // reused across calls (same size => no realloc)
-            cv::Mat m(y1 - y0, w, c == 3 ? CV_8UC3 : CV_8UC1, out.data.data() + y0 * row_len);
-            cv::Mat bgr;
-            if (c == 3) {
-              cv::cvtColor(m, jb.bgr, cv::COLOR_RGB2BGR);  // OpenCV's codec expects BGR order
-              bgr = jb.bgr;
-            } else {
-              bgr = m;
-            }
-            if (!cv::imencode(".jpg", bgr, jb.code, {cv::IMWRITE_JPEG_QUALITY, p.jpeg_quality})) {
-              errors[sidx] = "JPEG encoding failed";
-              continue;
-            }
-            const cv::Mat code(1, static_cast<int>(jb.code.size()), CV_8UC1, jb.code.data());
-            cv::Mat dec =
-                cv::imdecode(code, c == 3 ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE, &jb.dec);
-            if (dec.empty() || dec.cols != w || dec.rows != y1 - y0 || dec.channels() != c) {
-              errors[sidx] = "JPEG decoding failed";
-              continue;
-            }
-            if (c == 3)
-              cv::cvtColor(dec, m, cv::COLOR_BGR2RGB);  // writes into out.data
-            else
-              dec.copyTo(m);
-          } catch (const cv::Exception& e) {
-            errors[sidx] = std::string("OpenCV JPEG codec: ") + e.what();
-          }
-        }
-      }, strips);
-      for (const std::string& e : errors)
-        if (!e.empty()) throw RuntimeFailure("camera effects: " + e);
+      JpegStrips(&out, p.jpeg_quality, /*opencv_codec=*/false, &ws);
     }});
   }
 

@@ -193,6 +193,19 @@ Image8 LinearToSrgb(const LinearImage& image);
 /// defocus_max_radius_px. Non-positive or non-finite depth counts as infinity.
 double CircleOfConfusionRadiusPx(const EffectsParams& params, double depth_m);
 
+/// Implementation of the JPEG step (both give the same bytes: the same libjpeg, same settings).
+enum class JpegCodec {
+  kAuto,    ///< libjpeg called directly when the process has it loaded, else kOpenCv
+  kOpenCv,  ///< cv::imencode / cv::imdecode (BGR round trip); the reference
+};
+
+/// Step 7 of the chain alone: JPEG-encodes `image` at `quality` (libjpeg defaults: 4:2:0,
+/// baseline tables) and decodes it back, in the same two strips as ApplyEffects (see
+/// EffectsParams::jpeg_quality).
+/// @throws InputError if the image is not well formed or quality is outside 1..100.
+/// @throws RuntimeFailure if the codec fails.
+Image8 JpegRoundTrip(const Image8& image, int quality, JpegCodec codec = JpegCodec::kAuto);
+
 /// Adds shot and read noise to a linear image in place, exactly as step 4 of the chain does for
 /// each row v: x' = clip(x + σ(x)·z, 0, 1), σ² = x/full_well + (read_noise_dn/4095)², z from the
 /// row stream DeriveSeed(noise_seed, v). z is a standard normal via a 4096-quantile table (exact

@@ -13,7 +13,7 @@ PACKAGES=(
   libosmesa6-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
-  libpng-dev libtiff-dev
+  libpng-dev libtiff-dev libjpeg62-turbo-dev
 )
 
 missing=()

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/error.h"
@@ -502,6 +503,108 @@ TEST(Determinism, GreyPolynomialBloomSameBytesFusedOrTimed) {
   EXPECT_EQ(one.data, two.data);
   EXPECT_EQ(one.data, timed.data);
   EXPECT_NE(one.data, in.data);
+}
+
+// The fused chain filters band by band (decode, defocus, motion, vignetting, exposure, bloom box
+// average per band of rows, the filters reading margin rows); the timed path runs each effect
+// over the whole frame. Both, at any thread count, must give the same bytes. The cases cover
+// many bands and a single band (height <= 64), kernels long enough that OpenCV would switch to
+// its DFT filter on a whole frame (1x153 motion), a tall motion kernel, a bloom grid step of 3
+// with height and width not multiples of it, and a saturated spot far from most rows (rows
+// whose halo is exactly zero are only clipped).
+TEST(Determinism, BandPassSameBytesAsWholeFramePassesAnyThreadCount) {
+  struct Case {
+    const char* name;
+    int w, h;
+    void (*set)(EffectsParams*);
+  };
+  const std::vector<Case> cases = {
+      {"full chain", 400, 300, [](EffectsParams*) {}},
+      {"single band", 200, 50, [](EffectsParams*) {}},
+      {"long horizontal motion", 333, 211,
+       [](EffectsParams* p) { p->motion_length_px = 150; p->motion_angle_deg = 0; }},
+      {"tall motion, big disc", 256, 190,
+       [](EffectsParams* p) {
+         p->motion_length_px = 30; p->motion_angle_deg = 80; p->defocus_radius_px = 6;
+       }},
+      {"no defocus, grid step 3", 301, 199,
+       [](EffectsParams* p) {
+         p->defocus_mode = DefocusMode::kOff; p->bloom_radius_px = 6; p->exposure_ev = 1.5;
+       }},
+      {"no filters", 320, 150,
+       [](EffectsParams* p) { p->defocus_mode = DefocusMode::kOff; p->motion_length_px = 0; }},
+  };
+  for (const Case& k : cases) {
+    Image8 in = Textured(k.w, k.h);
+    EffectsParams p = FullChain();
+    k.set(&p);
+    const Image8 one = ApplyEffects(in, nullptr, p, kSeed, nullptr, 1);
+    const Image8 two = ApplyEffects(in, nullptr, p, kSeed, nullptr, 2);
+    const Image8 three = ApplyEffects(in, nullptr, p, kSeed, nullptr, 3);
+    EffectsTimings t;
+    const Image8 timed = ApplyEffects(in, nullptr, p, kSeed, &t, 2);
+    EXPECT_EQ(one.data, two.data) << k.name;
+    EXPECT_EQ(one.data, three.data) << k.name;
+    EXPECT_EQ(one.data, timed.data) << k.name;
+    EXPECT_NE(one.data, in.data) << k.name;
+  }
+  // A saturated spot in a dark frame: the halo exists near it only.
+  Image8 spot = Flat(300, 280, 30);
+  for (int y = 40; y < 52; ++y)
+    for (int x = 100; x < 112; ++x)
+      for (int ch = 0; ch < 3; ++ch) spot.data[(y * 300 + x) * 3 + ch] = 250;
+  EffectsParams p = FullChain();
+  p.exposure_ev = 2;
+  p.bloom_strength = 2;
+  p.jpeg_quality = 0;
+  const Image8 fused = ApplyEffects(spot, nullptr, p, kSeed, nullptr, 2);
+  EffectsTimings t;
+  const Image8 timed = ApplyEffects(spot, nullptr, p, kSeed, &t, 1);
+  EXPECT_EQ(fused.data, timed.data);
+  EffectsParams no_bloom = p;
+  no_bloom.bloom_strength = 0;
+  const Image8 plain = ApplyEffects(spot, nullptr, no_bloom, kSeed, nullptr, 2);
+  EXPECT_GT(fused.data[(46 * 300 + 118) * 3], plain.data[(46 * 300 + 118) * 3] + 5)
+      << "bloom must brighten next to the spot";
+  EXPECT_EQ(fused.data[(250 * 300 + 20) * 3], plain.data[(250 * 300 + 20) * 3])
+      << "far from the spot there is no halo";
+}
+
+// The chain codes JPEG with libjpeg directly (not through OpenCV's BGR round trip); it must give
+// the bytes of cv::imencode / cv::imdecode with the same settings.
+TEST(Jpeg, DirectCodecSameBytesAsOpenCv) {
+  for (int c : {3, 1}) {
+    for (const auto& size : std::vector<std::pair<int, int>>{{256, 192}, {97, 61}, {331, 150}}) {
+      const Image8 rgb = Textured(size.first, size.second);
+      Image8 in = rgb;
+      if (c == 1) {
+        in = Flat(size.first, size.second, 0, 1);
+        for (size_t i = 0; i < in.data.size(); ++i) in.data[i] = rgb.data[i * 3 + 1];
+      }
+      for (int q : {5, 50, 90, 100}) {
+        const Image8 direct = JpegRoundTrip(in, q, JpegCodec::kAuto);
+        const Image8 opencv = JpegRoundTrip(in, q, JpegCodec::kOpenCv);
+        ASSERT_EQ(direct.channels, c);
+        EXPECT_EQ(direct.data, opencv.data) << "channels " << c << " size " << size.first << "x"
+                                            << size.second << " quality " << q;
+        EXPECT_NE(direct.data, in.data);
+      }
+    }
+  }
+  // The chain's step 7 is this round trip.
+  const Image8 in = Textured(200, 130);
+  EffectsParams p;
+  p.jpeg_quality = 70;
+  EXPECT_EQ(ApplyEffects(in, nullptr, p, kSeed).data,
+            JpegRoundTrip(in, 70, JpegCodec::kOpenCv).data);
+  try {
+    JpegRoundTrip(in, 0);
+    ADD_FAILURE() << "no throw for quality 0";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("quality = 0 is invalid: valid range is 1..100"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // ----------------------------------- invalid parameters ------------------------------------
