@@ -15,6 +15,7 @@ namespace {
 // Robot lane around the aircraft kept free of movable clutter, so the walk-around checkpoints
 // (a few metres from the skin) are not blocked by a randomly parked truck.
 constexpr double kRobotLaneM = 8.0;
+constexpr double kGroundSinkM = 0.001;
 
 // Collects the pieces of one object in a std::list (stable references while several pieces are
 // being filled) and moves them into the model on the next Begin() / Flush().
@@ -235,6 +236,12 @@ Model BuildEnvironmentClutter(const RasterEnvironment& environment, const Eigen:
   else
     BuildHangar(&b, &rng, box, environment.clutter_density);
   b.Flush();
+  // Faces standing on the ground (box bottoms, wheel and cone footprints) are sunk by
+  // kGroundSinkM: a face in the ground plane would fight the ground's depth (a speckle of
+  // dark box bottom in the tarmac); below it, the ground hides it and no gap opens.
+  for (Part& p : model.parts)
+    for (Eigen::Vector3f& v : p.mesh.positions)
+      if (std::abs(v.z()) < 1e-4f) v.z() = -static_cast<float>(kGroundSinkM);
   return model;
 }
 

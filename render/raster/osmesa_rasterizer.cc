@@ -7,7 +7,8 @@
 //     cavities at high zoom;
 //  2. single-sample (msaa_samples == 1), deferred: a G-buffer pass, front-to-back, writes the
 //     ground truth — instance id (R16UI) and z_C (R32F) as attributes (exact, not linearized
-//     from the depth buffer) — plus the two-sided shading normal (RGBA16F) and tags each pixel's
+//     from the depth buffer) — plus the interpolated vertex normal (RGBA16F; the shading pass
+//     normalizes it and turns it towards the camera: two-sided) and tags each pixel's
 //     shader variant in the stencil; then every variant shades its pixels once in a scissored
 //     full-screen pass (stencil test equal to its code), reading the material of the pixel's instance id from a
 //     table. llvmpipe shades whole 8-pixel vectors, so forward shading of the small triangles
@@ -95,17 +96,21 @@ double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::durati
 
 // PREFLIGHT_RASTER_PROFILE=1: per-pass wall times (glFinish after each GL pass) and the number
 // of fragments that passed the depth test in the main pass, printed to stderr per frame.
+// PREFLIGHT_RASTER_PROFILE=2 also splits the deferred shading per variant (shade_k<kind>s<skin>,
+// see VariantCode; the extra glFinish calls make the shading total a little longer).
 // Debug aid only: the glFinish calls serialize the passes (the images do not change).
 struct PassProfile {
   bool on = false;
+  int level = 0;
   Clock::time_point last;
   std::string line;
   void Start() {
-    static const bool enabled = [] {
+    static const int enabled = [] {
       const char* e = std::getenv("PREFLIGHT_RASTER_PROFILE");
-      return e && *e && std::string(e) != "0";
+      return !e || !*e || std::string(e) == "0" ? 0 : std::string(e) == "2" ? 2 : 1;
     }();
-    on = enabled;
+    level = enabled;
+    on = enabled > 0;
     line.clear();
     last = Clock::now();
   }
@@ -203,6 +208,9 @@ void BuildChunks(const TriangleMesh& m, std::vector<uint32_t>* indices, std::vec
     const Range r = stack.back();
     stack.pop_back();
     if (r.b - r.a <= kChunkTriangles) {
+      // The mesh's own triangle order inside a chunk (nth_element scrambles it): neighbouring
+      // triangles share vertices, so llvmpipe's vertex cache shades each vertex about once.
+      std::sort(tris.begin() + r.a, tris.begin() + r.b);
       Chunk c;
       c.first = static_cast<GLuint>(indices->size());
       for (size_t i = r.a; i < r.b; ++i)
@@ -700,6 +708,11 @@ class OsmesaRasterizer final : public Rasterizer {
         }
         glStencilFunc(GL_EQUAL, VariantCode(*v), 0xFF);
         glDrawArrays(GL_TRIANGLES, 0, 3);
+        if (prof_.level >= 2) {  // per variant: shade_k<kind>s<skin>
+          char label[32];
+          std::snprintf(label, sizeof(label), "shade_k%ds%d", VariantKind(*v), VariantSkin(*v));
+          prof_.Mark(label);
+        }
       }
       glDisable(GL_SCISSOR_TEST);
       glStencilMask(0xFF);
@@ -1525,36 +1538,47 @@ class OsmesaRasterizer final : public Rasterizer {
     fr->depth.resize(n);
     // Every output pixel depends on the sources only: row blocks run in parallel, the result
     // does not depend on the split.
+    // (One fused pass per row, floor done inline: std::floor is a libm call without SSE4.1.)
+    const float inf = std::numeric_limits<float>::infinity();
     cv::parallel_for_(cv::Range(0, k.height), [&](const cv::Range& rows) {
-      ForEachSourceRows(k, W, H, rows.start, rows.end, [&](size_t o, long s) {
-        if (s < 0) {
-          fr->instance[o] = 0;
-          fr->depth[o] = std::numeric_limits<float>::infinity();
-        } else {
-          fr->instance[o] = ids[s];
-          fr->depth[o] = depth[s];
+      for (int v = rows.start; v < rows.end; ++v) {
+        uint16_t* out_id = &fr->instance[static_cast<size_t>(v) * k.width];
+        float* out_z = &fr->depth[static_cast<size_t>(v) * k.width];
+        if (maps_.nearest.empty()) {
+          const size_t src = static_cast<size_t>(H - 1 - (v + maps_.margin_y)) * W + maps_.margin_x;
+          std::memcpy(out_id, &ids[src], k.width * sizeof(uint16_t));
+          std::memcpy(out_z, &depth[src], k.width * sizeof(float));
+          continue;
         }
-      });
-      if (!maps_.nearest.empty()) {
-        // Depth: bilinear where the 2x2 source neighbourhood is one surface (same id), so the
-        // value belongs to the output pixel's own ray; nearest at id edges (never blended).
-        for (int v = rows.start; v < rows.end; ++v)
-          for (int u = 0; u < k.width; ++u) {
-            const size_t o = static_cast<size_t>(v) * k.width + u;
-            if (fr->instance[o] == 0) continue;
-            const float sx = maps_.map_x.at<float>(v, u), sy = maps_.map_y.at<float>(v, u);
-            const int x0 = static_cast<int>(std::floor(sx)), y0 = static_cast<int>(std::floor(sy));
-            if (x0 < 0 || y0 < 0 || x0 + 1 >= W || y0 + 1 >= H) continue;
-            const float ax = sx - x0, ay = sy - y0;
-            const size_t r0 = static_cast<size_t>(H - 1 - y0) * W, r1 = static_cast<size_t>(H - 2 - y0) * W;
-            const size_t q[4] = {r0 + x0, r0 + x0 + 1, r1 + x0, r1 + x0 + 1};
-            bool same = true;
-            for (size_t i : q) same = same && ids[i] == fr->instance[o];
-            if (!same) continue;
-            fr->depth[o] = (1 - ay) * ((1 - ax) * depth[q[0]] + ax * depth[q[1]]) + ay * ((1 - ax) * depth[q[2]] + ax * depth[q[3]]);
+        const int32_t* nearest = &maps_.nearest[static_cast<size_t>(v) * k.width];
+        const float* mx = maps_.map_x.ptr<float>(v);
+        const float* my = maps_.map_y.ptr<float>(v);
+        for (int u = 0; u < k.width; ++u) {
+          const int32_t s = nearest[u];
+          if (s < 0) {
+            out_id[u] = 0;
+            out_z[u] = inf;
+            continue;
           }
+          const uint16_t id = ids[s];
+          out_id[u] = id;
+          out_z[u] = depth[s];
+          if (id == 0) continue;
+          // Depth: bilinear where the 2x2 source neighbourhood is one surface (same id), so the
+          // value belongs to the output pixel's own ray; nearest at id edges (never blended).
+          const float sx = mx[u], sy = my[u];
+          int x0 = static_cast<int>(sx), y0 = static_cast<int>(sy);
+          x0 -= sx < static_cast<float>(x0);
+          y0 -= sy < static_cast<float>(y0);
+          if (x0 < 0 || y0 < 0 || x0 + 1 >= W || y0 + 1 >= H) continue;
+          const float ax = sx - x0, ay = sy - y0;
+          const size_t q0 = static_cast<size_t>(H - 1 - y0) * W + x0, q2 = q0 - W;
+          if (ids[q0] != id || ids[q0 + 1] != id || ids[q2] != id || ids[q2 + 1] != id) continue;
+          out_z[u] = (1 - ay) * ((1 - ax) * depth[q0] + ax * depth[q0 + 1]) + ay * ((1 - ax) * depth[q2] + ax * depth[q2 + 1]);
+        }
       }
     }, 8);
+    prof_.Mark("resample_gt", false);  // (the "resample" mark that follows: RGB)
     if (maps_.nearest.empty()) {
       for (int v = 0; v < k.height; ++v) {
         const uint8_t* src = &rgba[(static_cast<size_t>(H - 1 - (v + maps_.margin_y)) * W + maps_.margin_x) * 4];

@@ -588,6 +588,9 @@ void main() {
   vec2 uv = vec2(gl_FragCoord.x - 0.5, u_height - gl_FragCoord.y - 0.5);
   vec3 ray = u_ray * vec3(uv, 1.0);  // p = cam + z_C * ray
   vec3 P = u_cam + z * ray;
+  // Two-sided (thin panels, open meshes): the G-buffer holds the interpolated vertex normal,
+  // turned here towards the camera (V = -z_C ray: one varying less in the geometry pass).
+  if (dot(n, ray) > 0.0) n = -n;
   // Derivatives of the point on the tangent plane per pixel step in u and v.
   float nr = dot(n, ray);
   nr = (nr < 0.0 ? -1.0 : 1.0) * max(abs(nr), 1e-3 * length(ray));
@@ -726,21 +729,19 @@ void main() {
 }
 )";
 
+// (The interpolated normal as it is, not normalized nor turned to the camera: the deferred pass
+// does both, so the geometry pass interpolates 4 varyings instead of 7 (less triangle setup).)
 const char* const kGBufferFragmentShader = R"(#version 330 core
-in vec3 v_p;
 in vec3 v_n;
 in float v_z;
 layout(location = 1) out uint o_id;
 layout(location = 2) out float o_depth;
 layout(location = 3) out vec4 o_normal;
 uniform uint u_id;
-uniform vec3 u_cam;
 void main() {
-  vec3 n = normalize(v_n);
-  if (dot(n, u_cam - v_p) < 0.0) n = -n;  // two-sided: thin panels and open meshes
   o_id = u_id;
   o_depth = v_z;
-  o_normal = vec4(n, 0.0);
+  o_normal = vec4(v_n, 0.0);
 }
 )";
 

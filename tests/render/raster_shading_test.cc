@@ -310,6 +310,13 @@ TEST(RasterEnvironmentClutter, SeededAndScaledByDensity) {
   EXPECT_TRUE(BuildEnvironmentClutter(e, box).parts.empty());
   e.clutter_density = 2;
   EXPECT_GT(BuildEnvironmentClutter(e, box).parts.size(), a.parts.size());
+  // Nothing lies in the ground plane (it would fight the ground's depth): bottoms are sunk.
+  for (const RasterSite site : {RasterSite::kTarmac, RasterSite::kHangar}) {
+    RasterEnvironment g = e;
+    g.site = site;
+    for (const Part& p : BuildEnvironmentClutter(g, box).parts)
+      for (const Eigen::Vector3f& v : p.mesh.positions) ASSERT_GT(std::abs(v.z()), 5e-4f) << p.name;
+  }
   // Nothing movable intrudes into the robot lane around the aircraft.
   e.clutter_density = 3;
   for (const Part& p : BuildEnvironmentClutter(e, box).parts) {
