@@ -6,6 +6,7 @@
 //   build/bench/preflight_effects_bench --benchmark_counters_tabular=true
 //
 // BM_FullChain: the fused chain as the renderer runs it (argument = threads).
+// BM_FullChainInto: the same writing into a reused output image (ApplyEffectsInto).
 // BM_FullChainTimed: the same with a timings struct; counters give the per-effect split (ms).
 // BM_Single/<effect>: one effect alone (2 threads), to see what each costs on its own.
 // BM_JpegCodec/<codec>: the JPEG round trip through libjpeg directly vs through OpenCV.
@@ -85,6 +86,19 @@ void BM_FullChain(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_FullChain)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same through ApplyEffectsInto with one output image reused across frames (a video loop;
+// today's callers render one frame per call and use BM_FullChain's form).
+void BM_FullChainInto(benchmark::State& state) {
+  const EffectsParams p = Typical();
+  uint64_t seed = 1;
+  Image8 out;
+  for (auto _ : state) {
+    ApplyEffectsInto(Frame(), nullptr, p, seed++, &out, nullptr, static_cast<int>(state.range(0)));
+    benchmark::DoNotOptimize(out.data.data());
+  }
+}
+BENCHMARK(BM_FullChainInto)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_FullChainTimed(benchmark::State& state) {
   const EffectsParams p = Typical();

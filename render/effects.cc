@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -11,6 +12,9 @@
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
 #endif
 
 // libjpeg (see LibJpeg below); without its header, OpenCV's codec is used.
@@ -393,26 +397,182 @@ void ParallelFilter2D(LinearImage* src, LinearImage* dst, const cv::Mat& kernel)
   });
 }
 
+// sim/rng.h's generator (xoshiro256** seeded through SplitMix64, as Rng's constructor), inlined
+// here: the noise draws one NextU64 per 5 samples, 1.2 M calls per frame, and the out-of-line
+// call with its state in memory costs more than the generator. Same sequence as Rng (a test
+// checks the draws against Rng).
+struct InlineXoshiro {
+  uint64_t s0, s1, s2, s3;
+  explicit InlineXoshiro(uint64_t seed) {
+    s0 = Mix64(seed);
+    s1 = Mix64(s0);
+    s2 = Mix64(s1);
+    s3 = Mix64(s2);
+  }
+  static uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  uint64_t Next() {
+    const uint64_t result = Rotl(s1 * 5, 7) * 9;
+    const uint64_t t = s1 << 17;
+    s2 ^= s0;
+    s3 ^= s1;
+    s1 ^= s2;
+    s0 ^= s3;
+    s2 ^= t;
+    s3 = Rotl(s3, 45);
+    return result;
+  }
+};
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define PREFLIGHT_AVX2_DISPATCH 1
+// AVX2 (no FMA: a separate multiply and add, as the SSE and scalar code) is chosen at run time.
+std::atomic<bool> g_avx2_allowed{true};  // SetEffectsAvx2Enabled (tests)
+bool CpuHasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+bool HasAvx2() { return CpuHasAvx2() && g_avx2_allowed.load(std::memory_order_relaxed); }
+
+// NoiseRow's arithmetic eight at a time; the same operations in the same order as its SSE loop
+// (see there). Returns the number of values done (a multiple of 8).
+__attribute__((target("avx2"))) int NoiseMathAvx2(float* row, const float* z, int n,
+                                                   float inv_full_well, float read_var) {
+  const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+  const __m256 vifw = _mm256_set1_ps(inv_full_well), vrv = _mm256_set1_ps(read_var);
+  int j = 0;
+  for (; j + 8 <= n; j += 8) {
+    const __m256 x = _mm256_min_ps(one, _mm256_max_ps(zero, _mm256_loadu_ps(row + j)));
+    const __m256 sigma = _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(x, vifw), vrv));
+    const __m256 y = _mm256_min_ps(
+        one, _mm256_max_ps(zero, _mm256_add_ps(x, _mm256_mul_ps(sigma, _mm256_loadu_ps(z + j)))));
+    const __m256 sat = _mm256_cmp_ps(x, one, _CMP_GE_OQ);
+    _mm256_storeu_ps(row + j, _mm256_or_ps(_mm256_and_ps(sat, one), _mm256_andnot_ps(sat, y)));
+  }
+  return j;
+}
+
+// The encode's EncodeIndex eight at a time (same clamp, multiply, add and truncation), then the
+// table lookups as 32-bit gathers at byte offsets: `lut` must be readable 3 bytes past its last
+// entry; the low byte of each gathered word is the entry. Returns the number of values done.
+__attribute__((target("avx2"))) size_t EncodeRowAvx2(const float* s, uint8_t* d, size_t n,
+                                                     const uint8_t* lut) {
+  const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+  const __m256 scale = _mm256_set1_ps(float(kEncodeLutMax)), half = _mm256_set1_ps(0.5f);
+  const __m256i low = _mm256_set1_epi32(0xFF);
+  const int* base = reinterpret_cast<const int*>(lut);
+  size_t i = 0;
+  for (; i + 16 <= n; i += 16) {
+    const __m256 v0 = _mm256_min_ps(one, _mm256_max_ps(zero, _mm256_loadu_ps(s + i)));
+    const __m256 v1 = _mm256_min_ps(one, _mm256_max_ps(zero, _mm256_loadu_ps(s + i + 8)));
+    const __m256i i0 = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(v0, scale), half));
+    const __m256i i1 = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(v1, scale), half));
+    const __m256i g0 = _mm256_and_si256(_mm256_i32gather_epi32(base, i0, 1), low);
+    const __m256i g1 = _mm256_and_si256(_mm256_i32gather_epi32(base, i1, 1), low);
+    // 16-bit pack works per 128-bit lane: [g0 0-3, g1 0-3 | g0 4-7, g1 4-7] -> reorder.
+    const __m256i w = _mm256_permute4x64_epi64(_mm256_packus_epi32(g0, g1), 0xD8);
+    const __m128i bytes =
+        _mm_packus_epi16(_mm256_castsi256_si128(w), _mm256_extracti128_si256(w, 1));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(d + i), bytes);
+  }
+  return i;
+}
+
+// sRGB8 -> linear through the 256-entry table, eight values per gather. Returns values done.
+__attribute__((target("avx2"))) size_t DecodeSpanAvx2(const uint8_t* s, float* d, size_t n,
+                                                      const float* lut) {
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m256i idx =
+        _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(s + i)));
+    _mm256_storeu_ps(d + i, _mm256_i32gather_ps(lut, idx, 4));
+  }
+  return i;
+}
+
+// cos⁴ vignetting gains g[x] = float(1 − s·(1 − q²)), q = f2 / (fdx[x] + dy2), for x < n, four
+// at a time in double (the same IEEE operations in the same order as the scalar loop).
+__attribute__((target("avx2"))) void Cos4GainsAvx2(float* g, const double* fdx, double f2,
+                                                   double dy2, double s, int n) {
+  const __m256d vf2 = _mm256_set1_pd(f2), vdy2 = _mm256_set1_pd(dy2), vs = _mm256_set1_pd(s);
+  const __m256d one = _mm256_set1_pd(1.0);
+  int x = 0;
+  for (; x + 4 <= n; x += 4) {
+    const __m256d q = _mm256_div_pd(vf2, _mm256_add_pd(_mm256_loadu_pd(fdx + x), vdy2));
+    const __m256d gd = _mm256_sub_pd(one, _mm256_mul_pd(vs, _mm256_sub_pd(one, _mm256_mul_pd(q, q))));
+    _mm_storeu_ps(g + x, _mm256_cvtpd_ps(gd));
+  }
+  for (; x < n; ++x) {
+    const double q = f2 / (fdx[x] + dy2);
+    g[x] = static_cast<float>(1.0 - s * (1.0 - q * q));
+  }
+}
+
+// d[3x + k] *= g[x] for x < w (RGB rows), eight pixels per step. Returns pixels done.
+__attribute__((target("avx2"))) int MulGains3Avx2(float* d, const float* g, int w) {
+  const __m256i p0 = _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2);
+  const __m256i p1 = _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5);
+  const __m256i p2 = _mm256_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7);
+  int x = 0;
+  for (; x + 8 <= w; x += 8) {
+    const __m256 g8 = _mm256_loadu_ps(g + x);
+    float* r = d + 3 * x;
+    _mm256_storeu_ps(r, _mm256_mul_ps(_mm256_loadu_ps(r), _mm256_permutevar8x32_ps(g8, p0)));
+    _mm256_storeu_ps(r + 8, _mm256_mul_ps(_mm256_loadu_ps(r + 8), _mm256_permutevar8x32_ps(g8, p1)));
+    _mm256_storeu_ps(r + 16, _mm256_mul_ps(_mm256_loadu_ps(r + 16), _mm256_permutevar8x32_ps(g8, p2)));
+  }
+  return x;
+}
+
+// Bloom halo add and clip: d[i] = std::min(d[i] + s·(w0·b0[i] + w1·b1[i]), 1) (std::min(a, 1)
+// is (1 < a ? 1 : a) == _mm256_min_ps(1, a)). Returns values done.
+__attribute__((target("avx2"))) size_t HaloAddAvx2(float* d, const float* b0, const float* b1,
+                                                   size_t n, float s, float w0, float w1) {
+  const __m256 one = _mm256_set1_ps(1.0f), vs = _mm256_set1_ps(s);
+  const __m256 vw0 = _mm256_set1_ps(w0), vw1 = _mm256_set1_ps(w1);
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m256 h = _mm256_add_ps(_mm256_mul_ps(vw0, _mm256_loadu_ps(b0 + i)),
+                                   _mm256_mul_ps(vw1, _mm256_loadu_ps(b1 + i)));
+    _mm256_storeu_ps(d + i, _mm256_min_ps(one, _mm256_add_ps(_mm256_loadu_ps(d + i),
+                                                             _mm256_mul_ps(vs, h))));
+  }
+  return i;
+}
+#endif
+
+void DecodeSpan(const uint8_t* s, float* d, size_t n, const float* lut) {
+  size_t i = 0;
+#if PREFLIGHT_AVX2_DISPATCH
+  if (HasAvx2()) i = DecodeSpanAvx2(s, d, n, lut);
+#endif
+  for (; i < n; ++i) d[i] = lut[s[i]];
+}
+
 void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t row_seed) {
   const auto& table = NormalTable();
   thread_local std::vector<float> z;
   z.resize(n);
-  Rng rng(row_seed);
+  InlineXoshiro rng(row_seed);
   int i = 0;
   constexpr int kPerDraw = 64 / kNormalBits;
+  float* zp = z.data();
+  const float* tp = table.data();
   for (; i + kPerDraw <= n; i += kPerDraw) {
-    uint64_t bits = rng.NextU64();
-    for (int k = 0; k < kPerDraw; ++k, bits >>= kNormalBits) z[i + k] = table[bits & (kNormalSize - 1)];
+    uint64_t bits = rng.Next();
+    for (int k = 0; k < kPerDraw; ++k, bits >>= kNormalBits) zp[i + k] = tp[bits & (kNormalSize - 1)];
   }
   if (i < n) {
-    uint64_t bits = rng.NextU64();
-    for (; i < n; ++i, bits >>= kNormalBits) z[i] = table[bits & (kNormalSize - 1)];
+    uint64_t bits = rng.Next();
+    for (; i < n; ++i, bits >>= kNormalBits) zp[i] = tp[bits & (kNormalSize - 1)];
   }
   // Branch-free. A saturated pixel stays at full scale: the ADC range ends below the full well.
-  // The compiler does not vectorize std::sqrt (errno), so the bulk is written with SSE; every
-  // operation is the same IEEE single-precision one as the scalar tail (sqrt is correctly
+  // The compiler does not vectorize std::sqrt (errno), so the bulk is written with AVX2 or SSE;
+  // every operation is the same IEEE single-precision one as the scalar tail (sqrt is correctly
   // rounded, max/min operands ordered as std::max/std::min), so the bytes do not change.
   int j = 0;
+#if PREFLIGHT_AVX2_DISPATCH
+  if (HasAvx2()) j = NoiseMathAvx2(row, zp, n, inv_full_well, read_var);
+#endif
 #if defined(__SSE2__)
   const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
   const __m128 vifw = _mm_set1_ps(inv_full_well), vrv = _mm_set1_ps(read_var);
@@ -421,7 +581,7 @@ void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t r
     const __m128 x = _mm_min_ps(one, _mm_max_ps(zero, _mm_loadu_ps(row + j)));
     const __m128 sigma = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(x, vifw), vrv));
     const __m128 y =
-        _mm_min_ps(one, _mm_max_ps(zero, _mm_add_ps(x, _mm_mul_ps(sigma, _mm_loadu_ps(&z[j])))));
+        _mm_min_ps(one, _mm_max_ps(zero, _mm_add_ps(x, _mm_mul_ps(sigma, _mm_loadu_ps(zp + j)))));
     const __m128 sat = _mm_cmpge_ps(x, one);
     _mm_storeu_ps(row + j, _mm_or_ps(_mm_and_ps(sat, one), _mm_andnot_ps(sat, y)));
   }
@@ -429,7 +589,7 @@ void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t r
   for (; j < n; ++j) {
     const float x = std::min(std::max(row[j], 0.0f), 1.0f);
     const float sigma = std::sqrt(x * inv_full_well + read_var);
-    const float y = std::min(std::max(x + sigma * z[j], 0.0f), 1.0f);
+    const float y = std::min(std::max(x + sigma * zp[j], 0.0f), 1.0f);
     row[j] = x >= 1.0f ? 1.0f : y;
   }
 }
@@ -776,6 +936,16 @@ void AddSensorNoise(LinearImage* image, double full_well_e, double read_noise_dn
   });
 }
 
+bool SetEffectsAvx2Enabled(bool enabled) {
+#if PREFLIGHT_AVX2_DISPATCH
+  g_avx2_allowed.store(enabled, std::memory_order_relaxed);
+  return CpuHasAvx2();
+#else
+  (void)enabled;
+  return false;
+#endif
+}
+
 // ---------------------------------------------------------------------------------------------
 // The chain
 // ---------------------------------------------------------------------------------------------
@@ -783,6 +953,21 @@ void AddSensorNoise(LinearImage* image, double full_well_e, double read_noise_dn
 Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
                     const EffectsParams& p, uint64_t seed, EffectsTimings* timings,
                     int num_threads) {
+  Image8 out;
+  ApplyEffectsInto(image, depth_m, p, seed, &out, timings, num_threads);
+  return out;
+}
+
+void ApplyEffectsInto(const Image8& image, const std::vector<float>* depth_m,
+                      const EffectsParams& p, uint64_t seed, Image8* out_image,
+                      EffectsTimings* timings, int num_threads) {
+  if (out_image == nullptr) throw InputError("camera effects: output image is null");
+  if (out_image == &image) {  // the chain reads the input while it writes the output
+    Image8 result;
+    ApplyEffectsInto(image, depth_m, p, seed, &result, timings, num_threads);
+    *out_image = std::move(result);
+    return;
+  }
   std::string error;
   if (!p.IsValid(&error)) throw InputError("camera effects: " + error);
   if (!image.IsWellFormed())
@@ -801,13 +986,20 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
   EffectsTimings t;
   if (p.AllOff()) {
     if (timings) *timings = t;
-    return image;
+    *out_image = image;  // copy-assignment: reuses the output's buffer when it is large enough
+    return;
   }
   ThreadCountGuard thread_guard(num_threads);
   const bool separate = timings != nullptr;
   const size_t row_len = static_cast<size_t>(w) * c;
 
-  Image8 out{w, h, c, std::vector<uint8_t>(image.data.size())};
+  // Every byte of the output is written below, so a reused buffer of the right size is neither
+  // cleared nor reallocated (a fresh 6 MB vector costs a serial memset and page faults).
+  Image8& out = *out_image;
+  out.width = w;
+  out.height = h;
+  out.channels = c;
+  out.data.resize(image.data.size());
   std::vector<Stage> stages;
 
   // Bias/gain table; fused into the sRGB encode table when the passes are fused.
@@ -838,6 +1030,18 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
   std::vector<char> halo_nz;               // bloom: blurred grid row is not exactly 0
   std::vector<float> zero_row;             // bloom: a row of zeros
   std::function<void(int, int)> blur_rows; // bloom: blur grid rows [g0, g1), interpolate them
+  // Bloom: blur_rows over the whole grid in kBlurBlocks blocks of rows on the workers (one
+  // cv::GaussianBlur call runs on one thread). The split depends on the grid height only, and
+  // each block is a ROI whose border rows come from the parent: the bytes of one whole-grid call.
+  auto blur_grid = [&](int sh) {
+    constexpr int kBlurBlocks = 4;
+    const int blocks = std::min(kBlurBlocks, sh);
+    cv::parallel_for_(cv::Range(0, blocks), [&](const cv::Range& r) {
+      for (int b = r.start; b < r.end; ++b)
+        blur_rows(static_cast<int>(int64_t(sh) * b / blocks),
+                  static_cast<int>(int64_t(sh) * (b + 1) / blocks));
+    }, blocks);
+  };
   std::function<void(int)> band_a;         // band pass part A for one band
   int band_rows = 0;                       // band pass: rows per band
   std::vector<std::function<void(int)>> tail_rows;  // band pass part C: row steps
@@ -876,11 +1080,23 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
           const double dy2 = dy * dy;
           const int xn = mirrored_x ? (w + 1) / 2 : w;
           const double* fdx = f2_plus_dx2->data();  // f2 + dx², as the sum's first addition
+#if PREFLIGHT_AVX2_DISPATCH
+          if (HasAvx2()) {
+            Cos4GainsAvx2(g, fdx, f2, dy2, s, xn);
+          } else
+#endif
           for (int x = 0; x < xn; ++x) {
             const double q = f2 / (fdx[x] + dy2);
             g[x] = static_cast<float>(1.0 - s * (1.0 - q * q));
           }
           for (int x = xn; x < w; ++x) g[x] = g[w - 1 - x];
+#if PREFLIGHT_AVX2_DISPATCH
+          if (c == 3 && HasAvx2()) {
+            const int done = MulGains3Avx2(d, g, w);
+            for (int x = done; x < w; ++x)
+              for (int ch = 0; ch < 3; ++ch) d[3 * x + ch] *= g[x];
+          } else
+#endif
           if (c == 3) {
             // Per channel, so the multiply is one contiguous loop (the stride-3 form is not
             // vectorized).
@@ -1032,8 +1248,8 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
           def_m = cv::Mat(mb - ma, w, type, defocused.data());
         }
         auto decode = [&](int r0, int r1, float* d) {
-          const uint8_t* s = image.data.data() + static_cast<size_t>(r0) * row_len;
-          for (size_t i = 0, n = static_cast<size_t>(r1 - r0) * row_len; i < n; ++i) d[i] = dec[s[i]];
+          DecodeSpan(image.data.data() + static_cast<size_t>(r0) * row_len, d,
+                     static_cast<size_t>(r1 - r0) * row_len, dec.data());
         };
         int dec_done = da, def_done = ma;
         for (int cy0 = y0; cy0 < y1; cy0 += chunk) {
@@ -1079,7 +1295,7 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
       stages.push_back({&t.decode_ms, [&](int y) {
         const uint8_t* s = image.data.data() + y * row_len;
         float* d = lin.data.data() + y * row_len;
-        for (size_t i = 0; i < row_len; ++i) d[i] = dec[s[i]];
+        DecodeSpan(s, d, row_len, dec.data());
       }, nullptr});
 
       // 1. Defocus.
@@ -1233,7 +1449,7 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
       if (!banded)
         stages.push_back({&t.exposure_ms, nullptr, [&, sh] {
           bloom_any = std::find(row_any.begin(), row_any.end(), 1) != row_any.end();
-          if (bloom_any) blur_rows(0, sh);
+          if (bloom_any) blur_grid(sh);
         }});
       // Adding the halo and clipping is pointwise: it fuses with noise and encode. A row whose
       // halo is exactly 0 is only clipped (d + s·0 = d: d is never −0 here).
@@ -1250,8 +1466,11 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
           const float* b0 = halo_nz[ty.i0] ? ws.halo_rows.ptr<float>(ty.i0) : zero_row.data();
           const float* b1 = halo_nz[ty.i1] ? ws.halo_rows.ptr<float>(ty.i1) : zero_row.data();
           const float w1 = ty.w1, w0 = 1.0f - w1;
-          for (size_t i = 0; i < row_len; ++i)
-            d[i] = std::min(d[i] + s * (w0 * b0[i] + w1 * b1[i]), 1.0f);
+          size_t i = 0;
+#if PREFLIGHT_AVX2_DISPATCH
+          if (HasAvx2()) i = HaloAddAvx2(d, b0, b1, row_len, s, w0, w1);
+#endif
+          for (; i < row_len; ++i) d[i] = std::min(d[i] + s * (w0 * b0[i] + w1 * b1[i]), 1.0f);
         }
       });
     }
@@ -1272,6 +1491,7 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
     encode_lut_v = EncodeLut();
     if (fuse_bg)
       for (auto& v : encode_lut_v) v = bg[v];
+    encode_lut_v.resize(kEncodeLutMax + 1 + 3, 0);  // EncodeRowAvx2 reads 4 bytes per entry
     push_row(&t.encode_ms, [&](int y) {
       const float* s = lin.data.data() + y * row_len;
       uint8_t* d = out.data.data() + y * row_len;
@@ -1279,6 +1499,9 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
       // pointer would be reloaded for every lookup.
       const uint8_t* const encode_lut = encode_lut_v.data();
       size_t i = 0;
+#if PREFLIGHT_AVX2_DISPATCH
+      if (HasAvx2()) i = EncodeRowAvx2(s, d, row_len, encode_lut);
+#endif
 #if defined(__SSE2__)
       // EncodeIndex four at a time (same clamp, multiply, add and truncation), then the lookups.
       const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
@@ -1308,7 +1531,7 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
         }, subs);
         if (bloom) {
           bloom_any = std::find(row_any.begin(), row_any.end(), 1) != row_any.end();
-          if (bloom_any) blur_rows(0, sh);
+          if (bloom_any) blur_grid(sh);
         }
         ForRows(h, [&](int y) {
           for (const auto& fn : tail_rows) fn(y);
@@ -1352,7 +1575,6 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
   }
   t.total_ms = Ms(t_start, Clock::now());
   if (timings) *timings = t;
-  return out;
 }
 
 }  // namespace preflight

@@ -168,6 +168,22 @@ Image8 ApplyEffects(const Image8& image, const std::vector<float>* depth_m,
                     const EffectsParams& params, uint64_t seed,
                     EffectsTimings* timings = nullptr, int num_threads = 0);
 
+/// ApplyEffects writing into `*out` (same bytes as ApplyEffects). When out->data already has
+/// the output's size (width·height·channels bytes, e.g. the previous frame of a video loop), its
+/// buffer is reused: no allocation, no clearing, no page faults for a fresh 6 MB per 1080p
+/// frame. `out` may be `&image` (then a temporary is used). Throws as ApplyEffects; after an
+/// exception, *out is unspecified (but valid).
+void ApplyEffectsInto(const Image8& image, const std::vector<float>* depth_m,
+                      const EffectsParams& params, uint64_t seed, Image8* out,
+                      EffectsTimings* timings = nullptr, int num_threads = 0);
+
+/// Kernel selection, for tests: on x86-64 CPUs with AVX2 the row kernels (decode, vignetting,
+/// bloom halo, noise, encode) use AVX2 code chosen at run time, with the same IEEE operations in
+/// the same order as the SSE2/scalar code, so the bytes do not depend on the CPU. false forces
+/// the SSE2/scalar kernels (process-wide; default true). Returns whether the CPU has AVX2 (so
+/// whether `enabled` changes anything). Not meant to be toggled while a chain runs.
+bool SetEffectsAvx2Enabled(bool enabled);
+
 /// Schlick's fast bias (Graphics Gems IV, 1994; thesis §2.7.1 ref [110]):
 /// bias(t, a) = t / ((1/a − 2)(1 − t) + 1), t in [0, 1], a in (0, 1). bias(0.5, a) = a,
 /// bias(t, 0.5) = t.

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -568,6 +569,128 @@ TEST(Determinism, BandPassSameBytesAsWholeFramePassesAnyThreadCount) {
       << "bloom must brighten next to the spot";
   EXPECT_EQ(fused.data[(250 * 300 + 20) * 3], plain.data[(250 * 300 + 20) * 3])
       << "far from the spot there is no halo";
+}
+
+// Forces the SSE2/scalar kernels for its lifetime (restored even when an expectation fails).
+class NoAvx2Scope {
+ public:
+  NoAvx2Scope() { SetEffectsAvx2Enabled(false); }
+  ~NoAvx2Scope() { SetEffectsAvx2Enabled(true); }
+};
+
+// Same seed => same bytes on any CPU: the AVX2 row kernels chosen at run time must give the
+// bytes of the SSE2/scalar ones (odd row lengths exercise their tails).
+TEST(Determinism, Avx2AndSse2KernelsSameBytes) {
+  if (!SetEffectsAvx2Enabled(true)) GTEST_SKIP() << "CPU without AVX2: one kernel set only";
+  const Image8 rgb = Textured(333, 211);
+  Image8 grey{rgb.width, rgb.height, 1, {}};
+  for (size_t i = 0; i < rgb.data.size(); i += 3) grey.data.push_back(rgb.data[i + 1]);
+  struct Case {
+    const char* name;
+    const Image8* in;
+    void (*set)(EffectsParams*);
+  };
+  const std::vector<Case> cases = {
+      {"full chain, no JPEG", &rgb, [](EffectsParams* p) { p->jpeg_quality = 0; }},
+      {"full chain", &rgb, [](EffectsParams*) {}},
+      {"offset vignetting, strong bloom", &rgb,
+       [](EffectsParams* p) {
+         p->jpeg_quality = 0; p->vignetting_cx_px = 40.5; p->vignetting_cy_px = 150;
+         p->vignetting_strength = 1; p->exposure_ev = 1.5; p->bloom_strength = 2;
+       }},
+      {"bloom on the image grid", &rgb,
+       [](EffectsParams* p) { p->jpeg_quality = 0; p->bloom_radius_px = 1; p->exposure_ev = 1.5; }},
+      {"grey", &grey, [](EffectsParams* p) { p->jpeg_quality = 0; p->exposure_ev = 1.2; }},
+      {"noise and encode only", &rgb,
+       [](EffectsParams* p) {
+         *p = EffectsParams();
+         p->full_well_e = 200; p->read_noise_dn = 30;
+       }},
+  };
+  for (const Case& k : cases) {
+    EffectsParams p = FullChain();
+    k.set(&p);
+    for (bool timed : {false, true}) {
+      EffectsTimings t;
+      const Image8 avx2 = ApplyEffects(*k.in, nullptr, p, kSeed, timed ? &t : nullptr, 2);
+      Image8 sse2;
+      {
+        NoAvx2Scope scope;
+        sse2 = ApplyEffects(*k.in, nullptr, p, kSeed, timed ? &t : nullptr, 2);
+      }
+      EXPECT_EQ(avx2.data, sse2.data) << k.name << (timed ? " (timed)" : "");
+      EXPECT_NE(avx2.data, k.in->data) << k.name;
+    }
+  }
+  LinearImage a{101, 7, 3, std::vector<float>(101 * 7 * 3)};
+  for (size_t i = 0; i < a.data.size(); ++i) a.data[i] = static_cast<float>(i % 97) / 90.0f - 0.02f;
+  LinearImage b = a;
+  AddSensorNoise(&a, 500, 20, kSeed);
+  {
+    NoAvx2Scope scope;
+    AddSensorNoise(&b, 500, 20, kSeed);
+  }
+  EXPECT_EQ(a.data, b.data);
+}
+
+// The noise of row v comes from sim/rng.h's stream DeriveSeed(noise_seed, v), five 12-bit
+// draws per NextU64 (low bits first), as effects.h documents: on a flat patch the noisy value
+// orders exactly as the draw does (the quantile table is increasing).
+TEST(SensorNoise, DrawsComeFromSimRngRowStreams) {
+  constexpr int kW = 67, kC = 3, kH = 3, kN = kW * kC;  // 201 values: not a multiple of 5
+  LinearImage im{kW, kH, kC, std::vector<float>(kN * kH, 0.5f)};
+  const uint64_t noise_seed = DeriveSeed(kSeed, "noise");
+  AddSensorNoise(&im, 1e4, 0, noise_seed);
+  for (int v = 0; v < kH; ++v) {
+    Rng rng(DeriveSeed(noise_seed, static_cast<uint64_t>(v)));
+    std::vector<std::pair<int, float>> draws(kN);  // (12-bit draw, noisy value)
+    uint64_t bits = 0;
+    for (int i = 0; i < kN; ++i, bits >>= 12) {
+      if (i % 5 == 0) bits = rng.NextU64();
+      draws[i] = {static_cast<int>(bits & 4095), im.data[static_cast<size_t>(v) * kN + i]};
+    }
+    std::sort(draws.begin(), draws.end());
+    for (int i = 1; i < kN; ++i) {
+      if (draws[i].first == draws[i - 1].first)
+        EXPECT_EQ(draws[i].second, draws[i - 1].second) << "row " << v;
+      else
+        EXPECT_LT(draws[i - 1].second, draws[i].second) << "row " << v << " draw " << draws[i].first;
+    }
+    EXPECT_LT(draws.front().second, 0.5f);
+    EXPECT_GT(draws.back().second, 0.5f);
+  }
+}
+
+// ApplyEffectsInto gives ApplyEffects' bytes whatever `out` held, reusing a buffer of the right
+// size (a video loop allocates it once) and handling out == &image.
+TEST(EffectsChain, ApplyEffectsIntoSameBytesAndReusesBuffer) {
+  const Image8 in = Textured(320, 200);
+  EffectsParams jpeg_only, bias_only, off;
+  jpeg_only.jpeg_quality = 80;
+  bias_only.bias = 0.6;
+  for (const EffectsParams& p : {FullChain(), jpeg_only, bias_only, off}) {
+    const Image8 ref = ApplyEffects(in, nullptr, p, kSeed);
+    Image8 out = Flat(320, 200, 77);  // right size, stale contents
+    const uint8_t* buffer = out.data.data();
+    ApplyEffectsInto(in, nullptr, p, kSeed, &out);
+    EXPECT_EQ(out.data, ref.data);
+    EXPECT_EQ(out.data.data(), buffer) << "a buffer of the right size is reused";
+    EXPECT_EQ(out.width, 320);
+    EXPECT_EQ(out.height, 200);
+    EXPECT_EQ(out.channels, 3);
+    Image8 small = Flat(10, 10, 5, 1);  // wrong size and channel count
+    ApplyEffectsInto(in, nullptr, p, kSeed, &small);
+    EXPECT_EQ(small.data, ref.data);
+    EXPECT_EQ(small.channels, 3);
+    Image8 self = in;
+    ApplyEffectsInto(self, nullptr, p, kSeed, &self);
+    EXPECT_EQ(self.data, ref.data);
+  }
+  Image8 out;
+  EXPECT_THROW(ApplyEffectsInto(in, nullptr, FullChain(), kSeed, nullptr), InputError);
+  EffectsParams bad;
+  bad.jpeg_quality = 150;
+  EXPECT_THROW(ApplyEffectsInto(in, nullptr, bad, kSeed, &out), InputError);
 }
 
 // The chain codes JPEG with libjpeg directly (not through OpenCV's BGR round trip); it must give
