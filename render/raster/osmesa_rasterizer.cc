@@ -692,12 +692,7 @@ class OsmesaRasterizer final : public Rasterizer {
                   static_cast<GLsizei>(rect.max().x() - rect.min().x()), static_cast<GLsizei>(rect.max().y() - rect.min().y()));
         Program* surf = &Surface(VariantKind(*v), VariantSkin(*v), kDeferred);
         surf->Use();
-        uint64_t& stamp = surface_frame_[surf->id];
-        if (stamp != frame_counter_) {
-          stamp = frame_counter_;
-          SetViewUniforms(surf, mvp, X_CA, cam);
-          SetLightUniforms(surf);
-          SetSkinUniforms(surf);
+        if (SetFrameUniformsOnce(surf, mvp, X_CA, cam)) {
           glUniformMatrix3fv(surf->Loc("u_ray"), 1, GL_FALSE, ray.data());
           glUniform1f(surf->Loc("u_height"), static_cast<float>(H));
           glUniform1i(surf->Loc("u_env_row0"), env_row0_);
@@ -737,13 +732,7 @@ class OsmesaRasterizer final : public Rasterizer {
         if (surf != current) {
           surf->Use();
           current = surf;
-          uint64_t& stamp = surface_frame_[surf->id];
-          if (stamp != frame_counter_) {
-            stamp = frame_counter_;
-            SetViewUniforms(surf, mvp, X_CA, cam);
-            SetLightUniforms(surf);
-            SetSkinUniforms(surf);
-          }
+          SetFrameUniformsOnce(surf, mvp, X_CA, cam);
         }
         SetMaterial(surf, *p, false);
         Draw(*p, view);
@@ -1087,6 +1076,19 @@ class OsmesaRasterizer final : public Rasterizer {
   void SetZRow(Program* p, const Eigen::Isometry3d& X_CA) {
     const Eigen::Vector4f zrow = X_CA.matrix().row(2).transpose().cast<float>();
     glUniform4fv(p->Loc("u_zrow"), 1, zrow.data());
+  }
+
+  // The view, light and skin uniforms of a surface variant, set once per frame (a variant
+  // keeps them between its draws). @return true when they were set now (first use this frame).
+  bool SetFrameUniformsOnce(Program* surf, const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA,
+                            const Eigen::Vector3d& cam) {
+    uint64_t& stamp = surface_frame_[surf->id];
+    if (stamp == frame_counter_) return false;
+    stamp = frame_counter_;
+    SetViewUniforms(surf, mvp, X_CA, cam);
+    SetLightUniforms(surf);
+    SetSkinUniforms(surf);
+    return true;
   }
 
   void SetViewUniforms(Program* p, const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA,
