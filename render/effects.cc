@@ -17,14 +17,11 @@
 #include <immintrin.h>
 #endif
 
-// libjpeg (see LibJpeg below); without its header, OpenCV's codec is used.
 // libjpeg is linked directly (render/CMakeLists.txt: JPEG::JPEG, Debian libjpeg62-turbo-dev,
 // the library OpenCV's imgcodecs uses too).
-#define PREFLIGHT_DIRECT_LIBJPEG 1
 #include <csetjmp>
 #include <cstdio>  // jpeglib.h needs FILE and size_t
 #include <jpeglib.h>
-#include <type_traits>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -397,31 +394,6 @@ void ParallelFilter2D(LinearImage* src, LinearImage* dst, const cv::Mat& kernel)
   });
 }
 
-// sim/rng.h's generator (xoshiro256** seeded through SplitMix64, as Rng's constructor), inlined
-// here: the noise draws one NextU64 per 5 samples, 1.2 M calls per frame, and the out-of-line
-// call with its state in memory costs more than the generator. Same sequence as Rng (a test
-// checks the draws against Rng).
-struct InlineXoshiro {
-  uint64_t s0, s1, s2, s3;
-  explicit InlineXoshiro(uint64_t seed) {
-    s0 = Mix64(seed);
-    s1 = Mix64(s0);
-    s2 = Mix64(s1);
-    s3 = Mix64(s2);
-  }
-  static uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  uint64_t Next() {
-    const uint64_t result = Rotl(s1 * 5, 7) * 9;
-    const uint64_t t = s1 << 17;
-    s2 ^= s0;
-    s3 ^= s1;
-    s1 ^= s2;
-    s0 ^= s3;
-    s2 ^= t;
-    s3 = Rotl(s3, 45);
-    return result;
-  }
-};
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define PREFLIGHT_AVX2_DISPATCH 1
@@ -552,17 +524,17 @@ void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t r
   const auto& table = NormalTable();
   thread_local std::vector<float> z;
   z.resize(n);
-  InlineXoshiro rng(row_seed);
+  Rng rng(row_seed);  // NextU64 is inline (sim/rng.h): 1.2 M draws per frame
   int i = 0;
   constexpr int kPerDraw = 64 / kNormalBits;
   float* zp = z.data();
   const float* tp = table.data();
   for (; i + kPerDraw <= n; i += kPerDraw) {
-    uint64_t bits = rng.Next();
+    uint64_t bits = rng.NextU64();
     for (int k = 0; k < kPerDraw; ++k, bits >>= kNormalBits) zp[i + k] = tp[bits & (kNormalSize - 1)];
   }
   if (i < n) {
-    uint64_t bits = rng.Next();
+    uint64_t bits = rng.NextU64();
     for (; i < n; ++i, bits >>= kNormalBits) zp[i] = tp[bits & (kNormalSize - 1)];
   }
   // Branch-free. A saturated pixel stays at full scale: the ADC range ends below the full well.
@@ -601,38 +573,14 @@ void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t r
 struct JpegStripBuffers {
   cv::Mat bgr, dec;
   std::vector<uchar> code;
-#if PREFLIGHT_DIRECT_LIBJPEG
   std::vector<JSAMPROW> rows;
-#endif
 };
-#if PREFLIGHT_DIRECT_LIBJPEG
 // JPEG through libjpeg itself instead of cv::imencode / cv::imdecode. OpenCV's codec wants BGR
 // and swaps it back to RGB row by row in plain scalar code (plus our two cvtColor passes); on a
 // 1920×1080 frame that is about 40 % of the round trip. Coded here with the same library and the
 // settings OpenCV uses (jpeg_set_defaults, baseline jpeg_set_quality, 4:2:0, no restart markers,
 // no Huffman optimization; decoder defaults), the decoded pixels are the same bytes (a test
-// compares them with cv::imencode / cv::imdecode). A probe at first use checks (jpeg_Create*
-// compares the library version and struct sizes with this header) that the linked library is
-// the one this header describes; if it is not, OpenCV's codec is used.
-struct LibJpeg {
-  struct jpeg_error_mgr* (*std_error)(struct jpeg_error_mgr*);
-  void (*create_compress)(j_compress_ptr, int, size_t);
-  void (*set_defaults)(j_compress_ptr);
-  void (*set_quality)(j_compress_ptr, int, boolean);
-  void (*start_compress)(j_compress_ptr, boolean);
-  JDIMENSION (*write_scanlines)(j_compress_ptr, JSAMPARRAY, JDIMENSION);
-  void (*finish_compress)(j_compress_ptr);
-  void (*destroy_compress)(j_compress_ptr);
-  void (*create_decompress)(j_decompress_ptr, int, size_t);
-  void (*mem_src)(j_decompress_ptr, const unsigned char*, unsigned long);
-  int (*read_header)(j_decompress_ptr, boolean);
-  boolean (*start_decompress)(j_decompress_ptr);
-  JDIMENSION (*read_scanlines)(j_decompress_ptr, JSAMPARRAY, JDIMENSION);
-  boolean (*finish_decompress)(j_decompress_ptr);
-  void (*destroy_decompress)(j_decompress_ptr);
-  bool ok = false;
-};
-
+// compares them with cv::imencode / cv::imdecode).
 struct JpegError {
   struct jpeg_error_mgr pub;
   std::jmp_buf jump;
@@ -644,54 +592,12 @@ struct JpegError {
 }
 void JpegSilent(j_common_ptr, int) {}  // warnings (e.g. corrupt data) are not printed
 
-// Creates and destroys one compressor and one decompressor: libjpeg rejects (error_exit) a
-// caller built against another version or struct layout.
-bool ProbeLibJpeg(const LibJpeg& lib) {
-  {
-    struct jpeg_compress_struct cinfo;
-    JpegError err;
-    cinfo.err = lib.std_error(&err.pub);
-    err.pub.error_exit = JpegErrorExit;
-    err.pub.emit_message = JpegSilent;
-    if (setjmp(err.jump)) return false;
-    lib.create_compress(&cinfo, JPEG_LIB_VERSION, sizeof(cinfo));
-    lib.destroy_compress(&cinfo);
-  }
-  {
-    struct jpeg_decompress_struct dinfo;
-    JpegError err;
-    dinfo.err = lib.std_error(&err.pub);
-    err.pub.error_exit = JpegErrorExit;
-    err.pub.emit_message = JpegSilent;
-    if (setjmp(err.jump)) return false;
-    lib.create_decompress(&dinfo, JPEG_LIB_VERSION, sizeof(dinfo));
-    lib.destroy_decompress(&dinfo);
-  }
-  return true;
-}
-
-const LibJpeg& GetLibJpeg() {
-  static const LibJpeg lib = [] {
-    LibJpeg l{};
-    l.std_error = &jpeg_std_error;
-    l.create_compress = &jpeg_CreateCompress;
-    l.set_defaults = &jpeg_set_defaults;
-    l.set_quality = &jpeg_set_quality;
-    l.start_compress = &jpeg_start_compress;
-    l.write_scanlines = &jpeg_write_scanlines;
-    l.finish_compress = &jpeg_finish_compress;
-    l.destroy_compress = &jpeg_destroy_compress;
-    l.create_decompress = &jpeg_CreateDecompress;
-    l.mem_src = &jpeg_mem_src;
-    l.read_header = &jpeg_read_header;
-    l.start_decompress = &jpeg_start_decompress;
-    l.read_scanlines = &jpeg_read_scanlines;
-    l.finish_decompress = &jpeg_finish_decompress;
-    l.destroy_decompress = &jpeg_destroy_decompress;
-    l.ok = ProbeLibJpeg(l);
-    return l;
-  }();
-  return lib;
+// Routes libjpeg's errors to a longjmp back to the caller's setjmp, and silences its warnings.
+struct jpeg_error_mgr* JpegErrors(JpegError* err) {
+  struct jpeg_error_mgr* e = jpeg_std_error(&err->pub);
+  e->error_exit = JpegErrorExit;
+  e->emit_message = JpegSilent;
+  return e;
 }
 
 // Destination manager appending to a reused std::vector.
@@ -723,7 +629,7 @@ void JpegDestTerm(j_compress_ptr) {}
 // Encodes `rows` rows of `w` pixels (c = 1 grey or 3 RGB, no padding) at `quality` and decodes
 // the stream back in place. Returns "" or an error message. No C++ object with a destructor
 // lives between setjmp and a longjmp.
-std::string JpegRoundTripDirect(const LibJpeg& lib, uint8_t* pixels, int w, int rows, int c,
+std::string JpegRoundTripDirect(uint8_t* pixels, int w, int rows, int c,
                                 int quality, std::vector<uchar>* code,
                                 std::vector<JSAMPROW>* row_ptrs) {
   const size_t row_len = static_cast<size_t>(w) * c;
@@ -735,14 +641,12 @@ std::string JpegRoundTripDirect(const LibJpeg& lib, uint8_t* pixels, int w, int 
     struct jpeg_compress_struct cinfo;
     JpegError err;
     JpegVectorDest dest;
-    cinfo.err = lib.std_error(&err.pub);
-    err.pub.error_exit = JpegErrorExit;
-    err.pub.emit_message = JpegSilent;
+    cinfo.err = JpegErrors(&err);
     if (setjmp(err.jump)) {
-      lib.destroy_compress(&cinfo);
+      jpeg_destroy_compress(&cinfo);
       return err.out_of_memory ? "JPEG encoding failed: out of memory" : "JPEG encoding failed";
     }
-    lib.create_compress(&cinfo, JPEG_LIB_VERSION, sizeof(cinfo));
+    jpeg_CreateCompress(&cinfo, JPEG_LIB_VERSION, sizeof(cinfo));
     dest.pub.init_destination = JpegDestInit;
     dest.pub.empty_output_buffer = JpegDestGrow;
     dest.pub.term_destination = JpegDestTerm;
@@ -752,45 +656,42 @@ std::string JpegRoundTripDirect(const LibJpeg& lib, uint8_t* pixels, int w, int 
     cinfo.image_height = static_cast<JDIMENSION>(rows);
     cinfo.input_components = c;
     cinfo.in_color_space = c == 3 ? JCS_RGB : JCS_GRAYSCALE;
-    lib.set_defaults(&cinfo);
+    jpeg_set_defaults(&cinfo);
     cinfo.restart_interval = 0;
-    lib.set_quality(&cinfo, quality, TRUE /* baseline tables, as OpenCV */);
-    lib.start_compress(&cinfo, TRUE);
+    jpeg_set_quality(&cinfo, quality, TRUE /* baseline tables, as OpenCV */);
+    jpeg_start_compress(&cinfo, TRUE);
     while (cinfo.next_scanline < cinfo.image_height)
-      lib.write_scanlines(&cinfo, rp + cinfo.next_scanline, cinfo.image_height - cinfo.next_scanline);
-    lib.finish_compress(&cinfo);
+      jpeg_write_scanlines(&cinfo, rp + cinfo.next_scanline, cinfo.image_height - cinfo.next_scanline);
+    jpeg_finish_compress(&cinfo);
     code_size = code->size() - dest.pub.free_in_buffer;
-    lib.destroy_compress(&cinfo);
+    jpeg_destroy_compress(&cinfo);
   }
   {
     struct jpeg_decompress_struct dinfo;
     JpegError err;
-    dinfo.err = lib.std_error(&err.pub);
-    err.pub.error_exit = JpegErrorExit;
-    err.pub.emit_message = JpegSilent;
+    dinfo.err = JpegErrors(&err);
     if (setjmp(err.jump)) {
-      lib.destroy_decompress(&dinfo);
+      jpeg_destroy_decompress(&dinfo);
       return "JPEG decoding failed";
     }
-    lib.create_decompress(&dinfo, JPEG_LIB_VERSION, sizeof(dinfo));
-    lib.mem_src(&dinfo, code->data(), static_cast<unsigned long>(code_size));
-    lib.read_header(&dinfo, TRUE);
+    jpeg_CreateDecompress(&dinfo, JPEG_LIB_VERSION, sizeof(dinfo));
+    jpeg_mem_src(&dinfo, code->data(), static_cast<unsigned long>(code_size));
+    jpeg_read_header(&dinfo, TRUE);
     dinfo.out_color_space = c == 3 ? JCS_RGB : JCS_GRAYSCALE;
-    lib.start_decompress(&dinfo);
+    jpeg_start_decompress(&dinfo);
     if (dinfo.output_width != static_cast<JDIMENSION>(w) ||
         dinfo.output_height != static_cast<JDIMENSION>(rows) || dinfo.output_components != c) {
-      lib.destroy_decompress(&dinfo);
+      jpeg_destroy_decompress(&dinfo);
       return "JPEG decoding failed";
     }
     while (dinfo.output_scanline < dinfo.output_height)
-      lib.read_scanlines(&dinfo, rp + dinfo.output_scanline,
+      jpeg_read_scanlines(&dinfo, rp + dinfo.output_scanline,
                          dinfo.output_height - dinfo.output_scanline);
-    lib.finish_decompress(&dinfo);
-    lib.destroy_decompress(&dinfo);
+    jpeg_finish_decompress(&dinfo);
+    jpeg_destroy_decompress(&dinfo);
   }
   return "";
 }
-#endif  // PREFLIGHT_DIRECT_LIBJPEG
 
 struct Workspace {
   std::vector<float> lin, tmp, acc;
@@ -828,13 +729,10 @@ void Borrow(LinearImage* im, std::vector<float>* storage, int w, int h, int c) {
 
 
 // One strip's JPEG round trip in place (`rows` rows of RGB or grey pixels). Returns "" or the
-// error. `opencv_codec` forces cv::imencode / cv::imdecode (the reference and the fallback).
+// error. `opencv_codec` uses cv::imencode / cv::imdecode instead (the reference the tests compare with).
 std::string JpegStripRoundTrip(uint8_t* pixels, int w, int rows, int c, int quality,
                                bool opencv_codec, JpegStripBuffers* jb) {
-#if PREFLIGHT_DIRECT_LIBJPEG
-  if (!opencv_codec && GetLibJpeg().ok)
-    return JpegRoundTripDirect(GetLibJpeg(), pixels, w, rows, c, quality, &jb->code, &jb->rows);
-#endif
+  if (!opencv_codec) return JpegRoundTripDirect(pixels, w, rows, c, quality, &jb->code, &jb->rows);
   try {
     cv::Mat m(rows, w, c == 3 ? CV_8UC3 : CV_8UC1, pixels);
     cv::Mat bgr;

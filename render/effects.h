@@ -211,7 +211,7 @@ double CircleOfConfusionRadiusPx(const EffectsParams& params, double depth_m);
 
 /// Implementation of the JPEG step (both give the same bytes: the same libjpeg, same settings).
 enum class JpegCodec {
-  kAuto,    ///< libjpeg called directly when the process has it loaded, else kOpenCv
+  kAuto,    ///< libjpeg called directly (linked; the same bytes as kOpenCv, without its BGR swaps)
   kOpenCv,  ///< cv::imencode / cv::imdecode (BGR round trip); the reference
 };
 

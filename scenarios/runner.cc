@@ -1,8 +1,5 @@
 #include "scenarios/runner.h"
 
-#include <cstdio>
-#include <cstdlib>
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
@@ -189,6 +186,13 @@ const char* StatusName(CloudInspectionStatus s) {
       return "inconclusive";
   }
   return "?";
+}
+
+// The cloud as the inspector takes it (points in S, double).
+std::vector<Eigen::Vector3d> PointsOf(const ScanCloud& cloud) {
+  std::vector<Eigen::Vector3d> pts(cloud.size());
+  for (size_t i = 0; i < pts.size(); ++i) pts[i] = cloud.points_S[i].cast<double>();
+  return pts;
 }
 
 }  // namespace
@@ -491,8 +495,7 @@ CaseOutcome Runner::Run(const CaseRecord& record, const std::string& case_id, co
     const double scan_s = Seconds(t0);
 
     // What the robot has: the cloud in S, the believed pose, the scanner datasheet, the CAD.
-    std::vector<Eigen::Vector3d> pts(so.scan.cloud.size());
-    for (size_t i = 0; i < pts.size(); ++i) pts[i] = so.scan.cloud.points_S[i].cast<double>();
+    const std::vector<Eigen::Vector3d> pts = PointsOf(so.scan.cloud);
     const bool use_ref = options_.reference == ReferencePolicy::kAlways ||
                          (options_.reference == ReferencePolicy::kRadome && target.p_A.x() < cad->nose_end_x());
     ReferenceSurface ref;
@@ -512,7 +515,6 @@ CaseOutcome Runner::Run(const CaseRecord& record, const std::string& case_id, co
     for (size_t k = 0; k < requests.size(); ++k) {
       ScanOutcome::Closeup cu;
       cu.defect_index = requests[k].defect_index;
-      cu.survey_defect = so.verdict.defects[cu.defect_index];
       cu.plan = PlanCloseupScan(world, record.seed, so.plan, requests[k].target_A, options_.closeup.standoff,
                                 static_cast<int>(k));
       if (!cu.plan.aim.reachable) {
@@ -523,8 +525,7 @@ CaseOutcome Runner::Run(const CaseRecord& record, const std::string& case_id, co
       }
       cu.plan.request.num_threads = options_.scan_threads;
       cu.scan = c.scanner->Scan(cu.plan.request);
-      std::vector<Eigen::Vector3d> cpts(cu.scan.cloud.size());
-      for (size_t i = 0; i < cpts.size(); ++i) cpts[i] = cu.scan.cloud.points_S[i].cast<double>();
+      const std::vector<Eigen::Vector3d> cpts = PointsOf(cu.scan.cloud);
       cu.verdict = inspector.Inspect(cpts, cu.plan.request.X_AS_believed, ref);
       cu.outcome = MergeCloseup(cu.verdict, cpts, cu.plan.request.X_AS_believed, options_.closeup,
                                 &so.verdict.defects[cu.defect_index]);

@@ -77,7 +77,6 @@ struct ScanOutcome {
   /// close-up's own verdict is here.
   struct Closeup {
     int defect_index = -1;          ///< into the survey's verdict.defects before refuted ones were dropped
-    CloudDefect survey_defect;      ///< the survey's report, as it was before the close-up
     ScanPlan plan;
     ScanResult scan;                ///< empty when the rig could not reach the close-up aim
     CloudInspectionResult verdict;

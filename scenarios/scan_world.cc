@@ -311,6 +311,21 @@ StationPose PlanScanStation(const WorldScanTarget& target, double standoff_m, Sc
   return best;
 }
 
+namespace {
+
+// The rig aimed at plan->target from the believed robot pose; the same joint state on the true
+// pose gives the true scanner pose (the robot does not know its localization error).
+void AimFromBelievedPose(double standoff_m, ScanPlan* plan) {
+  const ScannerRigConfig rig = BuiltinScannerRig();
+  plan->aim = AimScanner(rig, plan->X_AR_believed, plan->target.p_A, plan->target.n_A, standoff_m);
+  const Eigen::Isometry3d X_RS_cmd = X_RS(rig, plan->aim.state);
+  plan->request.X_AS_believed = plan->X_AR_believed * X_RS_cmd;
+  plan->request.X_AS_true = plan->X_AR_true * X_RS_cmd;
+  plan->pose_error = plan->request.X_AS_believed.inverse() * plan->request.X_AS_true;
+}
+
+}  // namespace
+
 ScanPlan PlanScan(const ResolvedWorld& world, uint64_t seed, const WorldScanTarget& target,
                   std::optional<ScanMode> mode) {
   ScanPlan plan;
@@ -345,12 +360,7 @@ ScanPlan PlanScan(const ResolvedWorld& world, uint64_t seed, const WorldScanTarg
   }
   plan.X_AR_believed = X_AR_believed;
   plan.X_AR_true = X_AR_true;
-  const ScannerRigConfig rig = BuiltinScannerRig();
-  plan.aim = AimScanner(rig, X_AR_believed, target.p_A, target.n_A, standoff);
-  const Eigen::Isometry3d X_RS_cmd = X_RS(rig, plan.aim.state);
-  req.X_AS_believed = X_AR_believed * X_RS_cmd;
-  req.X_AS_true = X_AR_true * X_RS_cmd;
-  plan.pose_error = req.X_AS_believed.inverse() * req.X_AS_true;
+  AimFromBelievedPose(standoff, &plan);
   return plan;
 }
 
@@ -385,12 +395,7 @@ ScanPlan PlanCloseupScan(const ResolvedWorld& world, uint64_t seed, const ScanPl
   e.dheading += rng.Normal(0.0, 0.3 * kDegToRad * driven);
   plan.X_AR_true = TruePose(plan.X_AR_believed, e);
 
-  const ScannerRigConfig rig = BuiltinScannerRig();
-  plan.aim = AimScanner(rig, plan.X_AR_believed, plan.target.p_A, plan.target.n_A, standoff_m);
-  const Eigen::Isometry3d X_RS_cmd = X_RS(rig, plan.aim.state);
-  req.X_AS_believed = plan.X_AR_believed * X_RS_cmd;
-  req.X_AS_true = plan.X_AR_true * X_RS_cmd;
-  plan.pose_error = req.X_AS_believed.inverse() * req.X_AS_true;
+  AimFromBelievedPose(standoff_m, &plan);
   return plan;
 }
 

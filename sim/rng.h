@@ -34,8 +34,19 @@ class Rng {
  public:
   explicit Rng(uint64_t seed);
 
-  /// Next raw 64-bit value.
-  uint64_t NextU64();
+  /// Next raw 64-bit value (xoshiro256**). Inline: hot loops (the camera noise draws 1.2 M per
+  /// frame) would otherwise pay a call per draw.
+  uint64_t NextU64() {
+    const uint64_t result = Rotl(s_[1] * 5, 7) * 9;
+    const uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = Rotl(s_[3], 45);
+    return result;
+  }
   /// Uniform in [0, 1).
   double Uniform();
   /// Uniform in [lo, hi).
@@ -48,6 +59,7 @@ class Rng {
   void UniformDisk(double radius, double* x, double* y);
 
  private:
+  static uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
   uint64_t s_[4];
 };
 
