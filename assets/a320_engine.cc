@@ -318,7 +318,7 @@ void BuildOneEngine(BuildContext& ctx, const std::string& id, int side) {
   AddRevolution(&duct.mesh, DuctProfile(g, tess), seg, X_AE, 45.0);
   Part& exhaust = ctx.model->AddPart(id + "/exhaust", "metal_dark", id);
   AddRevolution(&exhaust.mesh, ExhaustProfile(g), 96 * tess, X_AE, 45.0);
-  Part& plug = ctx.model->AddPart(id + "/plug", "metal_bare", id);
+  Part& plug = ctx.model->AddPart(id + "/plug", "metal_exhaust", id);
   AddRevolution(&plug.mesh, PlugProfile(g, tess), 72 * tess, X_AE, 60.0);
 
   Part& fan = ctx.model->AddPart(id + "/fan", "metal_blade", id);

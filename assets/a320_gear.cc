@@ -46,8 +46,9 @@ TyreGeometry FinishGeometry(TyreGeometry g) {
 }
 
 struct ProfilePoint {
-  Vector2d p;        // (w axial, rho radial)
-  bool crease;       // split normals here (groove top edges)
+  Vector2d p;           // (w axial, rho radial)
+  bool crease;          // split normals here (groove top edges)
+  bool groove = false;  // the segment to the next point is a groove wall or floor
 };
 
 // Outward normal of a profile segment traversed from +w to -w over the crown: the direction
@@ -107,12 +108,13 @@ std::vector<ProfilePoint> TyreProfile(const TyreGeometry& g, const std::vector<V
   for (double gc : g.groove_offsets) {
     rib(w, gc + h);
     pr.back().crease = true;  // groove top edge
+    pr.back().groove = true;
     const double rc = TyreCrownRadius(g, gc);
-    pr.push_back({Vector2d(gc + 0.9 * h, rc - 0.75 * depth), false});
-    pr.push_back({Vector2d(gc + 0.5 * h, rc - 0.97 * depth), false});
-    pr.push_back({Vector2d(gc, rc - depth), false});
-    pr.push_back({Vector2d(gc - 0.5 * h, rc - 0.97 * depth), false});
-    pr.push_back({Vector2d(gc - 0.9 * h, rc - 0.75 * depth), false});
+    pr.push_back({Vector2d(gc + 0.9 * h, rc - 0.75 * depth), false, true});
+    pr.push_back({Vector2d(gc + 0.5 * h, rc - 0.97 * depth), false, true});
+    pr.push_back({Vector2d(gc, rc - depth), false, true});
+    pr.push_back({Vector2d(gc - 0.5 * h, rc - 0.97 * depth), false, true});
+    pr.push_back({Vector2d(gc - 0.9 * h, rc - 0.75 * depth), false, true});
     pr.push_back({crown(gc - h), true});
     w = gc - h;
   }
@@ -122,11 +124,29 @@ std::vector<ProfilePoint> TyreProfile(const TyreGeometry& g, const std::vector<V
   return pr;
 }
 
+// The triangles `tris` of `grid` as a mesh of their own vertices (in grid order).
+TriangleMesh SubMesh(const TriangleMesh& grid, const std::vector<Eigen::Vector3i>& tris) {
+  std::vector<int> index(grid.positions.size(), -1);
+  for (const auto& t : tris)
+    for (int k = 0; k < 3; ++k) index[t[k]] = 0;
+  TriangleMesh out;
+  for (size_t v = 0; v < index.size(); ++v) {
+    if (index[v] < 0) continue;
+    index[v] = static_cast<int>(out.positions.size());
+    out.positions.push_back(grid.positions[v]);
+    out.normals.push_back(grid.normals[v]);
+  }
+  for (const auto& t : tris) out.AddTriangle(index[t[0]], index[t[1]], index[t[2]]);
+  return out;
+}
+
 // Tyre surface in frame A: axle along Y through `c`; psi = 0 at the ground contact, increasing
 // forward (-X) then up. Grooves are shallower inside the worn arc; the tread surface is kept
-// (the groove bottoms rise), so the tyre still rests on the ground.
-void AddTyre(TriangleMesh* mesh, const TyreGeometry& g, const Vector3d& c, const ItemState& st, int tess,
-             bool nose) {
+// (the groove bottoms rise), so the tyre still rests on the ground. The walls and floor of the
+// grooves deeper than half their new depth go to `grooves` (an occluded material, see
+// rubber_groove in materials.cc), the rest of the surface to `tread`.
+void AddTyre(TriangleMesh* tread, TriangleMesh* grooves, const TyreGeometry& g, const Vector3d& c,
+             const ItemState& st, int tess, bool nose) {
   const int n_psi = (nose ? 128 : 160) * tess;
   const std::vector<Vector2d> side = SidewallPolyline(g, (nose ? 16 : 22) * tess);
   const bool worn = st.name == "worn";
@@ -154,9 +174,11 @@ void AddTyre(TriangleMesh* mesh, const TyreGeometry& g, const Vector3d& c, const
   TriangleMesh local;
   local.positions.reserve(static_cast<size_t>(ns) * n_psi);
   local.normals.reserve(static_cast<size_t>(ns) * n_psi);
+  std::vector<bool> deep(n_psi);  // grooves of ring j deeper than half the new depth
   for (int j = 0; j < n_psi; ++j) {
     const double psi = 2.0 * M_PI * j / n_psi;
     const double depth = g.groove_depth * (1.0 - TyreWearWeight(psi, start, extent) * (1.0 - frac));
+    deep[j] = depth >= 0.5 * g.groove_depth;
     const std::vector<ProfilePoint> pr = TyreProfile(g, side, depth, tess);
     const int np = static_cast<int>(pr.size());
     for (const Slot& s : slots) {
@@ -171,13 +193,16 @@ void AddTyre(TriangleMesh* mesh, const TyreGeometry& g, const Vector3d& c, const
       local.AddVertex(c + Vector3d(-q.y() * sp, q.x(), -q.y() * cp), Vector3d(-n.y() * sp, n.x(), -n.y() * cp));
     }
   }
+  std::vector<Eigen::Vector3i> tread_tris, groove_tris;
   for (int j = 0; j < n_psi; ++j) {
     const int j1 = (j + 1) % n_psi;
+    const bool deep_quad = deep[j] && deep[j1];
     for (int k = 0; k + 1 < ns; ++k) {
       if (!slots[k].link) continue;
       const int a = j * ns + k, b = j * ns + k + 1, cc = j1 * ns + k + 1, d = j1 * ns + k;
-      local.AddTriangle(a, b, cc);
-      local.AddTriangle(a, cc, d);
+      auto& tris = deep_quad && ref[slots[k].point].groove ? groove_tris : tread_tris;
+      tris.emplace_back(a, b, cc);
+      tris.emplace_back(a, cc, d);
     }
   }
   // Static flattening: the tyre centre sits `deflection` below the unloaded radius; the tread
@@ -188,7 +213,8 @@ void AddTyre(TriangleMesh* mesh, const TyreGeometry& g, const Vector3d& c, const
       local.normals[v] = Eigen::Vector3f(0, 0, -1);
     }
   }
-  mesh->Append(local);
+  tread->Append(SubMesh(local, tread_tris));
+  grooves->Append(SubMesh(local, groove_tris));
 }
 
 // Wheel (rim, dish, hub boss) as a closed surface of revolution about the axle; its dished
@@ -288,8 +314,11 @@ void AddChockItem(BuildContext& ctx, const std::string& id, const ChockShape& s,
 void BuildWheel(BuildContext& ctx, const WheelPlacement& wp, int tess) {
   const TyreGeometry g = wp.nose ? NoseTyreGeometry(ctx.p) : MainTyreGeometry(ctx.p);
   const std::string id = wp.tyre_id;
-  Part& tyre = ctx.model->AddPart(id + "/tyre", "rubber_black", id);
-  AddTyre(&tyre.mesh, g, wp.centre, ctx.StateOf(id), tess, wp.nose);
+  TriangleMesh tread, grooves;
+  AddTyre(&tread, &grooves, g, wp.centre, ctx.StateOf(id), tess, wp.nose);
+  ctx.model->AddPart(id + "/tyre", "rubber_black", id).mesh = std::move(tread);
+  // Fully worn grooves (tread_depth_fraction below 0.5 all round) leave no groove part.
+  if (!grooves.Empty()) ctx.model->AddPart(id + "/grooves", "rubber_groove", id).mesh = std::move(grooves);
   Part& hub = ctx.model->AddPart(id + "/hub", "wheel_hub", id);
   AddWheelHub(&hub.mesh, g, wp.centre, wp.outward, tess);
 
@@ -394,7 +423,7 @@ void BuildLandingGear(BuildContext& ctx) {
     AddTube(&strut.mesh, Vector3d(x, 0, za - 0.06), Vector3d(x, 0, za + 0.10), 0.075, 24 * tess);  // axle fork
     const double z_att = std::max(za + 0.6, belly - 0.55);
     AddTube(&strut.mesh, Vector3d(x, 0, z_att), Vector3d(x - 0.9, 0, belly + 0.3), 0.045, 20 * tess);
-    Part& oleo = ctx.model->AddPart("gear_nose/oleo", "metal_bare");
+    Part& oleo = ctx.model->AddPart("gear_nose/oleo", "metal_chrome");
     AddTube(&oleo.mesh, Vector3d(x, 0, za + 0.05), Vector3d(x, 0, za + 0.55), 0.055, 24 * tess);
     Part& doors = ctx.model->AddPart("gear_nose/doors", "paint_white");
     const double zd0 = belly - 0.55, zd1 = belly + 0.3;
@@ -418,7 +447,7 @@ void BuildLandingGear(BuildContext& ctx) {
       const double z_in = w.SurfaceZ(x + dx, y_in, false) + 0.08;
       AddTube(&strut.mesh, Vector3d(x, y, z_att), Vector3d(x + dx, y_in, z_in), 0.05, 20 * tess);
     }
-    Part& oleo = ctx.model->AddPart(g + "/oleo", "metal_bare");
+    Part& oleo = ctx.model->AddPart(g + "/oleo", "metal_chrome");
     AddTube(&oleo.mesh, Vector3d(x, y, za + 0.1), Vector3d(x, y, za + 0.75), 0.085, 32 * tess);
     Part& door = ctx.model->AddPart(g + "/door", "paint_white");
     const double zd0 = za + 0.75, zd1 = w.ZChord(y) - 0.1;

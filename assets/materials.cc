@@ -13,16 +13,41 @@ const std::vector<Material>& MaterialLibrary() {
       {"decal_red", {0.55f, 0.03f, 0.03f}, 0.40f, 0.0f, 0.5f, 0.6f},
       {"cover_red", {0.60f, 0.02f, 0.02f}, 0.70f, 0.0f, 0.4f, 0.6f},
       {"flag_red", {0.62f, 0.03f, 0.03f}, 0.85f, 0.0f, 0.3f, 0.6f},
-      {"rubber_black", {0.025f, 0.025f, 0.025f}, 0.85f, 0.0f, 0.3f, 0.15f},
-      {"metal_blade", {0.55f, 0.56f, 0.58f}, 0.30f, 1.0f, 0.5f, 0.3f},
-      {"metal_bare", {0.60f, 0.60f, 0.62f}, 0.35f, 1.0f, 0.5f, 0.4f},
+      // Carbon-black tyre rubber reflects 4-6 % (worn tread, dusted with brake and tarmac
+      // dust, is at the top of that range); its fine matte texture keeps a soft sheen.
+      {"rubber_black", {0.055f, 0.055f, 0.055f}, 0.80f, 0.0f, 0.3f, 0.15f},
+      // Walls and floor of a new tread groove (11 mm wide, 9.5 mm deep): the floor sees the sky
+      // through a slot subtending about 60 deg (view factor sin(atan(w / 2d)) ~ 0.5), the lower
+      // walls less, and interreflection on 5 % rubber adds nothing. The renderers have no
+      // ambient occlusion, so it is folded in: albedo 0.055 x ~0.4 and the specular scale
+      // 0.3 x ~0.35 (the mirror directions are occluded likewise). Grooves shallower than half
+      // their new depth (worn) see most of the sky and keep rubber_black (a320_gear.cc).
+      {"rubber_groove", {0.022f, 0.022f, 0.022f}, 0.95f, 0.0f, 0.1f, 0.1f},
+      // CFM56 fan blades: shot-peened / eroded titanium, a satin grey (not polished), seen in
+      // the shade of the inlet; rough 0.45 spreads the reflected sky over +-40 deg.
+      {"metal_blade", {0.40f, 0.41f, 0.42f}, 0.45f, 1.0f, 0.5f, 0.3f},
+      // In-service bare aluminium / stainless (static-port plate, latch handles, inlet lip,
+      // indicator frame): brushed and weathered, so a satin grey: rough 0.5 averages the
+      // reflected sky over a wide lobe instead of mirroring the blue zenith, and the oxide and
+      // grime film scatters about a third of the light diffusely (metallic 0.7), so in shade
+      // the part reads grey rather than sky blue.
+      {"metal_bare", {0.58f, 0.58f, 0.59f}, 0.50f, 0.7f, 0.5f, 0.4f},
+      // Hard-chromed oleo piston: ground and polished, the one near-mirror on the gear.
+      {"metal_chrome", {0.60f, 0.60f, 0.62f}, 0.25f, 1.0f, 0.5f, 0.4f},
+      // Exhaust plug: heat-tinted, oxidised Inconel, a dull brownish grey.
+      {"metal_exhaust", {0.26f, 0.24f, 0.22f}, 0.60f, 0.8f, 0.5f, 0.3f},
       {"metal_dark", {0.08f, 0.08f, 0.09f}, 0.50f, 0.8f, 0.5f, 0.2f},
-      {"spinner_paint", {0.35f, 0.36f, 0.38f}, 0.30f, 0.5f, 0.5f, 0.6f},
+      // Spinner: a painted cone, i.e. a dielectric coat (only ~4 % Fresnel reflection of the
+      // sky, no mirrored horizon), semi-gloss and eroded by the airflow.
+      {"spinner_paint", {0.30f, 0.31f, 0.32f}, 0.45f, 0.0f, 0.5f, 0.6f},
       {"cavity_dark", {0.04f, 0.04f, 0.045f}, 0.90f, 0.0f, 0.3f, 0.1f},
-      {"probe_metal", {0.50f, 0.50f, 0.52f}, 0.30f, 1.0f, 0.5f, 0.35f},
+      // Pitot / AOA probes: heated stainless / nickel-plated, weathered to a satin finish with
+      // a diffusing film, as metal_bare.
+      {"probe_metal", {0.50f, 0.50f, 0.51f}, 0.50f, 0.7f, 0.5f, 0.35f},
       {"indicator_green", {0.05f, 0.45f, 0.10f}, 0.40f, 0.0f, 0.5f, 0.6f},
       {"gear_grey", {0.55f, 0.56f, 0.57f}, 0.40f, 0.3f, 0.5f, 0.6f},
-      {"wheel_hub", {0.50f, 0.50f, 0.50f}, 0.35f, 0.8f, 0.5f, 0.5f},
+      // Wheels are forged aluminium painted light grey; brake dust dulls the paint.
+      {"wheel_hub", {0.45f, 0.45f, 0.45f}, 0.55f, 0.2f, 0.5f, 0.5f},
       {"chock_yellow", {0.65f, 0.45f, 0.02f}, 0.75f, 0.0f, 0.4f, 0.7f},
       {"chock_wood", {0.35f, 0.20f, 0.09f}, 0.85f, 0.0f, 0.3f, 0.6f},
       {"foreign_object", {0.70f, 0.62f, 0.15f}, 0.60f, 0.0f, 0.4f, 0.7f},

@@ -100,6 +100,9 @@ bool EffectsParams::IsValid(std::string* error) const {
   if (!InRange(read_noise_dn, 0, 4095))
     return Fail(error, "read_noise_dn", read_noise_dn,
                 "valid range is [0, 4095] DN of a 12-bit raw ADC (0 = off)");
+  if (!InRange(black_level_dn, 0, 4095))
+    return Fail(error, "black_level_dn", black_level_dn,
+                "valid range is [0, 4095] DN of a 12-bit raw ADC (0 = off)");
   // Vignetting.
   if (vignetting_mode == VignettingMode::kCos4 && !InRange(vignetting_strength, 0, 1))
     return Fail(error, "vignetting_strength", vignetting_strength, "valid range is [0, 1]");
@@ -135,7 +138,9 @@ namespace {
 bool DefocusOn(const EffectsParams& p) { return p.defocus_mode != DefocusMode::kOff; }
 bool MotionOn(const EffectsParams& p) { return p.motion_length_px > 0; }
 bool ExposureOn(const EffectsParams& p) { return p.exposure_ev != 0 || p.bloom_strength > 0; }
-bool NoiseOn(const EffectsParams& p) { return p.full_well_e > 0 || p.read_noise_dn > 0; }
+bool NoiseOn(const EffectsParams& p) {
+  return p.full_well_e > 0 || p.read_noise_dn > 0 || p.black_level_dn > 0;
+}
 bool VignettingOn(const EffectsParams& p) {
   if (p.vignetting_mode == VignettingMode::kCos4) return p.vignetting_strength > 0;
   if (p.vignetting_mode == VignettingMode::kPolynomial)
@@ -408,15 +413,17 @@ bool HasAvx2() { return CpuHasAvx2() && g_avx2_allowed.load(std::memory_order_re
 // NoiseRow's arithmetic eight at a time; the same operations in the same order as its SSE loop
 // (see there). Returns the number of values done (a multiple of 8).
 __attribute__((target("avx2"))) int NoiseMathAvx2(float* row, const float* z, int n,
-                                                   float inv_full_well, float read_var) {
+                                                   float inv_full_well, float read_var, float black) {
   const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
   const __m256 vifw = _mm256_set1_ps(inv_full_well), vrv = _mm256_set1_ps(read_var);
+  const __m256 vb = _mm256_set1_ps(black);
   int j = 0;
   for (; j + 8 <= n; j += 8) {
     const __m256 x = _mm256_min_ps(one, _mm256_max_ps(zero, _mm256_loadu_ps(row + j)));
     const __m256 sigma = _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(x, vifw), vrv));
+    const __m256 xb = _mm256_add_ps(x, vb);
     const __m256 y = _mm256_min_ps(
-        one, _mm256_max_ps(zero, _mm256_add_ps(x, _mm256_mul_ps(sigma, _mm256_loadu_ps(z + j)))));
+        one, _mm256_max_ps(zero, _mm256_add_ps(xb, _mm256_mul_ps(sigma, _mm256_loadu_ps(z + j)))));
     const __m256 sat = _mm256_cmp_ps(x, one, _CMP_GE_OQ);
     _mm256_storeu_ps(row + j, _mm256_or_ps(_mm256_and_ps(sat, one), _mm256_andnot_ps(sat, y)));
   }
@@ -520,7 +527,7 @@ void DecodeSpan(const uint8_t* s, float* d, size_t n, const float* lut) {
   for (; i < n; ++i) d[i] = lut[s[i]];
 }
 
-void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t row_seed) {
+void NoiseRow(float* row, int n, float inv_full_well, float read_var, float black, uint64_t row_seed) {
   const auto& table = NormalTable();
   thread_local std::vector<float> z;
   z.resize(n);
@@ -538,22 +545,26 @@ void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t r
     for (; i < n; ++i, bits >>= kNormalBits) zp[i] = tp[bits & (kNormalSize - 1)];
   }
   // Branch-free. A saturated pixel stays at full scale: the ADC range ends below the full well.
+  // The black level b is added before the noise: y = clip((x + b) + σ(x)·z); b = 0 leaves
+  // every value bit for bit as without it (x + 0 = x for x in [0, 1]).
   // The compiler does not vectorize std::sqrt (errno), so the bulk is written with AVX2 or SSE;
   // every operation is the same IEEE single-precision one as the scalar tail (sqrt is correctly
   // rounded, max/min operands ordered as std::max/std::min), so the bytes do not change.
   int j = 0;
 #if PREFLIGHT_AVX2_DISPATCH
-  if (HasAvx2()) j = NoiseMathAvx2(row, zp, n, inv_full_well, read_var);
+  if (HasAvx2()) j = NoiseMathAvx2(row, zp, n, inv_full_well, read_var, black);
 #endif
 #if defined(__SSE2__)
   const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
   const __m128 vifw = _mm_set1_ps(inv_full_well), vrv = _mm_set1_ps(read_var);
+  const __m128 vb = _mm_set1_ps(black);
   for (; j + 4 <= n; j += 4) {
     // std::max(v, 0) == (0 > v ? 0 : v) == _mm_max_ps(0, v); std::min(v, 1) == _mm_min_ps(1, v).
     const __m128 x = _mm_min_ps(one, _mm_max_ps(zero, _mm_loadu_ps(row + j)));
     const __m128 sigma = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(x, vifw), vrv));
+    const __m128 xb = _mm_add_ps(x, vb);
     const __m128 y =
-        _mm_min_ps(one, _mm_max_ps(zero, _mm_add_ps(x, _mm_mul_ps(sigma, _mm_loadu_ps(zp + j)))));
+        _mm_min_ps(one, _mm_max_ps(zero, _mm_add_ps(xb, _mm_mul_ps(sigma, _mm_loadu_ps(zp + j)))));
     const __m128 sat = _mm_cmpge_ps(x, one);
     _mm_storeu_ps(row + j, _mm_or_ps(_mm_and_ps(sat, one), _mm_andnot_ps(sat, y)));
   }
@@ -561,7 +572,7 @@ void NoiseRow(float* row, int n, float inv_full_well, float read_var, uint64_t r
   for (; j < n; ++j) {
     const float x = std::min(std::max(row[j], 0.0f), 1.0f);
     const float sigma = std::sqrt(x * inv_full_well + read_var);
-    const float y = std::min(std::max(x + sigma * zp[j], 0.0f), 1.0f);
+    const float y = std::min(std::max((x + black) + sigma * zp[j], 0.0f), 1.0f);
     row[j] = x >= 1.0f ? 1.0f : y;
   }
 }
@@ -822,14 +833,15 @@ Image8 JpegRoundTrip(const Image8& image, int quality, JpegCodec codec) {
 }
 
 void AddSensorNoise(LinearImage* image, double full_well_e, double read_noise_dn,
-                    uint64_t noise_seed) {
+                    uint64_t noise_seed, double black_level_dn) {
   const int n = image->width * image->channels;
   const float inv_fw = full_well_e > 0 ? static_cast<float>(1.0 / full_well_e) : 0.0f;
   const float read_sigma = static_cast<float>(read_noise_dn / 4095.0);
   const float read_var = read_sigma * read_sigma;
+  const float black = static_cast<float>(black_level_dn / 4095.0);
   float* data = image->data.data();
   ForRows(image->height, [&](int y) {
-    NoiseRow(data + static_cast<size_t>(y) * n, n, inv_fw, read_var,
+    NoiseRow(data + static_cast<size_t>(y) * n, n, inv_fw, read_var, black,
              DeriveSeed(noise_seed, static_cast<uint64_t>(y)));
   });
 }
@@ -1372,14 +1384,15 @@ void ApplyEffectsInto(const Image8& image, const std::vector<float>* depth_m,
         }
       });
     }
-    // 5. Shot and read noise.
+    // 5. Black level, shot and read noise.
     if (NoiseOn(p)) {
       const uint64_t noise_seed = DeriveSeed(seed, "noise");
       const float inv_fw = p.full_well_e > 0 ? static_cast<float>(1.0 / p.full_well_e) : 0.0f;
       const float read_sigma = static_cast<float>(p.read_noise_dn / 4095.0);
       const float read_var = read_sigma * read_sigma;
-      push_row(&t.noise_ms, [&, noise_seed, inv_fw, read_var](int y) {
-        NoiseRow(lin.data.data() + y * row_len, static_cast<int>(row_len), inv_fw, read_var,
+      const float black = static_cast<float>(p.black_level_dn / 4095.0);
+      push_row(&t.noise_ms, [&, noise_seed, inv_fw, read_var, black](int y) {
+        NoiseRow(lin.data.data() + y * row_len, static_cast<int>(row_len), inv_fw, read_var, black,
                  DeriveSeed(noise_seed, static_cast<uint64_t>(y)));
       });
     }

@@ -8,7 +8,8 @@
 ///   2. motion blur      (linear kernel: length px + angle)
 ///   3. vignetting       (cos⁴ or polynomial falloff; optical, so before the sensor)
 ///   4. exposure         (EV shift) and sensor saturation (clip at full well, optional bloom)
-///   5. sensor noise     (shot noise, Poisson-like, signal dependent; read noise, Gaussian)
+///   5. sensor noise     (black level offset; shot noise, Poisson-like, signal dependent; read
+///                        noise, Gaussian)
 ///   6. bias / gain      (Schlick's brightness/contrast; the thesis's dataset augmentation §2.7.1)
 ///   7. JPEG compression (quality 1..100)
 ///
@@ -105,6 +106,10 @@ struct EffectsParams {
   /// Read noise standard deviation in DN of a 12-bit raw ADC (4095 DN = full scale), [0, 4095];
   /// 0 = off. Needs no full well: without one, 1 DN = 1/4095 of full scale.
   double read_noise_dn = 0;
+  /// Black level (pedestal) in the same 12-bit DN, [0, 4095]; 0 = off. Added to every value
+  /// before the noise (it carries no shot noise), so the noise around black is not clipped at
+  /// zero: dark regions keep a mean above 0 DN and their noise.
+  double black_level_dn = 0;
 
   // --- 5. Vignetting -----------------------------------------------------------------------
   VignettingMode vignetting_mode = VignettingMode::kOff;
@@ -222,12 +227,13 @@ enum class JpegCodec {
 /// @throws RuntimeFailure if the codec fails.
 Image8 JpegRoundTrip(const Image8& image, int quality, JpegCodec codec = JpegCodec::kAuto);
 
-/// Adds shot and read noise to a linear image in place, exactly as step 4 of the chain does for
-/// each row v: x' = clip(x + σ(x)·z, 0, 1), σ² = x/full_well + (read_noise_dn/4095)², z from the
+/// Adds shot and read noise to a linear image in place, exactly as step 5 of the chain does for
+/// each row v: x' = clip(x + b + σ(x)·z, 0, 1) with x = clip(x, 0, 1) and b = black_level_dn/4095
+/// (x = 1 stays 1), σ² = x/full_well + (read_noise_dn/4095)², z from the
 /// row stream DeriveSeed(noise_seed, v). z is a standard normal via a 4096-quantile table (exact
 /// mean 0 and variance 1, tails truncated at ≈ 3.5σ), drawn from sim/rng.h's raw bits.
 /// `noise_seed` is the already-derived stream seed (ApplyEffects passes DeriveSeed(seed,"noise")).
 void AddSensorNoise(LinearImage* image, double full_well_e, double read_noise_dn,
-                    uint64_t noise_seed);
+                    uint64_t noise_seed, double black_level_dn = 0);
 
 }  // namespace preflight

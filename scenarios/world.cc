@@ -98,20 +98,25 @@ RasterEnvironment WorldRasterEnvironment(const ResolvedWorld& world, uint64_t se
   r.time = e.time == "night" ? RasterTime::kNight : e.time == "dusk" ? RasterTime::kDusk : RasterTime::kDay;
   r.sun_elevation_rad = e.sun_elevation_deg * kDeg;
   r.sun_azimuth_rad = e.sun_azimuth_deg * kDeg;
-  for (const SpotT<false>& s : e.spots) {
-    SpotLight l;
-    l.p_A = Eigen::Vector3d(s.position_A[0], s.position_A[1], s.position_A[2]);
-    const Eigen::Vector3d target(s.target_A[0], s.target_A[1], s.target_A[2]);
-    Eigen::Vector3d axis = target - l.p_A;
-    const double d = axis.norm();
-    l.direction_A = d > 1e-9 ? Eigen::Vector3d(axis / d) : Eigen::Vector3d(0, 0, -1);
-    l.cone_half_angle_rad = 0.5 * s.cone_deg * kDeg;
-    l.softness_rad = 0.25 * l.cone_half_angle_rad;
-    // Irradiance on the axis at the target = intensity × clear-day sun.
-    l.intensity = s.intensity * kClearDaySunIrradiance * std::max(d * d, 1.0);
-    l.color = ColorTemperatureRgb(s.color_temperature_k);
-    r.spots.push_back(l);
-  }
+  // An apron flood light gives a few hundred lux against ~100 klx of daylight, so on the tarmac
+  // by day the user spots are left out (SpotT: "night on the tarmac, hangar lights"); their
+  // intensity, relative to the clear-day sun, is chosen for the night exposure.
+  const bool daylight_outdoors = r.site == RasterSite::kTarmac && r.time == RasterTime::kDay;
+  if (!daylight_outdoors)
+    for (const SpotT<false>& s : e.spots) {
+      SpotLight l;
+      l.p_A = Eigen::Vector3d(s.position_A[0], s.position_A[1], s.position_A[2]);
+      const Eigen::Vector3d target(s.target_A[0], s.target_A[1], s.target_A[2]);
+      Eigen::Vector3d axis = target - l.p_A;
+      const double d = axis.norm();
+      l.direction_A = d > 1e-9 ? Eigen::Vector3d(axis / d) : Eigen::Vector3d(0, 0, -1);
+      l.cone_half_angle_rad = 0.5 * s.cone_deg * kDeg;
+      l.softness_rad = 0.25 * l.cone_half_angle_rad;
+      // Irradiance on the axis at the target = intensity × clear-day sun.
+      l.intensity = s.intensity * kClearDaySunIrradiance * std::max(d * d, 1.0);
+      l.color = ColorTemperatureRgb(s.color_temperature_k);
+      r.spots.push_back(l);
+    }
   // Scenario defaults (0.3 + 0.2 + 0.5 = 1) give the rasterizer's "busy apron" density 1.
   r.clutter_density = r.site == RasterSite::kHangar
                           ? e.clutter.hangar_equipment
@@ -133,6 +138,9 @@ EffectsParams WorldEffectsParams(const ResolvedWorld& world, double focal_length
   p.exposure_ev = c.exposure_ev + std::log2(1.0 / c.saturation_level);
   p.full_well_e = c.noise.shot_scale > 0 ? kNominalFullWellE / (c.noise.shot_scale * c.noise.shot_scale) : 0.0;
   p.read_noise_dn = c.noise.read_sigma_dn * 4095.0 / 255.0;
+  // The camera keeps black two read-noise sigmas above zero (a pedestal), so that only ~2 % of
+  // the noise around black is clipped and night shadows read as noisy dark grey, not 0 DN.
+  p.black_level_dn = 2.0 * p.read_noise_dn;
   if (c.vignetting > 0) {
     p.vignetting_mode = VignettingMode::kPolynomial;
     p.vignetting_k1 = -c.vignetting;

@@ -49,7 +49,7 @@ Catalog WorldBelievedCatalog(const ResolvedWorld& world, uint64_t seed);
 /// The rasterizer environment of the world's `environment:` section: site, sky, time, sun
 /// (degrees -> radians, same azimuth convention), the user spots (intensity relative to the
 /// clear-day sun at the spot's target, full cone -> half angle, colour temperature -> linear RGB
-/// tint) and the clutter density (tarmac: vehicles + staff + buildings, so the scenario defaults
+/// tint; none on the tarmac by day, where daylight swamps them) and the clutter density (tarmac: vehicles + staff + buildings, so the scenario defaults
 /// 0.3 + 0.2 + 0.5 give the rasterizer's "busy apron" density 1; hangar: hangar_equipment).
 /// The clutter layout seed is DeriveSeed(seed, "environment/clutter").
 RasterEnvironment WorldRasterEnvironment(const ResolvedWorld& world, uint64_t seed);
@@ -59,7 +59,7 @@ RasterEnvironment WorldRasterEnvironment(const ResolvedWorld& world, uint64_t se
 /// exposure_ev and saturation_level -> exposure shift exposure_ev + log2(1/saturation_level)
 /// (a sensor that clips at a fraction s of full scale reads like one exposed 1/s brighter);
 /// noise.shot_scale -> full well kNominalFullWellE / shot_scale² (0 = off); noise.read_sigma_dn
-/// (8-bit DN) -> 12-bit DN (× 4095/255); vignetting v -> polynomial gain 1 − v·ρ² (1 − v at the
+/// (8-bit DN) -> 12-bit DN (× 4095/255), and a black level of twice that; vignetting v -> polynomial gain 1 − v·ρ² (1 − v at the
 /// corner); bias, gain, jpeg_quality as is. `focal_length_px` is recorded for depth defocus and
 /// cos⁴ vignetting (unused by the modes chosen here, kept for completeness).
 /// `camera.auto_exposure` has no effect here: the rasterizer always auto-exposes for the

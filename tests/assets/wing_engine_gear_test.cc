@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -372,6 +373,14 @@ TEST(LandingGear, TyresTouchTheGroundAndStrutsFollowTheAirframe) {
   }
 }
 
+// The whole tread surface of a tyre item: its "/tyre" part and, while some groove is deeper than
+// half its new depth, its "/grooves" part.
+TriangleMesh TreadMesh(const Model& m, const std::string& id) {
+  TriangleMesh t = GetPart(m, id + "/tyre").mesh;
+  if (const Part* g = m.FindPart(id + "/grooves")) t.Append(g->mesh);
+  return t;
+}
+
 // Radial distance from the axle and angle psi (0 = ground contact, increasing forward then up).
 void TyreCoords(const Vector3d& q, const Vector3d& c, double* rho, double* psi, double* w) {
   const Vector3d d = q - c;
@@ -388,11 +397,11 @@ TEST(LandingGear, NewTyreHasFourGrooves) {
     const bool nose = std::string(id).find("nose") != std::string::npos;
     const TyreGeometry g = nose ? NoseTyreGeometry(p) : MainTyreGeometry(p);
     const Vector3d c = GetItem(b, id).p_AI;
-    const Part& tyre = GetPart(b.model, std::string(id) + "/tyre");
+    const TriangleMesh tread = TreadMesh(b.model, id);
     // Vertices on the top ring (psi = 180 deg): the groove bottoms are the points deeper than
     // half the groove depth below the crown.
     std::vector<double> bottoms;
-    for (const auto& q : tyre.mesh.positions) {
+    for (const auto& q : tread.positions) {
       double rho, psi, w;
       TyreCoords(q.cast<double>(), c, &rho, &psi, &w);
       if (std::abs(psi - M_PI) > 1e-4 || std::abs(w) > g.tread_half_width) continue;
@@ -412,27 +421,81 @@ TEST(LandingGear, NewTyreHasFourGrooves) {
   }
 }
 
+// Real photos show the grooves as dark bands on grey rubber (thesis Fig. 3.75a; the inspector
+// looks for intensity valleys, §3.7.2): deep grooves carry an occluded, darker material; worn
+// grooves (under half their depth) are tread rubber, so the valleys fade.
+TEST(LandingGear, DeepGroovesAreDarkerRubberAndWornOnesFade) {
+  const A320Params p;
+  const std::string id = "tyre_main_right_outer";
+  const Built nb = BuildMine(p);
+  const Part& grooves = GetPart(nb.model, id + "/grooves");
+  EXPECT_EQ(grooves.item_id, id);  // part of the item's ground-truth mask
+  const Material* groove = FindMaterial(grooves.material);
+  const Material* rubber = FindMaterial(GetPart(nb.model, id + "/tyre").material);
+  ASSERT_NE(groove, nullptr);
+  ASSERT_NE(rubber, nullptr);
+  EXPECT_LT(groove->albedo[0], 0.6 * rubber->albedo[0]);
+  EXPECT_LT(groove->specular, rubber->specular);
+  // Every groove floor vertex (more than half the depth below the crown) is in the groove part.
+  const TyreGeometry g = MainTyreGeometry(p);
+  const Vector3d c = GetItem(nb, id).p_AI;
+  for (const auto& q : GetPart(nb.model, id + "/tyre").mesh.positions) {
+    double rho, psi, w;
+    TyreCoords(q.cast<double>(), c, &rho, &psi, &w);
+    if (std::abs(w) < g.tread_half_width && q.z() > 0.1) {
+      EXPECT_LT(TyreCrownRadius(g, w) - rho, 0.5 * g.groove_depth) << "groove floor in the tread part";
+    }
+  }
+  // Worn to a quarter of the depth over 90 deg: fewer dark groove triangles, the same surface.
+  const Built wb = BuildWithState(id, "worn:tread_depth_fraction=0.25,wear_start_deg=30,wear_extent_deg=90", p);
+  const size_t nominal_grooves = grooves.mesh.TriangleCount();
+  const size_t worn_grooves = GetPart(wb.model, id + "/grooves").mesh.TriangleCount();
+  EXPECT_LT(worn_grooves, nominal_grooves * 80 / 100);  // 90 of 360 deg (minus the ramps) moved
+  EXPECT_GT(worn_grooves, nominal_grooves * 70 / 100);
+  EXPECT_EQ(TreadMesh(wb.model, id).TriangleCount(), TreadMesh(nb.model, id).TriangleCount());
+  // Fully worn all round (the state's default): no groove part at all.
+  EXPECT_EQ(BuildWithState(id, "worn", p).model.FindPart(id + "/grooves"), nullptr);
+}
+
 TEST(LandingGear, WornTyreHasShallowerGroovesOnlyInsideItsArc) {
   const A320Params p;
   const TyreGeometry g = MainTyreGeometry(p);
   const std::string id = "tyre_main_left_outer";
   const Built nb = BuildMine(p);
   const Built wb = BuildWithState(id, "worn:tread_depth_fraction=0.25,wear_start_deg=30,wear_extent_deg=90", p);
-  const Part& n = GetPart(nb.model, id + "/tyre");
-  const Part& wt = GetPart(wb.model, id + "/tyre");
-  ASSERT_EQ(n.mesh.positions.size(), wt.mesh.positions.size());
+  // Worn grooves move from the "/grooves" part to "/tyre", so vertices are matched by where
+  // they sit on the tyre (axial offset w, angle psi), which wear does not change.
+  const TriangleMesh n = TreadMesh(nb.model, id), wt = TreadMesh(wb.model, id);
   const Vector3d c = GetItem(nb, id).p_AI;
+  std::set<std::array<float, 3>> nominal_points;
+  std::map<long, std::vector<std::pair<double, double>>> nominal_by_w;  // w -> (psi, rho)
+  for (const auto& q : n.positions) {
+    nominal_points.insert({q.x(), q.y(), q.z()});
+    double rho, psi, w;
+    TyreCoords(q.cast<double>(), c, &rho, &psi, &w);
+    nominal_by_w[std::lround(w * 1e5)].push_back({psi, rho});
+  }
+  // Radius of the nominal vertex at the same (w, psi); NaN if none (or not unique in rho).
+  auto nominal_rho = [&](double w, double psi) {
+    double found = std::nan("");
+    for (const auto& [pn, rn] : nominal_by_w[std::lround(w * 1e5)])
+      if (std::abs(pn - psi) < 1e-4) {
+        if (!std::isnan(found) && std::abs(found - rn) > 1e-6) return std::nan("");
+        found = rn;
+      }
+    return found;
+  };
   int inside_bottoms = 0, changed = 0;
-  for (size_t v = 0; v < n.mesh.positions.size(); ++v) {
-    double rho_n, psi, w, rho_w, psi_w, w_w;
-    TyreCoords(n.mesh.positions[v].cast<double>(), c, &rho_n, &psi, &w);
-    TyreCoords(wt.mesh.positions[v].cast<double>(), c, &rho_w, &psi_w, &w_w);
-    const bool differs = n.mesh.positions[v] != wt.mesh.positions[v];
+  for (const auto& q : wt.positions) {
+    double rho_w, psi, w;
+    TyreCoords(q.cast<double>(), c, &rho_w, &psi, &w);
     const double deg = psi / kDegToRad;
-    if (differs) {
+    if (!nominal_points.count({q.x(), q.y(), q.z()})) {
       ++changed;
       EXPECT_GT(deg, 30.0 - 1e-6) << "changed outside the worn arc at " << deg;
       EXPECT_LT(deg, 120.0 + 1e-6) << "changed outside the worn arc at " << deg;
+      const double rho_n = nominal_rho(w, psi);
+      ASSERT_FALSE(std::isnan(rho_n)) << "no nominal vertex at w " << w << " psi " << deg;
       EXPECT_GT(rho_w, rho_n - 1e-6);  // grooves only get shallower
     }
     // Groove bottoms well inside the arc (ramps are 8 deg): 25 % of the new depth remains.
@@ -440,7 +503,7 @@ TEST(LandingGear, WornTyreHasShallowerGroovesOnlyInsideItsArc) {
       if (std::abs(w - gc) < 1e-4 && deg > 40.0 && deg < 110.0) {
         ++inside_bottoms;
         EXPECT_NEAR(TyreCrownRadius(g, gc) - rho_w, 0.25 * g.groove_depth, 2e-4);
-        EXPECT_NEAR(TyreCrownRadius(g, gc) - rho_n, g.groove_depth, 2e-4);
+        EXPECT_NEAR(TyreCrownRadius(g, gc) - nominal_rho(w, psi), g.groove_depth, 2e-4);
       }
     }
   }

@@ -317,6 +317,49 @@ TEST(SensorNoise, StatisticsMatchModelOnFlatPatches) {
   }
 }
 
+// A black level lifts black by b and keeps its noise: without it half the noise around black
+// clips to 0 DN (the night frames' crushed blacks); with b = 2σ only ~2.3 % does. It adds no
+// noise of its own, and a saturated pixel stays saturated.
+TEST(SensorNoise, BlackLevelKeepsTheNoiseAroundBlack) {
+  constexpr double kReadDn = 24, kBlackDn = 48;  // the scenario mapping: b = 2 σ_read
+  const double sigma = kReadDn / 4095, b = kBlackDn / 4095;
+  LinearImage dark{200, 200, 1, std::vector<float>(200 * 200, 0.0f)};
+  LinearImage lifted = dark;
+  AddSensorNoise(&dark, 0, kReadDn, DeriveSeed(kSeed, "noise"));
+  AddSensorNoise(&lifted, 0, kReadDn, DeriveSeed(kSeed, "noise"), kBlackDn);
+  auto stats = [](const LinearImage& im, double* mean, double* sd, double* zeros) {
+    double s = 0, s2 = 0, z = 0;
+    for (float v : im.data) s += v, s2 += double(v) * v, z += v == 0.0f;
+    const double n = im.data.size();
+    *mean = s / n;
+    *sd = std::sqrt(s2 / n - *mean * *mean);
+    *zeros = z / n;
+  };
+  double m0, sd0, z0, m1, sd1, z1;
+  stats(dark, &m0, &sd0, &z0);
+  stats(lifted, &m1, &sd1, &z1);
+  EXPECT_NEAR(z0, 0.5, 0.02);     // half the draws are negative
+  EXPECT_NEAR(z1, 0.023, 0.006);  // P(z < -2) = 0.0228 (table tails: close)
+  EXPECT_NEAR(m1, b, 0.02 * b);   // the clipped tail shifts the mean by < 0.01 σ
+  EXPECT_NEAR(sd1, sigma, 0.03 * sigma);  // the read noise is kept, none added
+  EXPECT_LT(sd0, 0.7 * sigma);    // clipping at 0 removes most of it
+  // Without noise the level is a pure offset; full scale stays full scale.
+  LinearImage flat{4, 1, 1, {0.0f, 0.25f, 0.999f, 1.0f}};
+  AddSensorNoise(&flat, 0, 0, kSeed, kBlackDn);
+  EXPECT_FLOAT_EQ(flat.data[0], static_cast<float>(b));
+  EXPECT_FLOAT_EQ(flat.data[1], 0.25f + static_cast<float>(b));
+  EXPECT_EQ(flat.data[2], 1.0f);  // 0.999 + b clips
+  EXPECT_EQ(flat.data[3], 1.0f);
+  // Through the chain: black input reads about 2σ above 0 DN after sRGB encoding, not 0.
+  EffectsParams p;
+  p.read_noise_dn = kReadDn;
+  p.black_level_dn = kBlackDn;
+  const Image8 out = ApplyEffects(Flat(64, 64, 0), nullptr, p, kSeed);
+  int zeros = 0;
+  for (uint8_t v : out.data) zeros += v == 0;
+  EXPECT_LT(zeros, 0.05 * out.data.size());
+}
+
 TEST(SensorNoise, ChainOutputMatchesModelThroughSrgbEncoding) {
   // Flat sRGB patches through the chain: the predicted 8-bit mean and variance integrate the
   // model N(x, σ²) through clipping, the sRGB curve and rounding.
@@ -606,6 +649,11 @@ TEST(Determinism, Avx2AndSse2KernelsSameBytes) {
          *p = EffectsParams();
          p->full_well_e = 200; p->read_noise_dn = 30;
        }},
+      {"black level, noise and encode", &rgb,
+       [](EffectsParams* p) {
+         *p = EffectsParams();
+         p->full_well_e = 200; p->read_noise_dn = 30; p->black_level_dn = 60;
+       }},
   };
   for (const Case& k : cases) {
     EffectsParams p = FullChain();
@@ -625,10 +673,10 @@ TEST(Determinism, Avx2AndSse2KernelsSameBytes) {
   LinearImage a{101, 7, 3, std::vector<float>(101 * 7 * 3)};
   for (size_t i = 0; i < a.data.size(); ++i) a.data[i] = static_cast<float>(i % 97) / 90.0f - 0.02f;
   LinearImage b = a;
-  AddSensorNoise(&a, 500, 20, kSeed);
+  AddSensorNoise(&a, 500, 20, kSeed, 40);
   {
     NoAvx2Scope scope;
-    AddSensorNoise(&b, 500, 20, kSeed);
+    AddSensorNoise(&b, 500, 20, kSeed, 40);
   }
   EXPECT_EQ(a.data, b.data);
 }
@@ -747,6 +795,7 @@ TEST(EffectsParams, InvalidFieldsGiveSpecificMessages) {
       {[](EffectsParams* p) { p->exposure_ev = NAN; }, "exposure_ev = nan is invalid"},
       {[](EffectsParams* p) { p->full_well_e = 0.5; }, "full_well_e = 0.5 is invalid: valid range is [1, 1e7] electrons"},
       {[](EffectsParams* p) { p->read_noise_dn = -1; }, "read_noise_dn = -1 is invalid: valid range is [0, 4095] DN"},
+      {[](EffectsParams* p) { p->black_level_dn = 5000; }, "black_level_dn = 5000 is invalid: valid range is [0, 4095] DN"},
       {[](EffectsParams* p) { p->bloom_strength = 1; p->bloom_radius_px = 0; }, "bloom_radius_px = 0 is invalid"},
       {[](EffectsParams* p) { p->defocus_mode = DefocusMode::kUniform; }, "defocus_radius_px = 0 is invalid: valid range is (0, 100] px"},
       {[](EffectsParams* p) { p->defocus_mode = DefocusMode::kDepth; p->focus_distance_m = 3; p->aperture_diameter_m = 0.01; }, "focal_length_px = 0 is invalid"},

@@ -287,6 +287,7 @@ TEST(WorldMapping, DefaultCameraSectionMapsToTheEffectsChain) {
   EXPECT_DOUBLE_EQ(p.exposure_ev, 0.0);  // exposure_ev 0, saturation_level 1
   EXPECT_DOUBLE_EQ(p.full_well_e, kNominalFullWellE);
   EXPECT_DOUBLE_EQ(p.read_noise_dn, 1.5 * 4095.0 / 255.0);  // 8-bit DN -> 12-bit DN
+  EXPECT_DOUBLE_EQ(p.black_level_dn, 2 * p.read_noise_dn);   // pedestal: 2 sigma above 0
   EXPECT_EQ(p.vignetting_mode, VignettingMode::kPolynomial);
   EXPECT_DOUBLE_EQ(p.vignetting_k1, -0.2);  // gain 0.8 at the corner
   EXPECT_EQ(p.jpeg_quality, 90);
@@ -345,7 +346,13 @@ TEST(WorldMapping, EnvironmentSpotsAndClutter) {
   EXPECT_GT(l.color.x(), l.color.z());  // 2000 K is warm
   EXPECT_NEAR(e.clutter_density, 1.0, 1e-12);  // defaults 0.3 + 0.2 + 0.5
   EXPECT_NE(e.seed, WorldRasterEnvironment(w, 12).seed);
+  w.environment.time = "dusk";
+  EXPECT_EQ(WorldRasterEnvironment(w, 11).spots.size(), 1u);
+  // By day on the tarmac the flood light is swamped by daylight (SpotT: night, hangar lights).
+  w.environment.time = "day";
+  EXPECT_TRUE(WorldRasterEnvironment(w, 11).spots.empty());
   w.environment.site = "hangar";
+  EXPECT_EQ(WorldRasterEnvironment(w, 11).spots.size(), 1u);  // indoors, lamps count by day
   w.environment.clutter.hangar_equipment = 0.4;
   EXPECT_NEAR(WorldRasterEnvironment(w, 11).clutter_density, 0.4, 1e-12);
 }
