@@ -13,7 +13,7 @@
 //     full-screen pass (stencil test equal to its code), reading the material of the pixel's instance id from a
 //     table. llvmpipe shades whole 8-pixel vectors, so forward shading of the small triangles
 //     paid for every partly covered vector (and branches are not skipped: the stencil does the
-//     branching). Back faces of closed parts are culled (IsClosedOutward: no pixel changes);
+//     branching);
 //  3. MSAA (msaa_samples > 1): forward RGB pass, then a single-sample ground-truth pass;
 //     sky last where nothing was drawn;
 //  4. read back, flip GL's bottom-left origin, crop or remap with the lens distortion
@@ -21,6 +21,10 @@
 //  5. per part / item statistics, contours (cv::findContours) and occlusion: every visible item
 //     drawn alone, 32 per pass as coverage bits OR-ed into an R32UI target (no depth test:
 //     coverage does not depend on it), one read-back per 32 items.
+// Every geometry pass (shadows, G-buffer or forward + GT, occlusion) culls the back faces of
+// closed parts and of the aircraft's outer skins (MayCullBackFaces, Draw): llvmpipe's
+// triangle setup and binning run on the calling thread, and back faces are over a third of
+// the triangles in view (bench view: 252k of 670k).
 //
 // GL entry points: libOSMesa exports the GL 3.3 core functions directly (they dispatch to the
 // current context), so they are called through GL/glext.h prototypes; glClipControl (GL 4.5)
@@ -174,6 +178,22 @@ struct Chunk {
   Eigen::AlignedBox3f box;
 };
 
+// Where a pass may cull back faces: in the chunks whose box lies on the positive side of
+// every plane (n·p + d >= 0, in A), so that no triangle of them is clipped (clipping
+// re-computes a shared silhouette edge per triangle, so the front face alone could leave a
+// crack where the back face used to cover a pixel).
+struct CullPlanes {
+  std::vector<Eigen::Vector4d> planes;
+  bool Clear(const Eigen::AlignedBox3f& b) const {
+    for (const Eigen::Vector4d& p : planes) {
+      Eigen::Vector3d nearest;  // the box corner furthest on the negative side
+      for (int a = 0; a < 3; ++a) nearest[a] = p[a] >= 0 ? b.min()[a] : b.max()[a];
+      if (p.head<3>().dot(nearest) + p[3] < 0) return false;
+    }
+    return true;
+  }
+};
+
 enum ShadeKind { kSurface = 0, kTarmac = 1, kHangarFloor = 2, kEmissive = 3 };
 
 struct GpuPart {
@@ -185,10 +205,9 @@ struct GpuPart {
   int skin = raster_internal::kSkinNone;  // weathering / panel-line class (shaders.h)
   uint16_t id = 0;
   bool casts = true;
-  // Closed, consistently wound, outward-facing mesh (IsClosedOutward): from outside, its back
-  // faces are always hidden by its own front faces, so they can be culled without changing
-  // any pixel of the colour, id, depth or coverage images.
-  bool closed = false;
+  // Back faces may be culled (MayCullBackFaces): they are hidden from every viewpoint the
+  // camera, the sun or the coverage pass sees the part from.
+  bool cull_back = false;
 };
 
 // Splits a mesh into spatially coherent chunks (median kd split on triangle centroids) so that
@@ -285,6 +304,35 @@ bool IsClosedOutward(const TriangleMesh& m) {
   for (const auto& [root, v] : volume)
     if (!(v > 0)) return false;
   return true;
+}
+
+bool EndsWith(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+// Parts of the built-in A320 (assets/a320*.cc) that are outer skins of solids: open,
+// zero-thickness surfaces whose openings are filled by other parts (doors, windows, cavities,
+// hubs, ducts, the radome joint), seen only from outside by the robot, the sun and the
+// coverage pass, and wound counter-clockwise seen from outside (face and vertex normals agree
+// on every triangle). Their back faces show only through sub-pixel seams where two parts meet
+// (RasterCulling test: at most 7 of 230400 pixels per catalog view). Not listed (owner's
+// rule): things seen from both sides (fan blades, door / hatch / cargo panels, flags, covers,
+// decals).
+bool IsOuterSkin(const std::string& name) {
+  static const char* const kSkins[] = {"fuselage/skin", "fuselage/belly", "radome/skin", "wing_left", "wing_right",
+                                       "htail_left", "htail_right", "fin"};
+  static const char* const kSkinTails[] = {"/nacelle", "/pylon", "/tyre", "/inlet_lip", "/spinner"};
+  for (const char* n : kSkins)
+    if (name == n) return true;
+  for (const char* t : kSkinTails)
+    if (EndsWith(name, t)) return true;
+  return false;
+}
+
+// Whether the back faces of a part may be culled: a closed outward mesh (its own front faces
+// hide its back faces from outside) or an outer skin (IsOuterSkin).
+bool MayCullBackFaces(const std::string& name, const TriangleMesh& mesh) {
+  return IsOuterSkin(name) || IsClosedOutward(mesh);
 }
 
 // Lighting constants of one environment (see shaders.cc for the radiometric convention).
@@ -462,6 +510,10 @@ bool SameIntrinsics(const CameraIntrinsics& a, const CameraIntrinsics& b) {
 class OsmesaRasterizer final : public Rasterizer {
  public:
   explicit OsmesaRasterizer(const RasterOptions& o) : options_(o) {
+    // PREFLIGHT_RASTER_CULL=0 turns back-face culling off: the culling test compares the
+    // images with and without it.
+    const char* cull = std::getenv("PREFLIGHT_RASTER_CULL");
+    cull_enabled_ = !(cull && std::string(cull) == "0");
     std::lock_guard<std::mutex> lock(ProcessMutex());
     if (o.lp_num_threads > 0) setenv("LP_NUM_THREADS", std::to_string(o.lp_num_threads).c_str(), 1);
     const int attribs[] = {OSMESA_FORMAT,
@@ -538,7 +590,7 @@ class OsmesaRasterizer final : public Rasterizer {
     model_bounds_ = model.Bounds();
     for (size_t i = 0; i < model.parts.size(); ++i) {
       const Part& part = model.parts[i];
-      parts_.push_back(Upload(part.mesh, part.material, static_cast<uint16_t>(i + 1)));
+      parts_.push_back(Upload(part.name, part.mesh, part.material, static_cast<uint16_t>(i + 1)));
       parts_.back().skin = raster_internal::SkinClassOfPart(part.name);
       part_names_.push_back(part.name);
       part_items_.push_back(part.item_id);
@@ -596,6 +648,8 @@ class OsmesaRasterizer final : public Rasterizer {
     }
     const Frustum view(cull_clip);
     const Eigen::Vector3d cam = X_AC.translation();
+    const CullPlanes cam_planes = CameraCull(X_CA);
+    const CullPlanes* cam_cull = cull_enabled_ ? &cam_planes : nullptr;
 
     prof_.Mark("setup");
     drawn_indices_ = 0;
@@ -665,7 +719,7 @@ class OsmesaRasterizer final : public Rasterizer {
         variant_rect[code].extend(WindowRect(p->box, mvp, X_CA, W, H));
         glStencilFunc(GL_ALWAYS, code, 0xFF);
         glUniform1ui(gbuf_.Loc("u_id"), p->id);
-        Draw(*p, view, MayCull(*p, X_CA));
+        Draw(*p, view, cam_cull);
       }
       end_query("gbuffer");
       glEnable(GL_STENCIL_TEST);
@@ -735,7 +789,7 @@ class OsmesaRasterizer final : public Rasterizer {
           SetFrameUniformsOnce(surf, mvp, X_CA, cam);
         }
         SetMaterial(surf, *p, false);
-        Draw(*p, view);
+        Draw(*p, view, cam_cull);
       }
       end_query("main");
       if (sky) DrawSky(&sky_, X_AC, k, W, H, cx, cy);
@@ -756,7 +810,7 @@ class OsmesaRasterizer final : public Rasterizer {
       for (const GpuPart* p : sorted) {
         if (p == &ground_ && !env_.draw_ground) continue;
         glUniform1ui(gt_.Loc("u_id"), p->id);
-        Draw(*p, view);
+        Draw(*p, view, cam_cull);
       }
     }
     CheckGl("render passes");
@@ -801,7 +855,7 @@ class OsmesaRasterizer final : public Rasterizer {
       throw RuntimeFailure("OSMesaMakeCurrent failed");
   }
 
-  GpuPart Upload(const TriangleMesh& mesh, const std::string& material, uint16_t id) {
+  GpuPart Upload(const std::string& name, const TriangleMesh& mesh, const std::string& material, uint16_t id) {
     GpuPart g;
     g.id = id;
     const Material* m = FindMaterial(material);
@@ -822,7 +876,7 @@ class OsmesaRasterizer final : public Rasterizer {
     }
     std::vector<uint32_t> indices;
     BuildChunks(mesh, &indices, &g.chunks);
-    g.closed = IsClosedOutward(mesh);
+    g.cull_back = MayCullBackFaces(name, mesh);
     glGenVertexArrays(1, &g.vao);
     glBindVertexArray(g.vao);
     glGenBuffers(1, &g.vbo);
@@ -861,7 +915,7 @@ class OsmesaRasterizer final : public Rasterizer {
         m.AddTriangle(a, a + cells + 2, a + cells + 1);
       }
     Free(&ground_);
-    ground_ = Upload(m, "tarmac_asphalt", kGroundInstanceId);
+    ground_ = Upload("ground", m, "tarmac_asphalt", kGroundInstanceId);
     ground_.casts = false;
   }
 
@@ -871,7 +925,7 @@ class OsmesaRasterizer final : public Rasterizer {
     env_model_ = BuildEnvironmentClutter(env_, model_bounds_);
     for (size_t i = 0; i < env_model_.parts.size() && i < 65535u - kClutterInstanceIdBase; ++i) {
       const Part& part = env_model_.parts[i];
-      GpuPart g = Upload(part.mesh, part.material, static_cast<uint16_t>(kClutterInstanceIdBase + i));
+      GpuPart g = Upload(part.name, part.mesh, part.material, static_cast<uint16_t>(kClutterInstanceIdBase + i));
       // Hangar walls/roof would black out the overhead key light: they do not cast.
       if (part.name.rfind("env/hangar_", 0) == 0) g.casts = false;
       env_parts_.push_back(std::move(g));
@@ -958,47 +1012,66 @@ class OsmesaRasterizer final : public Rasterizer {
     return surfaces_.emplace(key, std::move(prog)).first->second;
   }
 
-  // Back faces of a closed part may be culled when its whole box lies in front of the camera
-  // by kCullMinDepthM: the camera is then outside the part, the near plane cannot open it, and
-  // no triangle of it is clipped (clipping re-computes a shared silhouette edge per triangle,
-  // so the front face alone could leave a crack where the back face used to cover a pixel).
+  // Back-face culling planes of a camera pass from X_CA: a chunk's box must lie kCullMinDepthM
+  // in front of the camera (the camera is then outside it and the near plane clips none of
+  // its triangles).
   static constexpr double kCullMinDepthM = 0.5;
-  bool MayCull(const GpuPart& p, const Eigen::Isometry3d& X_CA) const {
-    if (!p.closed) return false;
-    const Eigen::AlignedBox3d b = p.box.cast<double>();
-    for (int c = 0; c < 8; ++c)
-      if ((X_CA * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c))).z() < kCullMinDepthM) return false;
-    return true;
+  static CullPlanes CameraCull(const Eigen::Isometry3d& X_CA) {
+    Eigen::Vector4d z_row = X_CA.matrix().row(2).transpose();
+    z_row[3] -= kCullMinDepthM;
+    return CullPlanes{{z_row}};
   }
 
-  void Draw(const GpuPart& p, const Frustum& f, bool cull) const {
-    if (cull) glEnable(GL_CULL_FACE);
-    Draw(p, f);
-    if (cull) glDisable(GL_CULL_FACE);
-  }
-
-  void Draw(const GpuPart& p, const Frustum& f) const {
+  // Draws the chunks of p inside frustum f in index order. With `cull`, a part whose back faces
+  // may be culled (GpuPart::cull_back) is drawn with GL_CULL_FACE in its chunks clear of the
+  // planes (per chunk: in a close view most of the fuselage is far enough), so llvmpipe drops
+  // its back faces in triangle setup, before binning and rasterization. Consecutive chunks
+  // with the same state go to one glMultiDrawElements, in order (the depth test keeps the
+  // first of equal depths).
+  // (Skipping wholly back-facing chunks on the CPU, by per-chunk normal cones over 256-triangle
+  // chunks split by normal as well as position, was measured too: 28 % fewer triangles sent in
+  // the bench view, but no less time on the calling thread, llvmpipe's vertex shading being
+  // cheap next to its setup; so it is not done.)
+  void Draw(const GpuPart& p, const Frustum& f, const CullPlanes* cull = nullptr) const {
     if (p.chunks.empty()) return;
     const int c = f.Classify(p.box);
     if (c == 0) return;
     glBindVertexArray(p.vao);
-    if (c == 2) {
+    if (c == 2 && !(cull && p.cull_back)) {
       glDrawElements(GL_TRIANGLES, p.chunks.back().first + p.chunks.back().count, GL_UNSIGNED_INT, nullptr);
       drawn_indices_ += p.chunks.back().first + p.chunks.back().count;
       return;
     }
-    size_t i = 0;
-    while (i < p.chunks.size()) {
-      if (f.Classify(p.chunks[i].box) == 0) {
-        ++i;
-        continue;
+    std::vector<GLsizei> counts;
+    std::vector<const void*> offsets;
+    bool run_culled = false;
+    auto flush = [&] {
+      if (counts.empty()) return;
+      if (run_culled) glEnable(GL_CULL_FACE);
+      glMultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(),
+                          static_cast<GLsizei>(counts.size()));
+      if (run_culled) glDisable(GL_CULL_FACE);
+      counts.clear();
+      offsets.clear();
+    };
+    GLuint run_end = 0;  // index after the last chunk drawn
+    for (const Chunk& ch : p.chunks) {
+      if (c != 2 && f.Classify(ch.box) == 0) continue;
+      const bool culled = cull && p.cull_back && cull->Clear(ch.box);
+      if (culled != run_culled) {
+        flush();
+        run_culled = culled;
       }
-      const GLuint first = p.chunks[i].first;
-      GLsizei count = 0;
-      while (i < p.chunks.size() && f.Classify(p.chunks[i].box) != 0) count += p.chunks[i++].count;
-      glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, reinterpret_cast<void*>(first * sizeof(uint32_t)));
-      drawn_indices_ += count;
+      if (!counts.empty() && run_end == ch.first) {
+        counts.back() += ch.count;
+      } else {
+        counts.push_back(ch.count);
+        offsets.push_back(reinterpret_cast<const void*>(static_cast<uintptr_t>(ch.first) * sizeof(uint32_t)));
+      }
+      run_end = ch.first + ch.count;
+      drawn_indices_ += ch.count;
     }
+    flush();
   }
 
   // Material rows of the deferred shader (u_materials, 4 RGBA32F texels per row: albedo +
@@ -1413,9 +1486,14 @@ class OsmesaRasterizer final : public Rasterizer {
     shadow_.Use();
     glUniformMatrix4fv(shadow_.Loc("u_mvp"), 1, GL_FALSE, s->clip.cast<float>().eval().data());
     const Frustum f(s->clip);
+    // The sun sees a solid from outside too: the map keeps the depth of the faces towards it,
+    // which are nearer to it than the back faces of the same solid anyway. Culled chunks lie
+    // between the light's near and far planes (unclipped). glFrontFace(GL_CCW) holds here as
+    // well: the light frame is right-handed with +z towards the sun.
+    const CullPlanes depth_range{{f.planes[4], f.planes[5]}};
     for (auto* list : {&parts_, &env_parts_})
       for (const GpuPart& p : *list)
-        if (p.casts) Draw(p, f);
+        if (p.casts) Draw(p, f, cull_enabled_ ? &depth_range : nullptr);
     glDisable(GL_POLYGON_OFFSET_FILL);
     glDisable(GL_SCISSOR_TEST);
     s->valid = true;
@@ -1743,6 +1821,10 @@ class OsmesaRasterizer final : public Rasterizer {
       glBindFramebuffer(GL_FRAMEBUFFER, mask_fbo_);
       glViewport(0, 0, W, H);
       glDisable(GL_DEPTH_TEST);
+      // A solid's coverage seen from outside is that of its front faces: the same culling as
+      // the frame's.
+      const CullPlanes cam_planes = CameraCull(X_CA);
+      const CullPlanes* cam_cull = cull_enabled_ ? &cam_planes : nullptr;
       mask_.Use();
       glUniformMatrix4fv(mask_.Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
       SetZRow(&mask_, X_CA);
@@ -1765,7 +1847,7 @@ class OsmesaRasterizer final : public Rasterizer {
           glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
                     static_cast<GLsizei>(rect.max().x() - rect.min().x()),
                     static_cast<GLsizei>(rect.max().y() - rect.min().y()));
-          for (uint16_t id : *visible_ids[b0 + j]) Draw(parts_[id - 1], view, MayCull(parts_[id - 1], X_CA));
+          for (uint16_t id : *visible_ids[b0 + j]) Draw(parts_[id - 1], view, cam_cull);
         }
         glDisable(GL_SCISSOR_TEST);
         glDisable(GL_COLOR_LOGIC_OP);
@@ -1809,6 +1891,7 @@ class OsmesaRasterizer final : public Rasterizer {
   }
 
   RasterOptions options_;
+  bool cull_enabled_ = true;
   PassProfile prof_;
   mutable size_t drawn_indices_ = 0;  // profile: indices drawn since the last Mark
   OSMesaContext ctx_ = nullptr;
