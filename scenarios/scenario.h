@@ -232,7 +232,8 @@ struct SkinT {
   }
 };
 
-/// An artificial spot light (night on the tarmac, hangar lights).
+/// An artificial spot light: lit in the hangar at any time and on the tarmac at dusk and night;
+/// off on the tarmac by day (a flood light is set against the dark, not against the sun).
 template <bool S>
 struct SpotT {
   P<S, Vec3> position_A = Vec3{0, -8, 6};

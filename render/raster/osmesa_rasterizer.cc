@@ -98,15 +98,25 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
-// PREFLIGHT_RASTER_PROFILE=1: per-pass wall times (glFinish after each GL pass) and the number
-// of fragments that passed the depth test in the main pass, printed to stderr per frame.
+// CPU time of the whole process (all llvmpipe and OpenCV threads), ms.
+double ProcessCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+// PREFLIGHT_RASTER_PROFILE=1: per pass "wall/cpu" ms (wall time after a glFinish, CPU time of
+// all threads: the robust number when other jobs share the cores) and the number of fragments
+// that passed the depth test in the main pass, printed to stderr per frame.
 // PREFLIGHT_RASTER_PROFILE=2 also splits the deferred shading per variant (shade_k<kind>s<skin>,
 // see VariantCode; the extra glFinish calls make the shading total a little longer).
 // Debug aid only: the glFinish calls serialize the passes (the images do not change).
+
 struct PassProfile {
   bool on = false;
   int level = 0;
   Clock::time_point last;
+  double last_cpu = 0;
   std::string line;
   void Start() {
     static const int enabled = [] {
@@ -117,13 +127,16 @@ struct PassProfile {
     on = enabled > 0;
     line.clear();
     last = Clock::now();
+    last_cpu = ProcessCpuMs();
   }
   void Mark(const char* what, bool gl = true, size_t* tris = nullptr) {
     if (!on) return;
     if (gl) glFinish();
     const auto now = Clock::now();
     char buf[96];
-    std::snprintf(buf, sizeof(buf), " %s %.1f", what, Ms(last, now));
+    const double cpu = ProcessCpuMs();
+    std::snprintf(buf, sizeof(buf), " %s %.1f/%.0f", what, Ms(last, now), cpu - last_cpu);
+    last_cpu = cpu;
     line += buf;
     if (tris) {
       std::snprintf(buf, sizeof(buf), " (%zuk tris)", *tris / 3000);
@@ -407,7 +420,11 @@ Lighting ComputeLighting(const RasterEnvironment& e, const Eigen::AlignedBox3d& 
     l.amb_top = Mix(sky_avg, sky_grey, 0.45f) * 0.85f + l.sun_glow * 0.2f;
     l.amb_bottom = (l.sun_e * std::max(0.0f, l.sun_dir.z()) + sky_avg) * ground;
     l.sky_below = l.amb_bottom;
-    l.exposure = dusk ? 1.4f : 1.0f;
+    // Clear day: -1 EV, so that white paint in full sun at normal incidence is ~0.9 after the
+    // tone curve (not clipped) and its shaded side ~0.6, the contrast of a tarmac photo.
+    // (Until the shadow pass's depth convention was fixed the sun never reached the aircraft,
+    // and exposure 1 had made the sky-lit paint look right.)
+    l.exposure = dusk ? 1.4f : overcast ? 1.0f : 0.5f;
   }
   l.exposure *= static_cast<float>(e.exposure);
   l.spots = SiteLights(e, bounds);
@@ -510,10 +527,6 @@ bool SameIntrinsics(const CameraIntrinsics& a, const CameraIntrinsics& b) {
 class OsmesaRasterizer final : public Rasterizer {
  public:
   explicit OsmesaRasterizer(const RasterOptions& o) : options_(o) {
-    // PREFLIGHT_RASTER_CULL=0 turns back-face culling off: the culling test compares the
-    // images with and without it.
-    const char* cull = std::getenv("PREFLIGHT_RASTER_CULL");
-    cull_enabled_ = !(cull && std::string(cull) == "0");
     std::lock_guard<std::mutex> lock(ProcessMutex());
     if (o.lp_num_threads > 0) setenv("LP_NUM_THREADS", std::to_string(o.lp_num_threads).c_str(), 1);
     const int attribs[] = {OSMESA_FORMAT,
@@ -540,7 +553,8 @@ class OsmesaRasterizer final : public Rasterizer {
     glGetIntegerv(GL_MAJOR_VERSION, &major);
     glGetIntegerv(GL_MINOR_VERSION, &minor);
     if (clip_control && (major > 4 || (major == 4 && minor >= 5))) {
-      clip_control(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+      clip_control_ = clip_control;
+      clip_control_(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
       reverse_z_ = true;
     }
     GLint max_samples = 1;
@@ -649,11 +663,11 @@ class OsmesaRasterizer final : public Rasterizer {
     const Frustum view(cull_clip);
     const Eigen::Vector3d cam = X_AC.translation();
     const CullPlanes cam_planes = CameraCull(X_CA);
-    const CullPlanes* cam_cull = cull_enabled_ ? &cam_planes : nullptr;
+    const CullPlanes* cam_cull = options_.cull_back_faces ? &cam_planes : nullptr;
 
     prof_.Mark("setup");
     drawn_indices_ = 0;
-    UpdateShadows(k, X_AC, W, H, cx, cy);
+    UpdateShadows(k, X_AC, view, W, H, cx, cy);
     prof_.Mark("shadows", true, &drawn_indices_);
 
     // Front-to-back order (early depth test saves shading in llvmpipe).
@@ -997,13 +1011,15 @@ class OsmesaRasterizer final : public Rasterizer {
     const bool sun = lighting_.sun_e.maxCoeff() > 0;
     const bool soft = lighting_.pcf_radius > 2.0f;
     const bool cascade1 = sun && detail_shadow_.valid;
-    const int key = kind | (skin << 2) | (mode << 6) | (sun << 8) | (soft << 9) | (cascade1 << 10);
+    const bool spots = !lighting_.spots.empty();
+    const int key = kind | (skin << 2) | (mode << 6) | (sun << 8) | (soft << 9) | (cascade1 << 10) | (spots << 11);
     auto it = surfaces_.find(key);
     if (it != surfaces_.end()) return it->second;
     const std::string defs = "#define SURF_KIND " + std::to_string(kind) + "\n#define SURF_SKIN " +
                              std::to_string(skin) + "\n#define SURF_SUN " + std::to_string(int(sun)) +
                              "\n#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n#define SURF_CASCADE1 " +
-                             std::to_string(int(cascade1)) + "\n#define GROUND_FINE_TILE " +
+                             std::to_string(int(cascade1)) + "\n#define SURF_SPOTS " + std::to_string(int(spots)) +
+                             "\n#define GROUND_FINE_TILE " +
                              std::to_string(raster_internal::kGroundFineTileM) + "\n#define GROUND_COARSE_TILE " +
                              std::to_string(raster_internal::kGroundCoarseTileM) + "\n" +
                              (mode == kDeferred ? "#define DEFERRED\n" : "");
@@ -1233,6 +1249,9 @@ class OsmesaRasterizer final : public Rasterizer {
       glUniform4fv(p->Loc("u_door_lo" + idx), 1, s.doors[i].lo);
       glUniform4fv(p->Loc("u_door_hi" + idx), 1, s.doors[i].hi);
     }
+    const int ni = std::min(static_cast<int>(s.inlets.size()), raster_internal::kMaxSkinInlets);
+    glUniform1i(p->Loc("u_num_inlets"), ni);
+    for (int i = 0; i < ni; ++i) glUniform4fv(p->Loc("u_inlet[" + std::to_string(i) + "]"), 1, s.inlets[i].data());
   }
 
   void SetMaterial(Program* p, const GpuPart& g, bool with_id) {
@@ -1331,7 +1350,7 @@ class OsmesaRasterizer final : public Rasterizer {
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gt_color_, 0);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, gt_id_, 0);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_TEXTURE_2D, gt_z_, 0);
-    gt_normal_ = Tex(GL_RGBA16F, GL_RGBA, GL_HALF_FLOAT, W, H);
+    gt_normal_ = Tex(GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, W, H);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT3, GL_TEXTURE_2D, gt_normal_, 0);
     glGenRenderbuffers(1, &gt_depth_);
     glBindRenderbuffer(GL_RENDERBUFFER, gt_depth_);
@@ -1473,6 +1492,10 @@ class OsmesaRasterizer final : public Rasterizer {
   }
 
   void RenderShadow(ShadowMap* s) {
+    // The light's clip matrix (LightClip) and its lookup (ShadowLookup) use the GL default
+    // depth convention, z_ndc in [-1, 1] -> depth 0.5 z + 0.5; the camera's reverse-z
+    // convention (ZERO_TO_ONE) would clip the half towards the sun and store z_ndc itself.
+    if (clip_control_) clip_control_(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
     glBindFramebuffer(GL_FRAMEBUFFER, atlas_fbo_);
     glViewport(s->x0, 0, s->size, s->size);
     glEnable(GL_SCISSOR_TEST);
@@ -1493,13 +1516,15 @@ class OsmesaRasterizer final : public Rasterizer {
     const CullPlanes depth_range{{f.planes[4], f.planes[5]}};
     for (auto* list : {&parts_, &env_parts_})
       for (const GpuPart& p : *list)
-        if (p.casts) Draw(p, f, cull_enabled_ ? &depth_range : nullptr);
+        if (p.casts) Draw(p, f, options_.cull_back_faces ? &depth_range : nullptr);
     glDisable(GL_POLYGON_OFFSET_FILL);
     glDisable(GL_SCISSOR_TEST);
+    if (clip_control_) clip_control_(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
     s->valid = true;
   }
 
-  void UpdateShadows(const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC, int W, int H, double cx, double cy) {
+  void UpdateShadows(const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC, const Frustum& view, int W, int H,
+                     double cx, double cy) {
     if (lighting_.sun_e.maxCoeff() <= 0) {
       // No sun: the shader variants without sun do not sample the atlas.
       detail_shadow_.valid = false;
@@ -1517,15 +1542,26 @@ class OsmesaRasterizer final : public Rasterizer {
     }
     detail_shadow_.valid = false;
     if (detail_shadow_.size <= 0) return;
-    // Detail cascade: the frustum slice [z_a, z_b] where the view enters the aircraft bounds.
+    // Detail cascade: the frustum slice [z_a, z_b] from the nearest aircraft geometry in view.
+    // (The robot stands inside the aircraft's bounding box at most checkpoints, so the box
+    // itself would put z_a at the near plane and the cascade metres short of the items.)
+    // z_a is the smallest depth of the aircraft chunk boxes inside the frustum: conservative.
     const Eigen::Isometry3d X_CA = X_AC.inverse();
-    double zmin = 1e30, zmax = -1e30;
-    for (int c = 0; c < 8; ++c) {
-      const double z = (X_CA * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c))).z();
-      zmin = std::min(zmin, z);
-      zmax = std::max(zmax, z);
+    double zmax = -1e30;
+    for (int c = 0; c < 8; ++c)
+      zmax = std::max(zmax, (X_CA * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c))).z());
+    double za = 1e30;
+    for (const GpuPart& p : parts_) {
+      if (view.Classify(p.box) == 0) continue;
+      for (const Chunk& ch : p.chunks) {
+        if (view.Classify(ch.box) == 0) continue;
+        double lo = 1e30;
+        for (int c = 0; c < 8; ++c)
+          lo = std::min(lo, (X_CA * ch.box.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>()).z());
+        za = std::min(za, lo);
+      }
     }
-    const double za = std::max(options_.near_m, zmin);
+    za = std::max(options_.near_m, za);
     const double zb = std::min(zmax, 2.0 * za + 2.0);
     if (zb <= za) return;
     std::vector<Eigen::Vector3d> pts;
@@ -1824,7 +1860,7 @@ class OsmesaRasterizer final : public Rasterizer {
       // A solid's coverage seen from outside is that of its front faces: the same culling as
       // the frame's.
       const CullPlanes cam_planes = CameraCull(X_CA);
-      const CullPlanes* cam_cull = cull_enabled_ ? &cam_planes : nullptr;
+      const CullPlanes* cam_cull = options_.cull_back_faces ? &cam_planes : nullptr;
       mask_.Use();
       glUniformMatrix4fv(mask_.Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
       SetZRow(&mask_, X_CA);
@@ -1891,12 +1927,12 @@ class OsmesaRasterizer final : public Rasterizer {
   }
 
   RasterOptions options_;
-  bool cull_enabled_ = true;
   PassProfile prof_;
   mutable size_t drawn_indices_ = 0;  // profile: indices drawn since the last Mark
   OSMesaContext ctx_ = nullptr;
   std::vector<uint8_t> dummy_;
   bool reverse_z_ = false;
+  void (*clip_control_)(GLenum, GLenum) = nullptr;  // glClipControl when the context has GL 4.5
   int samples_ = 1;
   Program gt_, gbuf_, mask_, shadow_, sky_, sky_gt_;
   // Deferred path: per-row material texture (RebuildMaterials), rebuilt when parts change.

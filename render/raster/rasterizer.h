@@ -72,6 +72,9 @@ struct RasterOptions {
   double far_m = 3000.0;              ///< far clip plane (m along +z_C)
   /// Render each visible item alone to measure its unoccluded pixel count (occlusion GT).
   bool compute_occlusion = true;
+  /// Cull the back faces of closed parts and of the aircraft's outer skins (osmesa_rasterizer.cc
+  /// MayCullBackFaces): a handful of pixels change per view (tests/render/raster_culling_test.cc).
+  bool cull_back_faces = true;
   /// If > 0, sets LP_NUM_THREADS before the first GL context of the process is created.
   /// llvmpipe reads it once per process; the output does not depend on it (tested).
   int lp_num_threads = 0;

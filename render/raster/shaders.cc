@@ -17,6 +17,9 @@ int SkinClassOfPart(const std::string& n) {
   if (n == "fin") return kSkinFin;
   if (EndsWith(n, "/nacelle") || EndsWith(n, "/pylon")) return kSkinNacelle;
   if (n == "radome/skin") return kSkinRadome;
+  if (n.rfind("engine_", 0) == 0 && (EndsWith(n, "/fan") || EndsWith(n, "/spinner") || EndsWith(n, "/spinner_mark") ||
+                                     EndsWith(n, "/inlet_duct") || EndsWith(n, "/foreign_object")))
+    return kSkinInlet;
   return kSkinNone;
 }
 
@@ -47,6 +50,19 @@ SkinLayout ComputeSkinLayout(const Model& model) {
     for (int i = 0; i < 3; ++i) s.apu[i] = static_cast<float>(c[i]);
   }
   for (const Part& p : model.parts) {
+    // Inlet aperture: the duct's front ring (its smallest X) is the throat, the narrowest
+    // opening through which the fan sees out.
+    if (!EndsWith(p.name, "/inlet_duct") || p.mesh.Empty() || static_cast<int>(s.inlets.size()) >= kMaxSkinInlets)
+      continue;
+    const Eigen::AlignedBox3d b = p.mesh.Bounds();
+    const Eigen::Vector3d c = b.center();
+    double radius = 0;
+    for (const auto& v : p.mesh.positions)
+      if (v.x() < b.min().x() + 0.01) radius = std::max(radius, std::hypot(v.y() - c.y(), v.z() - c.z()));
+    s.inlets.push_back({static_cast<float>(b.min().x()), static_cast<float>(c.y()), static_cast<float>(c.z()),
+                        static_cast<float>(radius)});
+  }
+  for (const Part& p : model.parts) {
     if (!EndsWith(p.name, "/panel") || p.mesh.Empty() || static_cast<int>(s.doors.size()) >= kMaxSkinDoors) continue;
     const int kind = p.name.rfind("door_", 0) == 0 ? 0 : p.name.rfind("exit_", 0) == 0 ? 1
                      : p.name.rfind("cargo_", 0) == 0 ? 2 : -1;
@@ -65,8 +81,8 @@ SkinLayout ComputeSkinLayout(const Model& model) {
 
 // Radiometric convention (all shaders): "irradiance" E and radiance L share one relative unit in
 // which a Lambertian surface returns albedo * E * cos(theta) (the 1/pi is folded into E), so a
-// uniform sky of radiance L gives E = L. Exposure 1 maps white paint in full sun to ~0.8 after the
-// tone curve.
+// uniform sky of radiance L gives E = L. The clear-day exposure (0.5)
+// maps white paint in full sun to ~0.9 after the tone curve (osmesa_rasterizer.cc ComputeLighting).
 
 const char* const kMeshVertexShader = R"(#version 330 core
 layout(location = 0) in vec3 a_pos;
@@ -96,9 +112,12 @@ void main() {
   "  return n;\n"                                    \
   "}\n"
 
-// Shared sky model (also used for reflections and the sky pass). `blur` (0 sharp .. 1 fully
-// diffuse) widens the horizon band as the reflection lobe of a rough surface would (a rough
-// metal or paint must not mirror a crisp horizon line: it read as chrome).
+// Shared sky model. SkyRadiance is the sky pass's; SkyReflection, what surfaces reflect, leaves
+// out the sun disc and the sun's narrow aureole: the direct sun's specular lobe (GGX, shadowed)
+// is the surfaces' sun highlight, and the unshadowed disc in the reflection drew a second,
+// hard-edged ellipse even in shade (a false ellipse for the inspectors' circle detectors).
+// `blur` (0 sharp .. 1 fully diffuse) widens the horizon band as the reflection lobe of a rough
+// surface would (a rough metal or paint must not mirror a crisp horizon line: it read as chrome).
 #define PREFLIGHT_SKY_GLSL                                                                    \
   "uniform vec3 u_sun_dir;\n"                                                                 \
   "uniform vec3 u_sky_zenith;\n"                                                              \
@@ -116,6 +135,13 @@ void main() {
   "  float disc = smoothstep(0.99996 - 0.02 * blur, 0.99998 - 0.02 * blur, cs);\n"             \
   "  c += u_sun_disc * disc * (1.0 - blur);\n"                                                \
   "  return c;\n"                                                                             \
+  "}\n"                                                                                       \
+  "vec3 SkyReflection(vec3 d, float blur) {\n"                                                \
+  "  float hw = 0.08 + 0.9 * blur * blur;\n"                                                \
+  "  if (d.z < 0.0) return mix(u_sky_horizon, u_sky_below, smoothstep(0.0, hw, -d.z));\n"        \
+  "  vec3 c = mix(u_sky_horizon, u_sky_zenith, sqrt(clamp(d.z, 0.0, 1.0)));\n"              \
+  "  float cs = max(dot(d, u_sun_dir), 0.0);\n"                                               \
+  "  return c + u_sun_glow * (0.6 * pow(cs, mix(12.0, 3.0, blur)));\n"                         \
   "}\n"
 
 // sRGB encoding: 1.055 c^(1/2.4) - 0.055 approximated by a sqrt chain (max error 0.25/255 on
@@ -131,10 +157,30 @@ void main() {
   "  return mix(lo, hi, step(vec3(0.0031308), c));\n"                              \
   "}\n"
 
+// Directions packed in 32 bits for the G-buffer (octahedral map, 2 x 16-bit unorm: angular
+// error < 5e-5 rad, finer than RGBA16F's 1e-3). A 32-bit integer target is cheaper for llvmpipe
+// to write and fetch than RGBA16F (measured: G-buffer pass -8 %, deferred shading -9 % CPU).
+// EncodeNormal takes any non-zero vector (the interpolated vertex normal is not unit length).
+#define PREFLIGHT_OCTAHEDRAL_GLSL                                                          \
+  "uint EncodeNormal(vec3 n) {\n"                                                          \
+  "  vec2 p = n.xy / max(abs(n.x) + abs(n.y) + abs(n.z), 1e-20);\n"                       \
+  "  vec2 s = vec2(p.x >= 0.0 ? 1.0 : -1.0, p.y >= 0.0 ? 1.0 : -1.0);\n"                  \
+  "  if (n.z < 0.0) p = (1.0 - abs(p.yx)) * s;\n"                                          \
+  "  uvec2 q = uvec2(round(clamp(p * 0.5 + 0.5, 0.0, 1.0) * 65535.0));\n"                \
+  "  return q.x | (q.y << 16);\n"                                                          \
+  "}\n"                                                                                    \
+  "vec3 DecodeNormal(uint u) {\n"                                                          \
+  "  vec2 p = vec2(float(u & 65535u), float(u >> 16)) * (2.0 / 65535.0) - 1.0;\n"          \
+  "  vec3 n = vec3(p, 1.0 - abs(p.x) - abs(p.y));\n"                                       \
+  "  float t = max(-n.z, 0.0);\n"                                                          \
+  "  n.xy -= t * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);\n"                \
+  "  return normalize(n);\n"                                                               \
+  "}\n"
+
 const char* const kSurfaceFragmentShader =
     "layout(location = 0) out vec4 o_color;\n"
     "#ifdef DEFERRED\n"
-    "uniform sampler2D u_g_normal;\n"
+    "uniform usampler2D u_g_normal;\n"
     "uniform sampler2D u_g_z;\n"
     "uniform usampler2D u_g_id;\n"
     "uniform sampler2D u_materials;\n"
@@ -157,7 +203,7 @@ const char* const kSurfaceFragmentShader =
     "layout(location = 2) out float o_depth;\n"
     "uniform uint u_id;\n"
     "#endif\n"
-    PREFLIGHT_SKY_GLSL PREFLIGHT_TONEMAP_GLSL R"(
+    PREFLIGHT_SKY_GLSL PREFLIGHT_TONEMAP_GLSL PREFLIGHT_OCTAHEDRAL_GLSL R"(
 uniform vec3 u_cam;
 // Per-pixel surface data shared by the forward and the deferred variant: position derivatives
 // per pixel (forward: dFdx/dFdy; deferred: analytic, of the tangent plane) and the part's box.
@@ -250,9 +296,11 @@ void Tarmac(vec2 p, float fp, inout vec3 albedo, inout float rough) {
   float big = coarse.b;
   albedo *= (0.55 + 0.9 * grain) * (0.75 + 0.5 * stains) * (0.85 + 0.3 * big);
   // Oil/rubber stains: dark blobs.
+  // (Weathered oil and rubber soak into the asphalt: a little less rough, not wet-glossy; at
+  // 0.55 they mirrored the sky as bright patches.)
   float oil = smoothstep(0.68, 0.78, coarse.g);
   albedo *= 1.0 - 0.55 * oil;
-  rough = mix(rough, 0.55, oil);
+  rough = mix(rough, 0.78, oil);
   // Painted markings (frame A): yellow lead-in centre line along Y = 0, stop bar ahead of the
   // nose, white stand boundaries. Worn by noise.
   float yellow = Band(p.y, 0.0, 0.075, fp) * step(-80.0, p.x) * step(p.x, 48.0);
@@ -291,6 +339,8 @@ uniform vec3 u_apu;          // APU exhaust centre
 uniform int u_num_doors;
 uniform vec4 u_door_lo[12];  // xyz min, w = kind (0 door, 1 overwing exit, 2 cargo)
 uniform vec4 u_door_hi[12];
+uniform int u_num_inlets;
+uniform vec4 u_inlet[4];     // engine inlet throats: x, centre y, z, radius (shaders.h SkinLayout)
 
 const float kPitch = 0.53;           // frame pitch (m)
 const float kX0 = 6.135;             // a frame station
@@ -410,9 +460,12 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
     float u = p.x - hi.x;
     float zt = p.z - lo.z + 0.12 * max(u, 0.0);
     float below = lo.z - p.z;
-    float aft = step(-0.05, u) * step(u, 4.0) * (1.0 - clamp(u / 4.0, 0.0, 1.0)) *
+    // (Edges ramp over ~0.1-0.2 m: hard step() edges drew straight-sided grime rectangles, false
+    // lines for the inspectors' segment detectors.)
+    float aft = smoothstep(-0.15, 0.1, u) * (1.0 - clamp(u / 4.0, 0.0, 1.0)) *
                 (1.0 - smoothstep(0.0, 0.25, abs(zt + 0.1)));
-    float drip = step(lo.x, p.x) * step(p.x, hi.x + 0.2) * step(0.0, below) * max(1.0 - below / 1.6, 0.0);
+    float drip = smoothstep(lo.x - 0.1, lo.x + 0.1, p.x) * (1.0 - smoothstep(hi.x + 0.05, hi.x + 0.3, p.x)) *
+                 smoothstep(-0.02, 0.1, below) * max(1.0 - below / 1.6, 0.0);
     // One noise lookup serves both: streaks along the flow aft of the sill, drips below it.
     float nz = Streaks(aft > drip ? u * 0.5 : below * 0.7, aft > drip ? p.z * 16.0 : p.x * 14.0);
     grime += (0.30 * aft + 0.25 * drip) * nz;
@@ -564,6 +617,36 @@ float SunShadow(vec3 p, vec3 n) {
   return inside > 0.5 ? sh : 1.0;
 }
 
+// Inside an engine inlet (u_skin == 6) the surfaces see the outside only through the throat
+// disc ahead of them; the rest of their hemisphere is the duct's grey acoustic liner, lit
+// itself only through the throat (one bounce: liner albedo ~0.4 x its own visibility ~0.5,
+// kInletBounce of the outside radiance). x = ambient visibility (cosine-weighted form factor of
+// the disc, R^2 / (R^2 + t^2) on the axis, less when the normal turns away from the disc), y =
+// reflection visibility: whether the reflected ray r leaves through the disc (softened over the
+// reflection lobe's width `blur`), else it sees the liner.
+const float kInletBounce = 0.2;
+vec2 InletVisibility(vec3 p, vec3 n, vec3 r, float blur) {
+  int k = 0;
+  float best = 1e9;
+  for (int i = 0; i < u_num_inlets; ++i) {
+    float d = abs(p.y - u_inlet[i].y);
+    if (d < best) { best = d; k = i; }
+  }
+  vec4 a = u_inlet[k];
+  float t = max(p.x - a.x, 0.0);  // depth behind the throat
+  float R2 = a.w * a.w;
+  vec3 to_disc = vec3(a.x, a.y, a.z) - p;
+  float facing = clamp(dot(n, normalize(to_disc + vec3(-1e-3, 0.0, 0.0))), 0.0, 1.0);
+  float F = R2 / (R2 + t * t);
+  float amb = F * (0.4 + 0.6 * facing) + kInletBounce * (1.0 - F);
+  float refl = 0.0;
+  if (r.x < -1e-3) {
+    vec2 hit = p.yz + r.yz * ((a.x - p.x) / r.x) - a.yz;  // where r crosses the throat plane
+    refl = 1.0 - smoothstep(0.85, 1.0 + 0.6 * blur, length(hit) / a.w);
+  }
+  return vec2(amb, t > 0.0 ? refl + kInletBounce * (1.0 - refl) : 1.0);
+}
+
 #ifdef DEFERRED
 vec4 MaterialTexel(int row, int k) {
   int i = row * 4 + k;
@@ -577,9 +660,16 @@ void main() {
   // two-sided shading normal and the instance id, whose row of u_materials has the material.
   ivec2 px = ivec2(gl_FragCoord.xy);
   float z = texelFetch(u_g_z, px, 0).r;
-  vec3 n = normalize(texelFetch(u_g_normal, px, 0).xyz);
+#if SURF_KIND == 1 || SURF_KIND == 2
+  // The ground variant shades only the ground plane (material row 0, normal +Z): two fetches
+  // fewer per pixel.
+  vec3 n = vec3(0.0, 0.0, 1.0);
+  int row = 0;
+#else
+  vec3 n = DecodeNormal(texelFetch(u_g_normal, px, 0).r);
   uint id = texelFetch(u_g_id, px, 0).r;
   int row = id == 65535u ? 0 : (id >= 60000u ? u_env_row0 + int(id - 60000u) : int(id));
+#endif
   vec4 m0 = MaterialTexel(row, 0), m1 = MaterialTexel(row, 1);
   g_box_min = MaterialTexel(row, 2).xyz;
   g_box_max = MaterialTexel(row, 3).xyz;
@@ -643,10 +733,18 @@ void main() {
     vec3 amb = mix(u_amb_bottom, u_amb_top, 0.5 + 0.5 * n.z);
     vec3 Fa = f0 + (max(vec3(1.0 - rough), f0) - f0) * Pow5(nv);
     vec3 r = reflect(-V, n);
-    vec3 env = SkyRadiance(r, clamp(rough * 1.3 + u_env_blur, 0.0, 1.0));
+    float blur = clamp(rough * 1.3 + u_env_blur, 0.0, 1.0);
+    vec3 env = SkyReflection(r, blur);
     env = mix(env, amb, smoothstep(0.3, 0.9, rough));
+    if (u_skin == 6) {
+      vec2 vis = InletVisibility(P, n, r, blur);
+      env *= mix(vis.x, vis.y, 1.0 - smoothstep(0.3, 0.9, rough));
+      amb *= vis.x;
+    }
     c += diff * (1.0 - Fa) * amb + Fa * env;
-    // Spot lights (no shadows).
+    // Spot lights (no shadows). SURF_SPOTS = 0 when the environment has none: llvmpipe runs a
+    // loop body once even when no lane enters it.
+#if SURF_SPOTS != 0
     for (int i = 0; i < u_num_spots; ++i) {
       vec3 d = u_spot_pos[i] - P;
       float d2 = max(dot(d, d), 1e-4);
@@ -662,6 +760,7 @@ void main() {
       vec3 spec = F * D_GGX(max(dot(n, h), 0.0), a) * V_Smith(nl2, nv, a) * 3.14159265;
       c += (diff * (1.0 - F) + spec) * u_spot_i[i] * (nl2 * cone / d2);
     }
+#endif
   }
   o_color = vec4(Tonemap(c), 1.0);
 #ifdef WITH_GT
@@ -736,12 +835,13 @@ in vec3 v_n;
 in float v_z;
 layout(location = 1) out uint o_id;
 layout(location = 2) out float o_depth;
-layout(location = 3) out vec4 o_normal;
+layout(location = 3) out uint o_normal;
 uniform uint u_id;
+)" PREFLIGHT_OCTAHEDRAL_GLSL R"(
 void main() {
   o_id = u_id;
   o_depth = v_z;
-  o_normal = vec4(v_n, 0.0);
+  o_normal = EncodeNormal(v_n);
 }
 )";
 

@@ -2,6 +2,7 @@
 /// @file GLSL 3.30 core sources of the OSMesa rasterizer (internal to render/raster), and the
 /// per-model layout of the procedural skin (panel lines, rivets, weathering) they need.
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,7 @@ enum SkinClass : int {
   kSkinFin = 3,       ///< vertical fin (span along Z_A)
   kSkinNacelle = 4,   ///< engine cowl and pylon: cowl split lines, exhaust soot
   kSkinRadome = 5,    ///< radome: grime only (composite, no rivets)
+  kSkinInlet = 6,     ///< inside an engine inlet (fan, spinner, duct): sky seen through the throat only
 };
 
 /// Skin class from a part name of the built-in A320 (assets/a320_*.cc); kSkinNone otherwise.
@@ -95,10 +97,16 @@ struct SkinLayout {
   float radius = 2.0f;
   float apu[3] = {1e6f, 0, 0};  ///< far away when the model has no APU exhaust
   std::vector<SkinDoor> doors;
+  /// Engine inlet apertures (the throat disc of each */inlet_duct, axis along X_A): x of the
+  /// disc, centre y, z, radius. Empty when the model has no inlet ducts.
+  std::vector<std::array<float, 4>> inlets;
 };
 
+/// Maximum number of engine inlets passed to the shader.
+constexpr int kMaxSkinInlets = 4;
+
 /// Measures the layout from the parts named fuselage/skin, fuselage/belly,
-/// fuselage/apu_exhaust and */panel (doors, exits, cargo). A model without them gets the
+/// fuselage/apu_exhaust, */panel (doors, exits, cargo) and */inlet_duct (engine inlets). A model without them gets the
 /// default layout (nothing is shaded with kSkinFuselage then anyway). Never throws.
 SkinLayout ComputeSkinLayout(const Model& model);
 

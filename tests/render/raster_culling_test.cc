@@ -2,7 +2,7 @@
 // outer skins of the A320 and closed parts are drawn without their back faces. The owner's
 // rule: a part may be culled if it is the outer skin of a solid seen from outside and culling
 // changes (almost) nothing. These tests render every catalog view and a few wide views with
-// culling on and off (PREFLIGHT_RASTER_CULL=0) and bound the pixels that differ, and check on
+// culling on and off (RasterOptions::cull_back_faces) and bound the pixels that differ, and check on
 // single sheets that skins lose their back faces while two-sided parts keep theirs.
 #include <gtest/gtest.h>
 
@@ -27,12 +27,10 @@ namespace {
 
 using raster_test::LookAt;
 
-// A rasterizer with culling off: PREFLIGHT_RASTER_CULL is read when the rasterizer is made.
-std::unique_ptr<Rasterizer> MakeUnculled(const RasterOptions& o) {
-  setenv("PREFLIGHT_RASTER_CULL", "0", 1);
-  auto r = MakeRasterizer(o);
-  unsetenv("PREFLIGHT_RASTER_CULL");
-  return r;
+// A rasterizer with culling off.
+std::unique_ptr<Rasterizer> MakeUnculled(RasterOptions o) {
+  o.cull_back_faces = false;
+  return MakeRasterizer(o);
 }
 
 struct Difference {

@@ -4,10 +4,14 @@
 
 #include <cmath>
 
+#include "assets/a320.h"
 #include "render/raster/environment.h"
 #include "sim/error.h"
 #include "render/raster/rasterizer.h"
 #include "render/raster/shaders.h"
+#include "sim/frames.h"
+#include "sim/pointing.h"
+#include "sim/ptz_camera.h"
 #include "tests/render/raster_test_scenes.h"
 
 namespace preflight {
@@ -64,6 +68,76 @@ TEST(RasterShading, OccluderShadowDarkensPredictedGroundRegion) {
   const double in_mean = in_sum / in_n, out_mean = out_sum / out_n;
   // Clear day: sun ~4x the sky ambient on the ground, so a real shadow is far below 0.6.
   EXPECT_LT(in_mean, 0.6 * out_mean) << "in " << in_mean << " out " << out_mean;
+}
+
+TEST(RasterShading, SunFacingFaceOfAShadowCasterIsLit) {
+  // The slab of the test above casts a shadow, and its own top faces the sun: it must be lit,
+  // not shadowed by itself. A second slab 2 m lower lies in the first one's shadow: same
+  // material, orientation and sky, no sun. (The shadow pass once used the camera's depth
+  // convention, which left every caster in its own shadow: both tops read the same.)
+  Model m;
+  AddBox(&m.AddPart("slab", "paint_white").mesh, {1.0, 1.0, 0.05}, At(12, 0, 3));
+  const double shift = 2.0 / std::tan(60 * kDegToRad);  // the shadow's offset 2 m lower
+  AddBox(&m.AddPart("low_slab", "paint_white").mesh, {0.3, 0.3, 0.05}, At(12 - shift, 0, 1));
+  RasterEnvironment env;
+  env.clutter_density = 0;
+  env.sun_elevation_rad = 60 * kDegToRad;
+  env.sun_azimuth_rad = 0;
+  auto r = MakeRasterizer();
+  r->SetModel(m);
+  r->SetEnvironment(env);
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  const Eigen::Isometry3d X_AC = LookAt({2, -6, 6}, {11, 0, 0});
+  const RasterFrame f = r->Render(k, X_AC);
+  Dump(f, "raster_caster_lit");
+  double sum[2] = {0, 0};
+  int n[2] = {0, 0};
+  for (size_t i = 0; i < f.instance.size(); ++i) {
+    const int id = f.instance[i];
+    if (id != 1 && id != 2) continue;
+    if (PointAt(f, k, X_AC, i).z() < (id == 1 ? 3.04 : 1.04)) continue;  // top faces only
+    sum[id - 1] += Luma(f, i);
+    ++n[id - 1];
+  }
+  ASSERT_GT(n[0], 300);
+  ASSERT_GT(n[1], 100);
+  const double lit = sum[0] / n[0], shaded = sum[1] / n[1];
+  // Sun at 60 deg on white paint: ~4x the sky's irradiance, ~1.5x after the tone curve, which
+  // compresses the highlights (self-shadowed, both tops read within 2 %).
+  EXPECT_GT(lit, 1.3 * shaded) << "lit " << lit << " shaded " << shaded;
+}
+
+TEST(RasterShading, FanInsideTheInletIsDarkerThanTheWingPaint) {
+  // Thesis §3.6.4: the fan is seen deep in the inlet, in its shade; only the sky straight ahead
+  // reaches it through the throat. (Without inlet occlusion the blades mirrored the open sky
+  // and read brighter than the white cowl.)
+  const Aircraft ac = BuildA320();
+  const PtzCameraConfig cam = BuiltinPtzCamera();
+  const Checkpoint& cp = ac.catalog.GetCheckpoint("P6");
+  const CatalogItem& it = ac.catalog.Item("engine_left");
+  const Eigen::Isometry3d X_AR = PlanarPose(cp.x, cp.y, cp.heading);
+  const PtzState st = Command(cam, BlindPoint(cam, X_AR, it.p_AI, it.zoom), nullptr).state;
+  CameraIntrinsics k = cam.IntrinsicsAt(st.zoom);
+  k.width /= 2, k.height /= 2, k.fx /= 2, k.fy /= 2, k.cx = (k.cx + 0.5) / 2 - 0.5, k.cy = (k.cy + 0.5) / 2 - 0.5;
+  RasterEnvironment env;
+  env.clutter_density = 0;
+  auto r = MakeRasterizer();
+  r->SetModel(ac.model);
+  r->SetEnvironment(env);
+  const RasterFrame f = r->Render(k, X_AC(cam, X_AR, st));
+  Dump(f, "raster_fan");
+  auto mean_of = [&](const std::string& part) {
+    const auto id = static_cast<uint16_t>(ac.model.FindPart(part) - ac.model.parts.data() + 1);  // part index + 1
+    double s = 0;
+    int n = 0;
+    for (size_t i = 0; i < f.instance.size(); ++i)
+      if (f.instance[i] == id) s += Luma(f, i), ++n;
+    EXPECT_GT(n, 2000) << part;
+    return s / std::max(n, 1);
+  };
+  // (The wing's white paint is the reference in this view; the cowl hides behind the lip.)
+  const double fan = mean_of("engine_left/fan"), wing = mean_of("wing_left");
+  EXPECT_LT(fan, 0.5 * wing) << "fan " << fan << " wing " << wing;
 }
 
 TEST(RasterShading, OpenDoorDiffersFromClosedInsideItsMask) {
@@ -244,8 +318,10 @@ TEST(RasterShading, FuselagePanelJointIsDarkerThanThePanelBesideIt) {
   }
   ASSERT_GT(n_on, 50);
   ASSERT_GT(n_off, 5000);
-  // The joint is painted over: visibly (>= 15 %) darker but not a black groove (> 35 %).
-  EXPECT_LT(on / n_on, 0.85 * off / n_off) << "joint " << on / n_on << " panel " << off / n_off;
+  // The joint is painted over: visibly (>= 10 %) darker but not a black groove (> 35 %). (In
+  // full sun the tone curve's shoulder compresses the contrast: measured 12 % here, 45 % less
+  // albedo at the joint's core.)
+  EXPECT_LT(on / n_on, 0.90 * off / n_off) << "joint " << on / n_on << " panel " << off / n_off;
   EXPECT_GT(on / n_on, 0.35 * off / n_off);
 }
 
