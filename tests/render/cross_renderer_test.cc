@@ -15,22 +15,16 @@
 #include "sim/frames.h"
 #include "sim/pointing.h"
 #include "sim/ptz_camera.h"
+#include "tests/render/raster_test_scenes.h"
 
 namespace preflight {
 namespace {
 
 // Downscaled intrinsics keep the test fast; the projection conventions are resolution-free.
-CameraIntrinsics Scaled(CameraIntrinsics K, double s, bool distortion) {
-  K.width = static_cast<int>(std::lround(K.width * s));
-  K.height = static_cast<int>(std::lround(K.height * s));
-  K.fx *= s;
-  K.fy *= s;
-  K.skew *= s;
-  // Pixel centres at integer coordinates: (c + 0.5) * s - 0.5.
-  K.cx = (K.cx + 0.5) * s - 0.5;
-  K.cy = (K.cy + 0.5) * s - 0.5;
-  if (!distortion) K.k1 = K.k2 = K.p1 = K.p2 = K.k3 = 0;
-  return K;
+CameraIntrinsics Scaled(const CameraIntrinsics& K, double s, bool distortion) {
+  CameraIntrinsics k = raster_test::Scaled(K, s);
+  if (!distortion) k.k1 = k.k2 = k.p1 = k.p2 = k.k3 = 0;
+  return k;
 }
 
 struct Agreement {

@@ -26,6 +26,7 @@ namespace preflight {
 namespace {
 
 using raster_test::LookAt;
+using raster_test::Scaled;
 
 // A rasterizer with culling off.
 std::unique_ptr<Rasterizer> MakeUnculled(RasterOptions o) {
@@ -54,20 +55,9 @@ Difference Compare(const RasterFrame& a, const RasterFrame& b) {
   return d;
 }
 
-// Downscaled PTZ intrinsics (pixel centres at integers: (c + 0.5) * s - 0.5), as in the
-// cross-renderer test: the culling rule does not depend on the resolution (640 x 360 keeps
-// the 88 renders fast).
+// Downscaled PTZ intrinsics (raster_test::Scaled): the culling rule does not depend on the
+// resolution (640 x 360 keeps the 88 renders fast).
 constexpr double kScale = 1.0 / 3.0;
-CameraIntrinsics Scaled(CameraIntrinsics K, double s) {
-  K.width = static_cast<int>(std::lround(K.width * s));
-  K.height = static_cast<int>(std::lround(K.height * s));
-  K.fx *= s;
-  K.fy *= s;
-  K.skew *= s;
-  K.cx = (K.cx + 0.5) * s - 0.5;
-  K.cy = (K.cy + 0.5) * s - 0.5;
-  return K;
-}
 
 struct View {
   std::string name;

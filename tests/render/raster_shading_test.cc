@@ -117,8 +117,7 @@ TEST(RasterShading, FanInsideTheInletIsDarkerThanTheWingPaint) {
   const CatalogItem& it = ac.catalog.Item("engine_left");
   const Eigen::Isometry3d X_AR = PlanarPose(cp.x, cp.y, cp.heading);
   const PtzState st = Command(cam, BlindPoint(cam, X_AR, it.p_AI, it.zoom), nullptr).state;
-  CameraIntrinsics k = cam.IntrinsicsAt(st.zoom);
-  k.width /= 2, k.height /= 2, k.fx /= 2, k.fy /= 2, k.cx = (k.cx + 0.5) / 2 - 0.5, k.cy = (k.cy + 0.5) / 2 - 0.5;
+  const CameraIntrinsics k = raster_test::Scaled(cam.IntrinsicsAt(st.zoom), 0.5);
   RasterEnvironment env;
   env.clutter_density = 0;
   auto r = MakeRasterizer();

@@ -39,6 +39,19 @@ inline CameraIntrinsics SmallCamera() {
   return k;
 }
 
+/// K for an image scaled by s (fast tests; the projection conventions are resolution-free).
+/// Pixel centres stay at integers: c' = (c + 0.5) s - 0.5.
+inline CameraIntrinsics Scaled(CameraIntrinsics K, double s) {
+  K.width = static_cast<int>(std::lround(K.width * s));
+  K.height = static_cast<int>(std::lround(K.height * s));
+  K.fx *= s;
+  K.fy *= s;
+  K.skew *= s;
+  K.cx = (K.cx + 0.5) * s - 0.5;
+  K.cy = (K.cy + 0.5) * s - 0.5;
+  return K;
+}
+
 inline Eigen::Isometry3d At(double x, double y, double z) {
   return Eigen::Isometry3d(Eigen::Translation3d(x, y, z));
 }
