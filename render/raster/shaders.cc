@@ -626,6 +626,7 @@ float SunShadow(vec3 p, vec3 n) {
 // reflection lobe's width `blur`), else it sees the liner.
 const float kInletBounce = 0.2;
 vec2 InletVisibility(vec3 p, vec3 n, vec3 r, float blur) {
+  if (u_num_inlets == 0) return vec2(1.0);  // a model with engine parts but no inlet duct
   int k = 0;
   float best = 1e9;
   for (int i = 0; i < u_num_inlets; ++i) {
