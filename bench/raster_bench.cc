@@ -5,6 +5,7 @@
 //   cmake -S . -B build-raster -DCMAKE_BUILD_TYPE=Release -DPREFLIGHT_BUILD_BENCH=ON
 //   cmake --build build-raster -j2 --target preflight_raster_bench
 //   build-raster/bench/preflight_raster_bench
+// BM_RasterItemView: a zoomed walk-around frame of one catalog item.
 #include <benchmark/benchmark.h>
 
 #include <sys/resource.h>
@@ -17,6 +18,8 @@
 #include "assets/mesh_builder.h"
 #include "render/raster/rasterizer.h"
 #include "sim/frames.h"
+#include "sim/pointing.h"
+#include "sim/ptz_camera.h"
 
 namespace preflight {
 namespace {
@@ -129,6 +132,40 @@ void BM_RasterFrame(benchmark::State& state) {
   state.counters["a320"] = scene.a320 ? 1 : 0;
 }
 BENCHMARK(BM_RasterFrame)->Arg(4)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(8);
+
+// A walk-around frame: the P3 oxygen bay, blind-pointed from the checkpoint at the item's zoom
+// (the PTZ camera's 1920x1080 intrinsics and distortion). Unlike the wide view, the view-fitted
+// detail shadow cascade is redrawn every frame here.
+void BM_RasterItemView(benchmark::State& state) {
+  static const Aircraft ac = BuildA320();
+  const PtzCameraConfig cam = BuiltinPtzCamera();
+  const Checkpoint& cp = ac.catalog.GetCheckpoint("P3");
+  const CatalogItem& it = ac.catalog.Item("oxygen_bay");
+  const Eigen::Isometry3d X_AR = PlanarPose(cp.x, cp.y, cp.heading);
+  const PtzState s = Command(cam, BlindPoint(cam, X_AR, it.p_AI, it.zoom), nullptr).state;
+  const CameraIntrinsics k = cam.IntrinsicsAt(s.zoom);
+  const Eigen::Isometry3d X_AC_ = X_AC(cam, X_AR, s);
+  auto r = MakeRasterizer();
+  r->SetModel(ac.model);
+  RasterEnvironment env;
+  env.seed = 3;
+  r->SetEnvironment(env);
+  r->Render(k, X_AC_);  // the cached global shadow map
+  double render = 0, gt = 0;
+  int n = 0;
+  const double cpu0 = ProcessCpuMs();
+  for (auto _ : state) {
+    const RasterFrame f = r->Render(k, X_AC_);
+    benchmark::DoNotOptimize(f.rgb.data());
+    render += f.render_ms;
+    gt += f.ground_truth_ms;
+    ++n;
+  }
+  state.counters["process_cpu_ms"] = (ProcessCpuMs() - cpu0) / n;
+  state.counters["render_ms"] = render / n;
+  state.counters["ground_truth_ms"] = gt / n;
+}
+BENCHMARK(BM_RasterItemView)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(8);
 
 }  // namespace
 }  // namespace preflight
