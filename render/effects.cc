@@ -527,7 +527,21 @@ void DecodeSpan(const uint8_t* s, float* d, size_t n, const float* lut) {
   for (; i < n; ++i) d[i] = lut[s[i]];
 }
 
-void NoiseRow(float* row, int n, float inv_full_well, float read_var, float black, uint64_t row_seed) {
+// The noise model's per-image constants in the linear [0, 1] scale of the 12-bit ADC.
+struct NoiseModel {
+  float inv_full_well = 0;  // 1 / full well (0 = no shot noise)
+  float read_var = 0;       // read-noise variance
+  float black = 0;          // black level
+  NoiseModel(double full_well_e, double read_noise_dn, double black_level_dn) {
+    inv_full_well = full_well_e > 0 ? static_cast<float>(1.0 / full_well_e) : 0.0f;
+    const float read_sigma = static_cast<float>(read_noise_dn / 4095.0);
+    read_var = read_sigma * read_sigma;
+    black = static_cast<float>(black_level_dn / 4095.0);
+  }
+};
+
+void NoiseRow(float* row, int n, const NoiseModel& m, uint64_t row_seed) {
+  const float inv_full_well = m.inv_full_well, read_var = m.read_var, black = m.black;
   const auto& table = NormalTable();
   thread_local std::vector<float> z;
   z.resize(n);
@@ -835,14 +849,10 @@ Image8 JpegRoundTrip(const Image8& image, int quality, JpegCodec codec) {
 void AddSensorNoise(LinearImage* image, double full_well_e, double read_noise_dn,
                     uint64_t noise_seed, double black_level_dn) {
   const int n = image->width * image->channels;
-  const float inv_fw = full_well_e > 0 ? static_cast<float>(1.0 / full_well_e) : 0.0f;
-  const float read_sigma = static_cast<float>(read_noise_dn / 4095.0);
-  const float read_var = read_sigma * read_sigma;
-  const float black = static_cast<float>(black_level_dn / 4095.0);
+  const NoiseModel model(full_well_e, read_noise_dn, black_level_dn);
   float* data = image->data.data();
   ForRows(image->height, [&](int y) {
-    NoiseRow(data + static_cast<size_t>(y) * n, n, inv_fw, read_var, black,
-             DeriveSeed(noise_seed, static_cast<uint64_t>(y)));
+    NoiseRow(data + static_cast<size_t>(y) * n, n, model, DeriveSeed(noise_seed, static_cast<uint64_t>(y)));
   });
 }
 
@@ -1387,12 +1397,9 @@ void ApplyEffectsInto(const Image8& image, const std::vector<float>* depth_m,
     // 5. Black level, shot and read noise.
     if (NoiseOn(p)) {
       const uint64_t noise_seed = DeriveSeed(seed, "noise");
-      const float inv_fw = p.full_well_e > 0 ? static_cast<float>(1.0 / p.full_well_e) : 0.0f;
-      const float read_sigma = static_cast<float>(p.read_noise_dn / 4095.0);
-      const float read_var = read_sigma * read_sigma;
-      const float black = static_cast<float>(p.black_level_dn / 4095.0);
-      push_row(&t.noise_ms, [&, noise_seed, inv_fw, read_var, black](int y) {
-        NoiseRow(lin.data.data() + y * row_len, static_cast<int>(row_len), inv_fw, read_var, black,
+      const NoiseModel model(p.full_well_e, p.read_noise_dn, p.black_level_dn);
+      push_row(&t.noise_ms, [&, noise_seed, model](int y) {
+        NoiseRow(lin.data.data() + y * row_len, static_cast<int>(row_len), model,
                  DeriveSeed(noise_seed, static_cast<uint64_t>(y)));
       });
     }

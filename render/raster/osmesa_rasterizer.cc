@@ -160,6 +160,18 @@ struct PassProfile {
 
 using Mat4f = Eigen::Matrix<float, 4, 4, Eigen::ColMajor>;
 
+// Smallest and largest n·p + d of plane (n, d) over the corners of box b.
+double PlaneMin(const Eigen::Vector4d& p, const Eigen::AlignedBox3f& b) {
+  Eigen::Vector3d c;
+  for (int a = 0; a < 3; ++a) c[a] = p[a] >= 0 ? b.min()[a] : b.max()[a];
+  return p.head<3>().dot(c) + p[3];
+}
+double PlaneMax(const Eigen::Vector4d& p, const Eigen::AlignedBox3f& b) {
+  Eigen::Vector3d c;
+  for (int a = 0; a < 3; ++a) c[a] = p[a] >= 0 ? b.max()[a] : b.min()[a];
+  return p.head<3>().dot(c) + p[3];
+}
+
 // Frustum planes from a clip matrix (Gribb–Hartmann), for culling boxes in frame A.
 struct Frustum {
   Eigen::Vector4d planes[6];
@@ -173,13 +185,8 @@ struct Frustum {
   int Classify(const Eigen::AlignedBox3f& b) const {
     int result = 2;
     for (const auto& p : planes) {
-      Eigen::Vector3d pv, nv;
-      for (int a = 0; a < 3; ++a) {
-        pv[a] = p[a] >= 0 ? b.max()[a] : b.min()[a];
-        nv[a] = p[a] >= 0 ? b.min()[a] : b.max()[a];
-      }
-      if (p.head<3>().dot(pv) + p[3] < 0) return 0;
-      if (p.head<3>().dot(nv) + p[3] < 0) result = 1;
+      if (PlaneMax(p, b) < 0) return 0;
+      if (PlaneMin(p, b) < 0) result = 1;
     }
     return result;
   }
@@ -198,11 +205,8 @@ struct Chunk {
 struct CullPlanes {
   std::vector<Eigen::Vector4d> planes;
   bool Clear(const Eigen::AlignedBox3f& b) const {
-    for (const Eigen::Vector4d& p : planes) {
-      Eigen::Vector3d nearest;  // the box corner furthest on the negative side
-      for (int a = 0; a < 3; ++a) nearest[a] = p[a] >= 0 ? b.min()[a] : b.max()[a];
-      if (p.head<3>().dot(nearest) + p[3] < 0) return false;
-    }
+    for (const Eigen::Vector4d& p : planes)
+      if (PlaneMin(p, b) < 0) return false;
     return true;
   }
 };
@@ -319,33 +323,10 @@ bool IsClosedOutward(const TriangleMesh& m) {
   return true;
 }
 
-bool EndsWith(const std::string& s, const std::string& tail) {
-  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
-}
-
-// Parts of the built-in A320 (assets/a320*.cc) that are outer skins of solids: open,
-// zero-thickness surfaces whose openings are filled by other parts (doors, windows, cavities,
-// hubs, ducts, the radome joint), seen only from outside by the robot, the sun and the
-// coverage pass, and wound counter-clockwise seen from outside (face and vertex normals agree
-// on every triangle). Their back faces show only through sub-pixel seams where two parts meet
-// (RasterCulling test: at most 7 of 230400 pixels per catalog view). Not listed (owner's
-// rule): things seen from both sides (fan blades, door / hatch / cargo panels, flags, covers,
-// decals).
-bool IsOuterSkin(const std::string& name) {
-  static const char* const kSkins[] = {"fuselage/skin", "fuselage/belly", "radome/skin", "wing_left", "wing_right",
-                                       "htail_left", "htail_right", "fin"};
-  static const char* const kSkinTails[] = {"/nacelle", "/pylon", "/tyre", "/inlet_lip", "/spinner"};
-  for (const char* n : kSkins)
-    if (name == n) return true;
-  for (const char* t : kSkinTails)
-    if (EndsWith(name, t)) return true;
-  return false;
-}
-
 // Whether the back faces of a part may be culled: a closed outward mesh (its own front faces
-// hide its back faces from outside) or an outer skin (IsOuterSkin).
+// hide its back faces from outside) or an outer skin (raster_internal::IsOuterSkin).
 bool MayCullBackFaces(const std::string& name, const TriangleMesh& mesh) {
-  return IsOuterSkin(name) || IsClosedOutward(mesh);
+  return raster_internal::IsOuterSkin(name) || IsClosedOutward(mesh);
 }
 
 // Lighting constants of one environment (see shaders.cc for the radiometric convention).
@@ -855,7 +836,7 @@ class OsmesaRasterizer final : public Rasterizer {
     Resample(k, W, H, rgba, ids, depth, &frame);
     prof_.Mark("resample", false);
     const auto t1 = Clock::now();
-    GroundTruth(k, W, H, view, mvp, X_CA, &frame);
+    GroundTruth(k, W, H, view, cam_cull, mvp, X_CA, &frame);
     const auto t2 = Clock::now();
     prof_.Flush();
     frame.render_ms = Ms(t0, t1);
@@ -1771,8 +1752,8 @@ class OsmesaRasterizer final : public Rasterizer {
     return id >= 1 && id - 1u < part_names_.size() ? part_names_[id - 1] : "?";
   }
 
-  void GroundTruth(const CameraIntrinsics& k, int W, int H, const Frustum& view, const Eigen::Matrix4d& mvp,
-                   const Eigen::Isometry3d& X_CA, RasterFrame* fr) {
+  void GroundTruth(const CameraIntrinsics& k, int W, int H, const Frustum& view, const CullPlanes* cam_cull,
+                   const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA, RasterFrame* fr) {
     const int w = k.width, h = k.height;
     // Per-id statistics in kStatBlocks fixed row blocks on the worker threads, merged in block
     // order (sums and min/max: the result does not depend on the split or the thread count).
@@ -1857,10 +1838,7 @@ class OsmesaRasterizer final : public Rasterizer {
       glBindFramebuffer(GL_FRAMEBUFFER, mask_fbo_);
       glViewport(0, 0, W, H);
       glDisable(GL_DEPTH_TEST);
-      // A solid's coverage seen from outside is that of its front faces: the same culling as
-      // the frame's.
-      const CullPlanes cam_planes = CameraCull(X_CA);
-      const CullPlanes* cam_cull = options_.cull_back_faces ? &cam_planes : nullptr;
+      // A solid's coverage seen from outside is that of its front faces: the frame's culling.
       mask_.Use();
       glUniformMatrix4fv(mask_.Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
       SetZRow(&mask_, X_CA);

@@ -23,6 +23,25 @@ int SkinClassOfPart(const std::string& n) {
   return kSkinNone;
 }
 
+// Parts of the built-in A320 (assets/a320*.cc) that are outer skins of solids: open,
+// zero-thickness surfaces whose openings are filled by other parts (doors, windows, cavities,
+// hubs, ducts, the radome joint), seen only from outside by the robot, the sun and the
+// coverage pass, and wound counter-clockwise seen from outside (face and vertex normals agree
+// on every triangle). Their back faces show only through sub-pixel seams where two parts meet
+// (RasterCulling test: at most 7 of 230400 pixels per catalog view). Not listed (owner's
+// rule): things seen from both sides (fan blades, door / hatch / cargo panels, flags, covers,
+// decals).
+bool IsOuterSkin(const std::string& name) {
+  static const char* const kSkins[] = {"fuselage/skin", "fuselage/belly", "radome/skin", "wing_left", "wing_right",
+                                       "htail_left", "htail_right", "fin"};
+  static const char* const kSkinTails[] = {"/nacelle", "/pylon", "/tyre", "/inlet_lip", "/spinner"};
+  for (const char* n : kSkins)
+    if (name == n) return true;
+  for (const char* t : kSkinTails)
+    if (EndsWith(name, t)) return true;
+  return false;
+}
+
 SkinLayout ComputeSkinLayout(const Model& model) {
   SkinLayout s;
   // Fuselage: X extent of the skin, axis height and half width from the constant section

@@ -71,6 +71,10 @@ enum SkinClass : int {
 /// Skin class from a part name of the built-in A320 (assets/a320_*.cc); kSkinNone otherwise.
 int SkinClassOfPart(const std::string& part_name);
 
+/// Whether a part of the built-in A320 is the outer skin of a solid (its back faces may be
+/// culled, osmesa_rasterizer.cc MayCullBackFaces).
+bool IsOuterSkin(const std::string& part_name);
+
 /// Fuselage frame stations (frame A, metres): frames at kFrameOriginX + k * kFramePitchM
 /// (midway between the cabin windows, which start at X 6.40 with the same pitch).
 constexpr double kFramePitchM = 0.53;

@@ -28,25 +28,36 @@ Eigen::Vector3d PointAt(const RasterFrame& f, const CameraIntrinsics& k, const E
   return X_AC * (ray * (f.depth[i] / ray.z()));
 }
 
-TEST(RasterShading, OccluderShadowDarkensPredictedGroundRegion) {
-  // A 2 x 2 m slab 3 m above the ground; sun 60 deg up from +X: the shadow is the slab shifted
-  // by -3 / tan(60 deg) along X.
+// The slab scenes of the two sun tests: a 2 x 2 m slab 3 m above the ground at X 12, sun 60 deg
+// up from +X, seen from the port side above.
+constexpr double kSlabSunElevation = 60 * kDegToRad;
+const Eigen::Isometry3d kSlabView = LookAt({2, -6, 6}, {11, 0, 0});
+Model SlabModel() {
   Model m;
-  Part& slab = m.AddPart("slab", "paint_white");
-  const Eigen::Vector3d c(12, 0, 3);
-  AddBox(&slab.mesh, {1.0, 1.0, 0.05}, At(c.x(), c.y(), c.z()));
+  AddBox(&m.AddPart("slab", "paint_white").mesh, {1.0, 1.0, 0.05}, At(12, 0, 3));
+  return m;
+}
+RasterFrame RenderInSun(const Model& m, const char* dump) {
   RasterEnvironment env;
   env.clutter_density = 0;
-  env.sun_elevation_rad = 60 * kDegToRad;
+  env.sun_elevation_rad = kSlabSunElevation;
   env.sun_azimuth_rad = 0;
   auto r = MakeRasterizer();
   r->SetModel(m);
   r->SetEnvironment(env);
+  const RasterFrame f = r->Render(raster_test::SmallCamera(), kSlabView);
+  Dump(f, dump);
+  return f;
+}
+
+TEST(RasterShading, OccluderShadowDarkensPredictedGroundRegion) {
+  // A 2 x 2 m slab 3 m above the ground; sun 60 deg up from +X: the shadow is the slab shifted
+  // by -3 / tan(60 deg) along X.
+  const Eigen::Vector3d c(12, 0, 3);  // the slab's centre
+  const RasterFrame f = RenderInSun(SlabModel(), "raster_shadow");
   const CameraIntrinsics k = raster_test::SmallCamera();
-  const Eigen::Isometry3d X_AC = LookAt({2, -6, 6}, {11, 0, 0});
-  const RasterFrame f = r->Render(k, X_AC);
-  Dump(f, "raster_shadow");
-  const double shift = -c.z() / std::tan(env.sun_elevation_rad);
+  const Eigen::Isometry3d& X_AC = kSlabView;
+  const double shift = -c.z() / std::tan(kSlabSunElevation);
   const Eigen::Vector2d sc(c.x() + shift, c.y());
   double in_sum = 0, out_sum = 0;
   int in_n = 0, out_n = 0;
@@ -75,21 +86,12 @@ TEST(RasterShading, SunFacingFaceOfAShadowCasterIsLit) {
   // not shadowed by itself. A second slab 2 m lower lies in the first one's shadow: same
   // material, orientation and sky, no sun. (The shadow pass once used the camera's depth
   // convention, which left every caster in its own shadow: both tops read the same.)
-  Model m;
-  AddBox(&m.AddPart("slab", "paint_white").mesh, {1.0, 1.0, 0.05}, At(12, 0, 3));
-  const double shift = 2.0 / std::tan(60 * kDegToRad);  // the shadow's offset 2 m lower
+  Model m = SlabModel();
+  const double shift = 2.0 / std::tan(kSlabSunElevation);  // the shadow's offset 2 m lower
   AddBox(&m.AddPart("low_slab", "paint_white").mesh, {0.3, 0.3, 0.05}, At(12 - shift, 0, 1));
-  RasterEnvironment env;
-  env.clutter_density = 0;
-  env.sun_elevation_rad = 60 * kDegToRad;
-  env.sun_azimuth_rad = 0;
-  auto r = MakeRasterizer();
-  r->SetModel(m);
-  r->SetEnvironment(env);
+  const RasterFrame f = RenderInSun(m, "raster_caster_lit");
   const CameraIntrinsics k = raster_test::SmallCamera();
-  const Eigen::Isometry3d X_AC = LookAt({2, -6, 6}, {11, 0, 0});
-  const RasterFrame f = r->Render(k, X_AC);
-  Dump(f, "raster_caster_lit");
+  const Eigen::Isometry3d& X_AC = kSlabView;
   double sum[2] = {0, 0};
   int n[2] = {0, 0};
   for (size_t i = 0; i < f.instance.size(); ++i) {
