@@ -30,6 +30,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d feature
 find_package(PCL 1.12 REQUIRED COMPONENTS common kdtree search features surface segmentation filters io)
 find_package(PkgConfig REQUIRED)
 find_package(JPEG REQUIRED)  # render/effects.cc codes JPEG with libjpeg directly
+find_package(meshoptimizer REQUIRED)  # the rasterizer's levels of detail (render/raster)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 if(PREFLIGHT_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -95,10 +95,11 @@ double ProcessCpuMs() {
   return 1e3 * (u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-3 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-void BM_RasterFrame(benchmark::State& state) {
+void FrameBench(benchmark::State& state, double lod_max_error_px) {
   const Scene& scene = GetScene();
   RasterOptions opt;
   opt.msaa_samples = static_cast<int>(state.range(0));
+  opt.lod_max_error_px = lod_max_error_px;
   auto r = MakeRasterizer(opt);
   r->SetModel(scene.model);
   RasterEnvironment env;
@@ -114,6 +115,7 @@ void BM_RasterFrame(benchmark::State& state) {
   }
   double render = 0, gt = 0;
   int n = 0;
+  state.counters["drawn_triangles"] = static_cast<double>(first.triangles);
   const double cpu0 = ProcessCpuMs();
   for (auto _ : state) {
     const RasterFrame f = r->Render(k, View());
@@ -131,7 +133,11 @@ void BM_RasterFrame(benchmark::State& state) {
   state.counters["triangles"] = static_cast<double>(scene.model.TriangleCount() + r->EnvironmentModel().TriangleCount());
   state.counters["a320"] = scene.a320 ? 1 : 0;
 }
+void BM_RasterFrame(benchmark::State& state) { FrameBench(state, RasterOptions{}.lod_max_error_px); }
 BENCHMARK(BM_RasterFrame)->Arg(4)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(8);
+// The same frame with every triangle at full detail (RasterOptions::lod_max_error_px = 0).
+void BM_RasterFrameFullDetail(benchmark::State& state) { FrameBench(state, 0.0); }
+BENCHMARK(BM_RasterFrameFullDetail)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(8);
 
 // A walk-around frame: the P3 oxygen bay, blind-pointed from the checkpoint at the item's zoom
 // (the PTZ camera's 1920x1080 intrinsics and distortion). Unlike the wide view, the view-fitted

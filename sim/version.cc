@@ -13,6 +13,7 @@ std::vector<std::pair<std::string, std::string>> DependencyVersions() {
       {"pcl", PREFLIGHT_DEP_PCL},         {"embree", PREFLIGHT_DEP_EMBREE},
       {"mesa", PREFLIGHT_DEP_MESA},       {"assimp", PREFLIGHT_DEP_ASSIMP},
       {"yaml-cpp", PREFLIGHT_DEP_YAMLCPP}, {"nlohmann-json", PREFLIGHT_DEP_JSON},
+      {"meshoptimizer", PREFLIGHT_DEP_MESHOPTIMIZER},
   };
 }
 

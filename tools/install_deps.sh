@@ -10,7 +10,7 @@ PACKAGES=(
   libpcl-dev
   libassimp-dev
   libembree-dev
-  libosmesa6-dev
+  libosmesa6-dev libmeshoptimizer-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libpng-dev libtiff-dev libjpeg62-turbo-dev

@@ -35,6 +35,7 @@
 #include <GL/glext.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -46,6 +47,8 @@
 #include <mutex>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <memory>
+#include <meshoptimizer.h>
 #include <opencv2/imgproc.hpp>
 #include <unordered_map>
 
@@ -192,10 +195,46 @@ struct Frustum {
   }
 };
 
+// Levels of detail. Each chunk of a part (BuildChunks) carries, besides its full triangles
+// (level 0), kLodLevels simplified versions (meshoptimizer's edge-collapse simplifier, borders
+// locked: a chunk's boundary with its neighbours and every open edge of the part stay exactly
+// where they are, so chunks drawn at different levels meet without cracks), level l within
+// kLodErrorM[l - 1] of the full surface (a bound: the simplifier's own error estimates of the
+// cascade l-1 -> l, summed). A pass draws each chunk at the coarsest level whose error, seen
+// from its camera, is under RasterOptions::lod_max_error_px (LodRule). Simplification keeps
+// original vertices and their normals; only triangles are dropped and re-formed.
+constexpr int kLodLevels = 7;
+constexpr float kLodErrorM[kLodLevels] = {0.00025f, 0.0005f, 0.001f, 0.002f, 0.004f, 0.008f, 0.016f};
+
 struct Chunk {
-  GLuint first = 0;  // index offset (in indices)
+  GLuint first = 0;  // index offset (in indices) of the full triangles (level 0)
   GLsizei count = 0;
   Eigen::AlignedBox3f box;
+  // lod_first/lod_count[l - 1]: level l's indices; lod_error_m: its error bound (m).
+  std::array<GLuint, kLodLevels> lod_first{};
+  std::array<GLsizei, kLodLevels> lod_count{};
+  std::array<float, kLodLevels> lod_error_m{};
+  // Index range and error of the coarsest level within `max_error_m`.
+  void Level(double max_error_m, GLuint* f, GLsizei* n) const {
+    *f = first;
+    *n = count;
+    for (int l = 0; l < kLodLevels && lod_error_m[l] <= max_error_m; ++l) {
+      *f = lod_first[l];
+      *n = lod_count[l];
+    }
+  }
+};
+
+// How much geometric error a pass accepts at a chunk: const_m + per_m * (nearest depth of the
+// chunk's box along depth_row, at least near_m). A camera pass: per_m = tau / f (tau pixels at
+// depth z are tau z / f metres); a sun shadow map: const_m = tau * texel. Default: no error.
+struct LodRule {
+  Eigen::Vector4d depth_row = Eigen::Vector4d::Zero();
+  double per_m = 0, const_m = 0, near_m = 0;
+  double AllowedM(const Eigen::AlignedBox3f& b) const {
+    if (per_m <= 0) return const_m;
+    return const_m + per_m * std::max(near_m, PlaneMin(depth_row, b));
+  }
 };
 
 // Where a pass may cull back faces: in the chunks whose box lies on the positive side of
@@ -271,6 +310,91 @@ void BuildChunks(const TriangleMesh& m, std::vector<uint32_t>* indices, std::vec
     stack.push_back({mid, r.b});
     stack.push_back({r.a, mid});
   }
+}
+
+// Appends the levels of detail of every chunk (see kLodLevels) to `indices`, level by level
+// (level l of chunk c + 1 follows level l of chunk c, so Draw merges runs of one level). Each
+// chunk is simplified on its own, in local vertex numbering, as a cascade: level l from level
+// l - 1 with the error budget left, kLodErrorM[l - 1] minus the bound reached so far.
+void BuildLevels(const TriangleMesh& m, std::vector<uint32_t>* indices, std::vector<Chunk>* chunks) {
+  std::vector<std::array<std::vector<uint32_t>, kLodLevels>> levels(chunks->size());
+  std::vector<int32_t> slot(m.positions.size(), -1);
+  std::vector<uint32_t> global, src, dst;
+  std::vector<Eigen::Vector3f> pos;
+  for (size_t c = 0; c < chunks->size(); ++c) {
+    Chunk& ch = (*chunks)[c];
+    global.clear();
+    pos.clear();
+    src.resize(ch.count);
+    for (GLsizei i = 0; i < ch.count; ++i) {
+      const uint32_t v = (*indices)[ch.first + i];
+      if (slot[v] < 0) {
+        slot[v] = static_cast<int32_t>(global.size());
+        global.push_back(v);
+        pos.push_back(m.positions[v]);
+      }
+      src[i] = static_cast<uint32_t>(slot[v]);
+    }
+    for (uint32_t v : global) slot[v] = -1;
+    const float scale = meshopt_simplifyScale(pos[0].data(), pos.size(), sizeof(Eigen::Vector3f));
+    float bound = 0;
+    for (int l = 0; l < kLodLevels; ++l) {
+      const float budget = kLodErrorM[l] - bound;
+      if (scale > 0 && budget > 0) {
+        dst.resize(src.size());
+        float err = 0;
+        dst.resize(meshopt_simplify(dst.data(), src.data(), src.size(), pos[0].data(), pos.size(),
+                                    sizeof(Eigen::Vector3f), 0, budget / scale, meshopt_SimplifyLockBorder, &err));
+        if (dst.size() < src.size()) {
+          bound += err * scale;
+          src.swap(dst);
+        }
+      }
+      ch.lod_error_m[l] = bound;
+      std::vector<uint32_t>& out = levels[c][l];
+      out.reserve(src.size());
+      for (uint32_t i : src) out.push_back(global[i]);
+    }
+  }
+  for (int l = 0; l < kLodLevels; ++l)
+    for (size_t c = 0; c < chunks->size(); ++c) {
+      Chunk& ch = (*chunks)[c];
+      ch.lod_first[l] = static_cast<GLuint>(indices->size());
+      ch.lod_count[l] = static_cast<GLsizei>(levels[c][l].size());
+      indices->insert(indices->end(), levels[c][l].begin(), levels[c][l].end());
+    }
+}
+
+// A mesh's chunks and levels of detail, cached for the process by the mesh's content (positions
+// and triangles): a sweep's cases and a test's rasterizers share most parts, and simplifying the
+// A320 takes about a second.
+struct ChunkedMesh {
+  std::vector<uint32_t> indices;
+  std::vector<Chunk> chunks;
+};
+
+std::shared_ptr<const ChunkedMesh> ChunkMesh(const TriangleMesh& m) {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a over the bytes of positions and triangles
+  auto mix = [&h](const void* data, size_t bytes) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  mix(m.positions.data(), m.positions.size() * sizeof(Eigen::Vector3f));
+  mix(m.triangles.data(), m.triangles.size() * sizeof(Eigen::Vector3i));
+  const std::array<uint64_t, 3> key{h, m.positions.size(), m.triangles.size()};
+  static std::mutex mutex;
+  static std::map<std::array<uint64_t, 3>, std::shared_ptr<const ChunkedMesh>> cache;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = cache.find(key);
+    if (it != cache.end()) return it->second;
+  }
+  auto r = std::make_shared<ChunkedMesh>();
+  BuildChunks(m, &r->indices, &r->chunks);
+  BuildLevels(m, &r->indices, &r->chunks);
+  std::lock_guard<std::mutex> lock(mutex);
+  if (cache.size() >= 4096) cache.clear();  // bounded: a long-lived process rendering many models
+  return cache.emplace(key, std::move(r)).first->second;
 }
 
 // Whether every connected piece of the mesh is closed (each edge used once in each direction,
@@ -646,6 +770,14 @@ class OsmesaRasterizer final : public Rasterizer {
     const CullPlanes cam_planes = CameraCull(X_CA);
     const CullPlanes* cam_cull = options_.cull_back_faces ? &cam_planes : nullptr;
 
+    // Levels of detail: a chunk may move by lod_max_error_px pixels at its nearest depth z, i.e.
+    // by lod_max_error_px * z / f metres (f the larger focal length).
+    camera_lod_ = LodRule{};
+    camera_lod_.depth_row = X_CA.matrix().row(2).transpose();
+    camera_lod_.per_m = options_.lod_max_error_px / std::max(k.fx, k.fy);
+    camera_lod_.near_m = n;
+    lod_rule_ = options_.lod_max_error_px > 0 ? &camera_lod_ : nullptr;
+
     prof_.Mark("setup");
     drawn_indices_ = 0;
     UpdateShadows(k, X_AC, view, W, H, cx, cy);
@@ -688,6 +820,7 @@ class OsmesaRasterizer final : public Rasterizer {
       prof_.Mark(what, true, &drawn_indices_);
       prof_.Note("overdraw", static_cast<double>(passed) / (double(W) * H));
     };
+    size_t main_indices = 0;  // submitted by the main (G-buffer or forward) pass
     if (single_pass) {
       // Deferred: G-buffer pass (id, z_C, normal; stencil = shader variant), then each variant
       // shades its pixels once in a full-screen pass. llvmpipe shades whole 8-pixel vectors, so
@@ -705,6 +838,7 @@ class OsmesaRasterizer final : public Rasterizer {
       SetViewUniforms(&gbuf_, mvp, X_CA, cam);
       std::vector<const GpuPart*> variants;  // one part per variant drawn, by stencil code
       std::map<int, Eigen::AlignedBox2d> variant_rect;  // window pixels a variant may cover
+      const size_t indices0 = drawn_indices_;
       for (const GpuPart* p : sorted) {
         if (p == &ground_ && !env_.draw_ground) continue;
         if (p->chunks.empty() || view.Classify(p->box) == 0) continue;
@@ -716,6 +850,7 @@ class OsmesaRasterizer final : public Rasterizer {
         glUniform1ui(gbuf_.Loc("u_id"), p->id);
         Draw(*p, view, cam_cull);
       }
+      main_indices = drawn_indices_ - indices0;
       end_query("gbuffer");
       glEnable(GL_STENCIL_TEST);
       std::sort(variants.begin(), variants.end(),
@@ -772,6 +907,7 @@ class OsmesaRasterizer final : public Rasterizer {
       glClearBufferfv(GL_COLOR, 0, black);
       glClearBufferfv(GL_DEPTH, 0, &clear_depth);
       Program* current = nullptr;
+      const size_t indices0 = drawn_indices_;
       for (const GpuPart* p : sorted) {
         if (p == &ground_ && !env_.draw_ground) continue;
         if (p->chunks.empty() || view.Classify(p->box) == 0) continue;
@@ -786,6 +922,7 @@ class OsmesaRasterizer final : public Rasterizer {
         SetMaterial(surf, *p, false);
         Draw(*p, view, cam_cull);
       }
+      main_indices = drawn_indices_ - indices0;
       end_query("main");
       if (sky) DrawSky(&sky_, X_AC, k, W, H, cx, cy);
     }
@@ -833,6 +970,7 @@ class OsmesaRasterizer final : public Rasterizer {
     RasterFrame frame;
     frame.width = k.width;
     frame.height = k.height;
+    frame.triangles = main_indices / 3;
     Resample(k, W, H, rgba, ids, depth, &frame);
     prof_.Mark("resample", false);
     const auto t1 = Clock::now();
@@ -869,8 +1007,9 @@ class OsmesaRasterizer final : public Rasterizer {
       }
       g.box.extend(mesh.positions[i]);
     }
-    std::vector<uint32_t> indices;
-    BuildChunks(mesh, &indices, &g.chunks);
+    const std::shared_ptr<const ChunkedMesh> chunked = ChunkMesh(mesh);
+    const std::vector<uint32_t>& indices = chunked->indices;
+    g.chunks = chunked->chunks;
     g.cull_back = MayCullBackFaces(name, mesh);
     glGenVertexArrays(1, &g.vao);
     glBindVertexArray(g.vao);
@@ -1029,18 +1168,22 @@ class OsmesaRasterizer final : public Rasterizer {
   // chunks split by normal as well as position, was measured too: 28 % fewer triangles sent in
   // the bench view, but no less time on the calling thread, llvmpipe's vertex shading being
   // cheap next to its setup; so it is not done.)
+  // Each chunk is drawn at the level of detail that the pass's rule (lod_rule_, set by the pass:
+  // camera or sun) allows; with no rule, at full detail.
   void Draw(const GpuPart& p, const Frustum& f, const CullPlanes* cull = nullptr) const {
     if (p.chunks.empty()) return;
     const int c = f.Classify(p.box);
     if (c == 0) return;
     glBindVertexArray(p.vao);
-    if (c == 2 && !(cull && p.cull_back)) {
+    if (c == 2 && !(cull && p.cull_back) && !lod_rule_) {
       glDrawElements(GL_TRIANGLES, p.chunks.back().first + p.chunks.back().count, GL_UNSIGNED_INT, nullptr);
       drawn_indices_ += p.chunks.back().first + p.chunks.back().count;
       return;
     }
-    std::vector<GLsizei> counts;
-    std::vector<const void*> offsets;
+    std::vector<GLsizei>& counts = draw_counts_;
+    std::vector<const void*>& offsets = draw_offsets_;
+    counts.clear();
+    offsets.clear();
     bool run_culled = false;
     auto flush = [&] {
       if (counts.empty()) return;
@@ -1059,14 +1202,18 @@ class OsmesaRasterizer final : public Rasterizer {
         flush();
         run_culled = culled;
       }
-      if (!counts.empty() && run_end == ch.first) {
-        counts.back() += ch.count;
+      GLuint first = ch.first;
+      GLsizei count = ch.count;
+      if (lod_rule_) ch.Level(lod_rule_->AllowedM(ch.box), &first, &count);
+      if (count == 0) continue;
+      if (!counts.empty() && run_end == first) {
+        counts.back() += count;
       } else {
-        counts.push_back(ch.count);
-        offsets.push_back(reinterpret_cast<const void*>(static_cast<uintptr_t>(ch.first) * sizeof(uint32_t)));
+        counts.push_back(count);
+        offsets.push_back(reinterpret_cast<const void*>(static_cast<uintptr_t>(first) * sizeof(uint32_t)));
       }
-      run_end = ch.first + ch.count;
-      drawn_indices_ += ch.count;
+      run_end = first + count;
+      drawn_indices_ += count;
     }
     flush();
   }
@@ -1490,6 +1637,13 @@ class OsmesaRasterizer final : public Rasterizer {
     shadow_.Use();
     glUniformMatrix4fv(shadow_.Loc("u_mvp"), 1, GL_FALSE, s->clip.cast<float>().eval().data());
     const Frustum f(s->clip);
+    // Casters at the level of detail that moves them by half a texel at most: less than the
+    // lookup's normal offset (1.5 texels, shaders.cc), so a simplified concave surface does not
+    // shadow its full-detail self.
+    const LodRule* camera_rule = lod_rule_;
+    shadow_lod_ = LodRule{};
+    shadow_lod_.const_m = 0.5 * s->texel_m;
+    lod_rule_ = options_.lod_max_error_px > 0 ? &shadow_lod_ : nullptr;
     // The sun sees a solid from outside too: the map keeps the depth of the faces towards it,
     // which are nearer to it than the back faces of the same solid anyway. Culled chunks lie
     // between the light's near and far planes (unclipped). glFrontFace(GL_CCW) holds here as
@@ -1501,6 +1655,7 @@ class OsmesaRasterizer final : public Rasterizer {
     glDisable(GL_POLYGON_OFFSET_FILL);
     glDisable(GL_SCISSOR_TEST);
     if (clip_control_) clip_control_(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+    lod_rule_ = camera_rule;
     s->valid = true;
   }
 
@@ -1907,6 +2062,11 @@ class OsmesaRasterizer final : public Rasterizer {
   RasterOptions options_;
   PassProfile prof_;
   mutable size_t drawn_indices_ = 0;  // profile: indices drawn since the last Mark
+  // Level-of-detail rule of the pass being drawn (Draw); null: full detail.
+  const LodRule* lod_rule_ = nullptr;
+  LodRule camera_lod_, shadow_lod_;
+  mutable std::vector<GLsizei> draw_counts_;  // Draw's scratch (kept: no allocation per draw)
+  mutable std::vector<const void*> draw_offsets_;
   OSMesaContext ctx_ = nullptr;
   std::vector<uint8_t> dummy_;
   bool reverse_z_ = false;
@@ -1960,6 +2120,9 @@ std::unique_ptr<Rasterizer> MakeRasterizer(const RasterOptions& options) {
   if (!(options.near_m > 0) || !(options.far_m > options.near_m))
     throw InputError("raster options: need 0 < near_m < far_m (got " + std::to_string(options.near_m) + ", " +
                      std::to_string(options.far_m) + ")");
+  if (!(options.lod_max_error_px >= 0 && options.lod_max_error_px <= 16))
+    throw InputError("raster option lod_max_error_px = " + std::to_string(options.lod_max_error_px) +
+                     ": expected 0 (full detail) .. 16 pixels");
   return std::make_unique<OsmesaRasterizer>(options);
 }
 

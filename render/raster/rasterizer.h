@@ -75,6 +75,13 @@ struct RasterOptions {
   /// Cull the back faces of closed parts and of the aircraft's outer skins (osmesa_rasterizer.cc
   /// MayCullBackFaces): a handful of pixels change per view (tests/render/raster_culling_test.cc).
   bool cull_back_faces = true;
+  /// Levels of detail: each chunk of a part is drawn at the coarsest simplified version
+  /// (meshoptimizer, borders locked) whose geometric error bound, projected at the chunk's
+  /// nearest depth, is at most this many pixels; shadow casters within half a shadow texel.
+  /// Ids, depth and colour all come from the same geometry, so the ground truth describes the
+  /// image exactly; against the full mesh (the ray-caster's) a surface moves by at most this
+  /// much (tests/render/raster_lod_test.cc). 0 = full detail everywhere.
+  double lod_max_error_px = 0.25;
   /// If > 0, sets LP_NUM_THREADS before the first GL context of the process is created.
   /// llvmpipe reads it once per process; the output does not depend on it (tested).
   int lp_num_threads = 0;
@@ -106,6 +113,9 @@ struct RasterFrame {
   std::vector<VisibleObject> parts;  ///< every part (model and environment) with pixels
   std::vector<VisibleObject> items;  ///< every catalog item with visible pixels
   double render_ms = 0, ground_truth_ms = 0;  ///< wall times of this frame
+  /// Triangles the main pass submitted: the chunks in view, at their level of detail (back
+  /// faces culled by GL later are included).
+  size_t triangles = 0;
 };
 
 /// Instance id of the ground plane (tarmac, hangar floor).

@@ -68,6 +68,9 @@ TEST(CrossRenderer, RasterAndRayCastDepthAndIdsAgreeOnTheA320) {
   RasterOptions ro;
   ro.msaa_samples = 1;
   ro.compute_occlusion = false;
+  // Full detail: the ray-caster intersects the full mesh, and this test pins the conventions
+  // to float precision. The levels of detail's own deviation is bounded in raster_lod_test.cc.
+  ro.lod_max_error_px = 0;
   auto raster = MakeRasterizer(ro);
   RasterEnvironment env;
   env.clutter_density = 0;  // the ray-caster scene has no clutter

@@ -25,8 +25,9 @@
 namespace preflight {
 namespace {
 
+using raster_test::CatalogViews;
 using raster_test::LookAt;
-using raster_test::Scaled;
+using raster_test::View;
 
 // A rasterizer with culling off.
 std::unique_ptr<Rasterizer> MakeUnculled(RasterOptions o) {
@@ -59,39 +60,6 @@ Difference Compare(const RasterFrame& a, const RasterFrame& b) {
 // resolution (640 x 360 keeps the 88 renders fast).
 constexpr double kScale = 1.0 / 3.0;
 
-struct View {
-  std::string name;
-  CameraIntrinsics K;
-  Eigen::Isometry3d X_AC;
-  bool hangar = false;
-};
-
-// Every catalog item from each of its checkpoints, blind pointed (as the robot would), plus
-// wide views of the whole aircraft on the tarmac and in the hangar.
-std::vector<View> CatalogViews(const Aircraft& ac) {
-  const PtzCameraConfig cam = BuiltinPtzCamera();
-  std::vector<View> views;
-  for (const CatalogItem& it : ac.catalog.items)
-    for (const std::string& cp_id : it.checkpoints) {
-      const Checkpoint& cp = ac.catalog.GetCheckpoint(cp_id);
-      const Eigen::Isometry3d X_AR = PlanarPose(cp.x, cp.y, cp.heading);
-      const PtzState s = Command(cam, BlindPoint(cam, X_AR, it.p_AI, it.zoom), nullptr).state;
-      views.push_back({cp_id + " " + it.id, Scaled(cam.IntrinsicsAt(s.zoom), kScale), X_AC(cam, X_AR, s)});
-    }
-  const CameraIntrinsics wide = Scaled(cam.IntrinsicsAt(1.0), kScale);
-  const struct {
-    const char* name;
-    Eigen::Vector3d eye, target;
-  } wides[] = {{"nose left", {-3.0, -9.0, 1.4}, {10.0, 0.0, 3.0}},  // the raster bench's view
-               {"tail right", {45.0, 12.0, 1.6}, {20.0, 0.0, 3.0}},
-               {"under the wing", {16.0, -9.0, 0.8}, {14.0, 0.0, 2.0}},
-               {"front", {-14.0, 0.0, 2.0}, {10.0, 0.0, 3.0}}};
-  for (bool hangar : {false, true})
-    for (const auto& w : wides)
-      views.push_back({std::string(hangar ? "hangar " : "tarmac ") + w.name, wide, LookAt(w.eye, w.target), hangar});
-  return views;
-}
-
 // Measured (640x360, 44 views): at most 7 pixels of ids/depth per view (seams where a skin
 // meets another part: a back face of a nacelle or a tyre showed through a sub-pixel gap, or
 // won a depth tie at its own silhouette), at most 36 more pixels of colour (shadows through
@@ -105,6 +73,10 @@ constexpr int kMaxOcclusionPx = 6;
 TEST(RasterCulling, CatalogViewsAgreeWithTheUnculledRender) {
   const Aircraft ac = BuildA320();
   RasterOptions o;
+  // Full detail: this isolates the culling rule (the levels of detail are bounded against full
+  // detail, both culled, in raster_lod_test.cc). With both on, seams between simplified parts
+  // let through a few more shadow pixels: at most 136 here, P6 engine_left.
+  o.lod_max_error_px = 0;
   auto culled = MakeRasterizer(o);
   auto unculled = MakeUnculled(o);
   RasterEnvironment tarmac, hangar;
@@ -115,7 +87,7 @@ TEST(RasterCulling, CatalogViewsAgreeWithTheUnculledRender) {
     r->SetEnvironment(tarmac);
   }
   Difference worst;
-  for (const View& v : CatalogViews(ac)) {
+  for (const View& v : CatalogViews(ac, kScale)) {
     if (v.hangar != env_hangar) {
       env_hangar = v.hangar;
       for (Rasterizer* r : {culled.get(), unculled.get()}) r->SetEnvironment(env_hangar ? hangar : tarmac);

@@ -7,10 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "assets/a320.h"
 #include "assets/mesh_builder.h"
 #include "render/raster/rasterizer.h"
 #include "sim/camera.h"
 #include "sim/frames.h"
+#include "sim/pointing.h"
+#include "sim/ptz_camera.h"
 
 namespace preflight::raster_test {
 
@@ -87,6 +90,41 @@ inline Model DoorScene(double open_rad, double wall_x = 6.0) {
 /// Pixel luminance (Rec. 601) of an RGB frame at index i.
 inline double Luma(const RasterFrame& f, size_t i) {
   return 0.299 * f.rgb[3 * i] + 0.587 * f.rgb[3 * i + 1] + 0.114 * f.rgb[3 * i + 2];
+}
+
+/// A named view of the A320 (tests that compare two renders over many views).
+struct View {
+  std::string name;
+  CameraIntrinsics K;
+  Eigen::Isometry3d X_AC;
+  bool hangar = false;
+};
+
+/// Every catalog item from each of its checkpoints, blind pointed (as the robot would), plus
+/// wide views of the whole aircraft on the tarmac and in the hangar; the PTZ intrinsics scaled
+/// by `scale` (Scaled).
+inline std::vector<View> CatalogViews(const Aircraft& ac, double scale) {
+  const PtzCameraConfig cam = BuiltinPtzCamera();
+  std::vector<View> views;
+  for (const CatalogItem& it : ac.catalog.items)
+    for (const std::string& cp_id : it.checkpoints) {
+      const Checkpoint& cp = ac.catalog.GetCheckpoint(cp_id);
+      const Eigen::Isometry3d X_AR = PlanarPose(cp.x, cp.y, cp.heading);
+      const PtzState s = Command(cam, BlindPoint(cam, X_AR, it.p_AI, it.zoom), nullptr).state;
+      views.push_back({cp_id + " " + it.id, Scaled(cam.IntrinsicsAt(s.zoom), scale), X_AC(cam, X_AR, s)});
+    }
+  const CameraIntrinsics wide = Scaled(cam.IntrinsicsAt(1.0), scale);
+  const struct {
+    const char* name;
+    Eigen::Vector3d eye, target;
+  } wides[] = {{"nose left", {-3.0, -9.0, 1.4}, {10.0, 0.0, 3.0}},  // the raster bench's view
+               {"tail right", {45.0, 12.0, 1.6}, {20.0, 0.0, 3.0}},
+               {"under the wing", {16.0, -9.0, 0.8}, {14.0, 0.0, 2.0}},
+               {"front", {-14.0, 0.0, 2.0}, {10.0, 0.0, 3.0}}};
+  for (bool hangar : {false, true})
+    for (const auto& w : wides)
+      views.push_back({std::string(hangar ? "hangar " : "tarmac ") + w.name, wide, LookAt(w.eye, w.target), hangar});
+  return views;
 }
 
 inline const VisibleObject* FindObject(const std::vector<VisibleObject>& v, const std::string& name) {

@@ -1,0 +1,156 @@
+// Levels of detail of the rasterizer (osmesa_rasterizer.cc, BuildLevels / LodRule; issue 4):
+// each chunk of a part is drawn at the coarsest simplified version whose error bound, projected
+// at the chunk's nearest depth, is at most RasterOptions::lod_max_error_px. A user relies on
+// three things: the image and its ground truth stay those of the full mesh to a fraction of a
+// pixel (silhouettes, depth), simplified chunks leave no cracks, and wide views really draw
+// fewer triangles. These tests render the catalog views and wide views with LOD on and off.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "assets/a320.h"
+#include "render/raster/rasterizer.h"
+#include "sim/error.h"
+#include "tests/render/raster_test_scenes.h"
+
+namespace preflight {
+namespace {
+
+using raster_test::CatalogViews;
+using raster_test::View;
+
+struct LodDifference {
+  double ids = 0;          // fraction of pixels with another id
+  double holes = 0;        // fraction of interior full-detail pixels showing something else
+  double shift_p50 = 0;    // |z_lod - z_full| f / z on interior pixels of one part, pixels
+  double shift_p99 = 0;
+  double rgb_changed = 0;  // fraction of pixels whose colour changed by more than 24 DN
+};
+
+// Interior: the pixel and its 8 neighbours have one id in the full-detail render (away from
+// silhouettes and part boundaries). A crack between chunks at different levels would show the
+// part behind (another id) in the interior of a surface.
+LodDifference Compare(const RasterFrame& lod, const RasterFrame& full, double f) {
+  LodDifference d;
+  const int w = full.width, h = full.height;
+  size_t other = 0, interior = 0, holes = 0, rgb = 0;
+  std::vector<double> shift;
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      other += lod.instance[i] != full.instance[i];
+      int dmax = 0;
+      for (int c = 0; c < 3; ++c) dmax = std::max(dmax, std::abs(int(lod.rgb[3 * i + c]) - int(full.rgb[3 * i + c])));
+      rgb += dmax > 24;
+      const uint16_t id = full.instance[i];
+      if (id == 0 || id == kGroundInstanceId || u == 0 || v == 0 || u == w - 1 || v == h - 1) continue;
+      bool uniform = true;
+      for (int dv = -1; dv <= 1 && uniform; ++dv)
+        for (int du = -1; du <= 1; ++du) uniform &= full.instance[i + dv * w + du] == id;
+      if (!uniform) continue;
+      ++interior;
+      if (lod.instance[i] != id) {
+        ++holes;
+        continue;
+      }
+      shift.push_back(std::abs(double(lod.depth[i]) - double(full.depth[i])) * f / double(full.depth[i]));
+    }
+  const double n = static_cast<double>(w) * h;
+  d.ids = other / n;
+  d.rgb_changed = rgb / n;
+  d.holes = interior ? static_cast<double>(holes) / interior : 0;
+  if (!shift.empty()) {
+    std::sort(shift.begin(), shift.end());
+    d.shift_p50 = shift[shift.size() / 2];
+    d.shift_p99 = shift[shift.size() * 99 / 100];
+  }
+  return d;
+}
+
+RasterOptions WithLod(double px) {
+  RasterOptions o;
+  o.lod_max_error_px = px;
+  return o;
+}
+
+// Measured (640x360, 44 views, lod_max_error_px = 0.25): see the printout; the bounds below
+// leave a margin over the worst view. The depth shift along the ray is the surface's
+// displacement over the cosine of the incidence, so slanted skin reads more than the 0.25 px
+// bound at the 99th percentile.
+TEST(RasterLod, ViewsStayWithinTheErrorBoundAndHaveNoCracks) {
+  const Aircraft ac = BuildA320();
+  auto lod = MakeRasterizer(WithLod(0.25));
+  auto full = MakeRasterizer(WithLod(0));
+  RasterEnvironment tarmac, hangar;
+  hangar.site = RasterSite::kHangar;
+  bool env_hangar = false;
+  for (Rasterizer* r : {lod.get(), full.get()}) {
+    r->SetModel(ac.model);
+    r->SetEnvironment(tarmac);
+  }
+  LodDifference worst;
+  for (const View& v : CatalogViews(ac, 1.0 / 3.0)) {
+    if (v.hangar != env_hangar) {
+      env_hangar = v.hangar;
+      for (Rasterizer* r : {lod.get(), full.get()}) r->SetEnvironment(env_hangar ? hangar : tarmac);
+    }
+    SCOPED_TRACE(v.name);
+    const RasterFrame a = lod->Render(v.K, v.X_AC), b = full->Render(v.K, v.X_AC);
+    ASSERT_EQ(a.instance.size(), b.instance.size());
+    EXPECT_LE(a.triangles, b.triangles);
+    const LodDifference d = Compare(a, b, std::max(v.K.fx, v.K.fy));
+    EXPECT_LT(d.ids, 2e-3);
+    EXPECT_LT(d.holes, 2e-4);
+    EXPECT_LT(d.shift_p50, 0.15);
+    EXPECT_LT(d.shift_p99, 1.0);
+    EXPECT_LT(d.rgb_changed, 5e-3);
+    worst.ids = std::max(worst.ids, d.ids);
+    worst.holes = std::max(worst.holes, d.holes);
+    worst.shift_p50 = std::max(worst.shift_p50, d.shift_p50);
+    worst.shift_p99 = std::max(worst.shift_p99, d.shift_p99);
+    worst.rgb_changed = std::max(worst.rgb_changed, d.rgb_changed);
+  }
+  std::printf("LOD vs full detail, worst view: ids %.2e, interior holes %.2e, depth shift p50 %.3f px p99 %.3f px, "
+              "colour > 24 DN %.2e\n",
+              worst.ids, worst.holes, worst.shift_p50, worst.shift_p99, worst.rgb_changed);
+}
+
+// The point of the levels: a wide view of the whole aircraft at the PTZ's full resolution
+// (the raster bench's view) draws a fraction of the triangles.
+TEST(RasterLod, WideViewDrawsFarFewerTriangles) {
+  const Aircraft ac = BuildA320();
+  const PtzCameraConfig cam = BuiltinPtzCamera();
+  const CameraIntrinsics K = cam.IntrinsicsAt(1.0);
+  const Eigen::Isometry3d X_AC = raster_test::LookAt({-3.0, -9.0, 1.4}, {10.0, 0.0, 3.0});
+  size_t tris[2] = {0, 0};
+  for (int on = 0; on < 2; ++on) {
+    RasterOptions o = WithLod(on ? 0.25 : 0.0);
+    o.compute_occlusion = false;
+    auto r = MakeRasterizer(o);
+    r->SetModel(ac.model);
+    tris[on] = r->Render(K, X_AC).triangles;
+  }
+  std::printf("wide view: %zu triangles at full detail, %zu with LOD\n", tris[0], tris[1]);
+  EXPECT_GT(tris[0], 500000u);
+  EXPECT_LT(tris[1], tris[0] / 2);
+}
+
+TEST(RasterLod, ErrorOutsideItsRangeIsAnInputError) {
+  for (double px : {-0.1, 17.0, std::nan("")}) {
+    try {
+      MakeRasterizer(WithLod(px));
+      ADD_FAILURE() << "accepted lod_max_error_px = " << px;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("lod_max_error_px"), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace preflight
