@@ -198,13 +198,17 @@ struct Frustum {
 // Levels of detail. Each chunk of a part (BuildChunks) carries, besides its full triangles
 // (level 0), kLodLevels simplified versions (meshoptimizer's edge-collapse simplifier, borders
 // locked: a chunk's boundary with its neighbours and every open edge of the part stay exactly
-// where they are, so chunks drawn at different levels meet without cracks), level l within
-// kLodErrorM[l - 1] of the full surface (a bound: the simplifier's own error estimates of the
-// cascade l-1 -> l, summed). A pass draws each chunk at the coarsest level whose error, seen
+// where they are, so chunks drawn at different levels meet without cracks), level l simplified
+// from the full triangles up to kLodErrorM[l - 1] (the simplifier's quadric estimate of the
+// distance to the full surface; raster_lod_test.cc measures the displacement left in the
+// image: within the pixel bound). A pass draws each chunk at the coarsest level whose error, seen
 // from its camera, is under RasterOptions::lod_max_error_px (LodRule). Simplification keeps
 // original vertices and their normals; only triangles are dropped and re-formed.
-constexpr int kLodLevels = 7;
-constexpr float kLodErrorM[kLodLevels] = {0.00025f, 0.0005f, 0.001f, 0.002f, 0.004f, 0.008f, 0.016f};
+// (Five levels, 0.5 to 8 mm: at 0.25 px and the PTZ's wide end, f = 1800 px, they serve 3.6 m to
+// 58 m; nearer or zoomed views need full detail. Each level costs one simplification of the
+// whole model in SetModel.)
+constexpr int kLodLevels = 5;
+constexpr float kLodErrorM[kLodLevels] = {0.0005f, 0.001f, 0.002f, 0.004f, 0.008f};
 
 struct Chunk {
   GLuint first = 0;  // index offset (in indices) of the full triangles (level 0)
@@ -213,7 +217,12 @@ struct Chunk {
   // lod_first/lod_count[l - 1]: level l's indices; lod_error_m: its error bound (m).
   std::array<GLuint, kLodLevels> lod_first{};
   std::array<GLsizei, kLodLevels> lod_count{};
-  std::array<float, kLodLevels> lod_error_m{};
+  std::array<float, kLodLevels> lod_error_m = NoLevels();  // +inf: no simplified levels
+  static std::array<float, kLodLevels> NoLevels() {
+    std::array<float, kLodLevels> e;
+    e.fill(std::numeric_limits<float>::infinity());
+    return e;
+  }
   // Index range and error of the coarsest level within `max_error_m`.
   void Level(double max_error_m, GLuint* f, GLsizei* n) const {
     *f = first;
@@ -255,6 +264,8 @@ enum ShadeKind { kSurface = 0, kTarmac = 1, kHangarFloor = 2, kEmissive = 3 };
 struct GpuPart {
   GLuint vao = 0, vbo = 0, ibo = 0;
   std::vector<Chunk> chunks;
+  bool has_whole = false;  // a compact part: levels of detail of the whole part (ChunkedMesh)
+  Chunk whole;
   Eigen::AlignedBox3f box;
   Material material{};
   int kind = kSurface;
@@ -314,8 +325,10 @@ void BuildChunks(const TriangleMesh& m, std::vector<uint32_t>* indices, std::vec
 
 // Appends the levels of detail of every chunk (see kLodLevels) to `indices`, level by level
 // (level l of chunk c + 1 follows level l of chunk c, so Draw merges runs of one level). Each
-// chunk is simplified on its own, in local vertex numbering, as a cascade: level l from level
-// l - 1 with the error budget left, kLodErrorM[l - 1] minus the bound reached so far.
+// chunk is simplified on its own, in local vertex numbering, every level from the full
+// triangles: a level's error is then the simplifier's estimate against the full surface. (A
+// cascade, level l from level l - 1 within the budget left, builds faster, but at the same
+// triangle count it left twice the displacement: 99th percentile 0.58 px against 0.26 px.)
 void BuildLevels(const TriangleMesh& m, std::vector<uint32_t>* indices, std::vector<Chunk>* chunks) {
   std::vector<std::array<std::vector<uint32_t>, kLodLevels>> levels(chunks->size());
   std::vector<int32_t> slot(m.positions.size(), -1);
@@ -337,23 +350,30 @@ void BuildLevels(const TriangleMesh& m, std::vector<uint32_t>* indices, std::vec
     }
     for (uint32_t v : global) slot[v] = -1;
     const float scale = meshopt_simplifyScale(pos[0].data(), pos.size(), sizeof(Eigen::Vector3f));
-    float bound = 0;
+    const std::vector<uint32_t>* prev = &src;  // the previous level (or the full triangles)
+    float prev_error = 0;
     for (int l = 0; l < kLodLevels; ++l) {
-      const float budget = kLodErrorM[l] - bound;
-      if (scale > 0 && budget > 0) {
-        dst.resize(src.size());
-        float err = 0;
-        dst.resize(meshopt_simplify(dst.data(), src.data(), src.size(), pos[0].data(), pos.size(),
-                                    sizeof(Eigen::Vector3f), 0, budget / scale, meshopt_SimplifyLockBorder, &err));
-        if (dst.size() < src.size()) {
-          bound += err * scale;
-          src.swap(dst);
-        }
-      }
-      ch.lod_error_m[l] = bound;
       std::vector<uint32_t>& out = levels[c][l];
-      out.reserve(src.size());
-      for (uint32_t i : src) out.push_back(global[i]);
+      float err = 0;
+      if (scale > 0) {
+        dst.resize(src.size());
+        dst.resize(meshopt_simplify(dst.data(), src.data(), src.size(), pos[0].data(), pos.size(),
+                                    sizeof(Eigen::Vector3f), 0, kLodErrorM[l] / scale, meshopt_SimplifyLockBorder,
+                                    &err));
+        err *= scale;
+      }
+      if (scale > 0 && dst.size() < prev->size()) {
+        for (uint32_t i : dst) out.push_back(global[i]);
+        ch.lod_error_m[l] = std::max(err, prev_error);
+      } else if (l == 0) {  // no fewer triangles: the full ones
+        for (uint32_t i : src) out.push_back(global[i]);
+        ch.lod_error_m[l] = 0;
+      } else {  // no fewer triangles than the previous level: the same
+        out = levels[c][l - 1];
+        ch.lod_error_m[l] = prev_error;
+      }
+      prev_error = ch.lod_error_m[l];
+      prev = &out;
     }
   }
   for (int l = 0; l < kLodLevels; ++l)
@@ -368,9 +388,16 @@ void BuildLevels(const TriangleMesh& m, std::vector<uint32_t>* indices, std::vec
 // A mesh's chunks and levels of detail, cached for the process by the mesh's content (positions
 // and triangles): a sweep's cases and a test's rasterizers share most parts, and simplifying the
 // A320 takes about a second.
+// A compact part (box diagonal <= kCompactPartM: a fan, a tyre, the radome) is simplified as a
+// whole instead: its chunks' locked seams would keep triangles that the whole part can lose.
+// Draw takes whichever has fewer triangles: the whole part at its level, or its chunks in view
+// at full detail (a zoomed view sees a few chunks of it).
+constexpr float kCompactPartM = 5.0f;
 struct ChunkedMesh {
   std::vector<uint32_t> indices;
   std::vector<Chunk> chunks;
+  bool has_whole = false;  // levels of the whole part in `whole` (chunks: full detail only)
+  Chunk whole;
 };
 
 std::shared_ptr<const ChunkedMesh> ChunkMesh(const TriangleMesh& m) {
@@ -391,7 +418,19 @@ std::shared_ptr<const ChunkedMesh> ChunkMesh(const TriangleMesh& m) {
   }
   auto r = std::make_shared<ChunkedMesh>();
   BuildChunks(m, &r->indices, &r->chunks);
-  BuildLevels(m, &r->indices, &r->chunks);
+  Eigen::AlignedBox3f box;
+  for (const Chunk& c : r->chunks) box.extend(c.box);
+  if (r->chunks.size() > 1 && box.diagonal().norm() <= kCompactPartM) {
+    r->has_whole = true;
+    r->whole.first = 0;
+    r->whole.count = static_cast<GLsizei>(r->indices.size());
+    r->whole.box = box;
+    std::vector<Chunk> one{r->whole};
+    BuildLevels(m, &r->indices, &one);
+    r->whole = one[0];
+  } else {
+    BuildLevels(m, &r->indices, &r->chunks);
+  }
   std::lock_guard<std::mutex> lock(mutex);
   if (cache.size() >= 4096) cache.clear();  // bounded: a long-lived process rendering many models
   return cache.emplace(key, std::move(r)).first->second;
@@ -707,6 +746,12 @@ class OsmesaRasterizer final : public Rasterizer {
     part_names_.clear();
     part_items_.clear();
     model_bounds_ = model.Bounds();
+    // The parts' chunks and levels of detail on the worker threads (into ChunkMesh's cache;
+    // each part's result depends on its mesh only), then uploaded in order on this thread.
+    cv::parallel_for_(cv::Range(0, static_cast<int>(model.parts.size())), [&](const cv::Range& r) {
+      for (int i = r.start; i < r.end; ++i)
+        if (!model.parts[i].mesh.Empty()) ChunkMesh(model.parts[i].mesh);
+    });
     for (size_t i = 0; i < model.parts.size(); ++i) {
       const Part& part = model.parts[i];
       parts_.push_back(Upload(part.name, part.mesh, part.material, static_cast<uint16_t>(i + 1)));
@@ -1010,6 +1055,8 @@ class OsmesaRasterizer final : public Rasterizer {
     const std::shared_ptr<const ChunkedMesh> chunked = ChunkMesh(mesh);
     const std::vector<uint32_t>& indices = chunked->indices;
     g.chunks = chunked->chunks;
+    g.has_whole = chunked->has_whole;
+    g.whole = chunked->whole;
     g.cull_back = MayCullBackFaces(name, mesh);
     glGenVertexArrays(1, &g.vao);
     glBindVertexArray(g.vao);
@@ -1175,6 +1222,29 @@ class OsmesaRasterizer final : public Rasterizer {
     const int c = f.Classify(p.box);
     if (c == 0) return;
     glBindVertexArray(p.vao);
+    if (lod_rule_ && p.has_whole) {
+      GLuint first;
+      GLsizei count;
+      p.whole.Level(lod_rule_->AllowedM(p.whole.box), &first, &count);
+      size_t chunked = 0;  // the chunks in view
+      for (const Chunk& ch : p.chunks) {
+        if (c != 2 && f.Classify(ch.box) == 0) continue;
+        GLuint cf;
+        GLsizei cn;
+        ch.Level(lod_rule_->AllowedM(ch.box), &cf, &cn);
+        chunked += cn;
+      }
+      if (static_cast<size_t>(count) < chunked) {  // the whole part at its level
+        const bool culled = cull && p.cull_back && cull->Clear(p.box);
+        if (culled) glEnable(GL_CULL_FACE);
+        if (count > 0)
+          glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
+                         reinterpret_cast<const void*>(static_cast<uintptr_t>(first) * sizeof(uint32_t)));
+        if (culled) glDisable(GL_CULL_FACE);
+        drawn_indices_ += count;
+        return;
+      }
+    }
     if (c == 2 && !(cull && p.cull_back) && !lod_rule_) {
       glDrawElements(GL_TRIANGLES, p.chunks.back().first + p.chunks.back().count, GL_UNSIGNED_INT, nullptr);
       drawn_indices_ += p.chunks.back().first + p.chunks.back().count;

@@ -28,7 +28,7 @@ using raster_test::View;
 struct LodDifference {
   double ids = 0;          // fraction of pixels with another id
   double holes = 0;        // fraction of interior full-detail pixels showing something else
-  double shift_p50 = 0;    // |z_lod - z_full| f / z on interior pixels of one part, pixels
+  double shift_p50 = 0;    // surface displacement on interior pixels of one part, pixels
   double shift_p99 = 0;
   double rgb_changed = 0;  // fraction of pixels whose colour changed by more than 24 DN
 };
@@ -36,7 +36,8 @@ struct LodDifference {
 // Interior: the pixel and its 8 neighbours have one id in the full-detail render (away from
 // silhouettes and part boundaries). A crack between chunks at different levels would show the
 // part behind (another id) in the interior of a surface.
-LodDifference Compare(const RasterFrame& lod, const RasterFrame& full, double f) {
+LodDifference Compare(const RasterFrame& lod, const RasterFrame& full, const CameraIntrinsics& K) {
+  const double f = std::max(K.fx, K.fy);
   LodDifference d;
   const int w = full.width, h = full.height;
   size_t other = 0, interior = 0, holes = 0, rgb = 0;
@@ -59,7 +60,21 @@ LodDifference Compare(const RasterFrame& lod, const RasterFrame& full, double f)
         ++holes;
         continue;
       }
-      shift.push_back(std::abs(double(lod.depth[i]) - double(full.depth[i])) * f / double(full.depth[i]));
+      // Displacement along the surface normal, in pixels at the point's depth: the depth change
+      // along the ray times the cosine of the incidence (the normal from the full render's
+      // neighbours; slanted skin would otherwise magnify a small displacement many times).
+      auto point = [&](size_t j, int uu, int vv) {
+        const double z = full.depth[j];
+        return Eigen::Vector3d((uu - K.cx) / K.fx * z, (vv - K.cy) / K.fy * z, z);
+      };
+      const Eigen::Vector3d P = point(i, u, v);
+      const Eigen::Vector3d du = point(i + 1, u + 1, v) - point(i - 1, u - 1, v);
+      const Eigen::Vector3d dv = point(i + w, u, v + 1) - point(i - w, u, v - 1);
+      const Eigen::Vector3d nrm = du.cross(dv);
+      if (nrm.norm() == 0 || !std::isfinite(nrm.norm())) continue;
+      const double cos_inc = std::abs(nrm.dot(P)) / (nrm.norm() * P.norm());
+      const double along_ray = std::abs(double(lod.depth[i]) - double(full.depth[i])) * P.norm() / P.z();
+      shift.push_back(along_ray * cos_inc * f / P.z());
     }
   const double n = static_cast<double>(w) * h;
   d.ids = other / n;
@@ -79,10 +94,12 @@ RasterOptions WithLod(double px) {
   return o;
 }
 
-// Measured (640x360, 44 views, lod_max_error_px = 0.25): see the printout; the bounds below
-// leave a margin over the worst view. The depth shift along the ray is the surface's
-// displacement over the cosine of the incidence, so slanted skin reads more than the 0.25 px
-// bound at the 99th percentile.
+// Measured (640x360, 44 views, lod_max_error_px = 0.25), worst view: 0.08 % of the pixels
+// change id (silhouettes), 0.004 % of the interior pixels show another part, the displacement
+// along the normal is 0.056 px at the median and 0.255 px at the 99th percentile, 0.34 % of
+// the pixels change colour by more than 24 DN. The bounds leave a margin over those; a crack
+// between chunks or a level chosen at the wrong depth would exceed them. (Lens distortion is
+// left out of the normal estimate: it changes the cosine by a few percent.)
 TEST(RasterLod, ViewsStayWithinTheErrorBoundAndHaveNoCracks) {
   const Aircraft ac = BuildA320();
   auto lod = MakeRasterizer(WithLod(0.25));
@@ -104,12 +121,12 @@ TEST(RasterLod, ViewsStayWithinTheErrorBoundAndHaveNoCracks) {
     const RasterFrame a = lod->Render(v.K, v.X_AC), b = full->Render(v.K, v.X_AC);
     ASSERT_EQ(a.instance.size(), b.instance.size());
     EXPECT_LE(a.triangles, b.triangles);
-    const LodDifference d = Compare(a, b, std::max(v.K.fx, v.K.fy));
+    const LodDifference d = Compare(a, b, v.K);
     EXPECT_LT(d.ids, 2e-3);
     EXPECT_LT(d.holes, 2e-4);
     EXPECT_LT(d.shift_p50, 0.15);
-    EXPECT_LT(d.shift_p99, 1.0);
-    EXPECT_LT(d.rgb_changed, 5e-3);
+    EXPECT_LT(d.shift_p99, 0.5);
+    EXPECT_LT(d.rgb_changed, 6e-3);
     worst.ids = std::max(worst.ids, d.ids);
     worst.holes = std::max(worst.holes, d.holes);
     worst.shift_p50 = std::max(worst.shift_p50, d.shift_p50);
