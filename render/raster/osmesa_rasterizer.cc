@@ -17,10 +17,12 @@
 //  3. MSAA (msaa_samples > 1): forward RGB pass, then a single-sample ground-truth pass;
 //     sky last where nothing was drawn;
 //  4. read back, flip GL's bottom-left origin, crop or remap with the lens distortion
-//     (RGB bilinear, ids/depth nearest);
-//  5. per part / item statistics, contours (cv::findContours) and occlusion: every visible item
-//     drawn alone, 32 per pass as coverage bits OR-ed into an R32UI target (no depth test:
-//     coverage does not depend on it), one read-back per 32 items.
+//     (RGB bilinear as cv::remap, ids nearest, depth bilinear within one id) in one pass over
+//     row stripes, which also records the runs of equal ids of every row;
+//  5. per part / item statistics from those runs, contours (cv::findContours on masks filled
+//     from the runs) and occlusion: every visible item drawn alone, 32 per pass as coverage bits
+//     OR-ed into an R32UI target (no depth test: coverage does not depend on it), one read-back
+//     per 32 items of the union of their parts' window rectangles only.
 // Every geometry pass (shadows, G-buffer or forward + GT, occlusion) culls the back faces of
 // closed parts and of the aircraft's outer skins (MayCullBackFaces, Draw): llvmpipe's
 // triangle setup and binning run on the calling thread, and back faces are over a third of
@@ -57,6 +59,10 @@
 #include "render/raster/rasterizer.h"
 #include "render/raster/shaders.h"
 #include "sim/error.h"
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace preflight {
 
@@ -650,18 +656,221 @@ std::mutex& ProcessMutex() {
   return m;
 }
 
-// Lens distortion maps from the final (distorted) image to the pinhole render (top-left origin).
+// Lens distortion maps from the final (distorted) image to the pinhole render (top-left origin),
+// per output pixel i = v * width + u; all empty without distortion.
 struct DistortionMaps {
   bool computed = false;
   CameraIntrinsics key;
   int margin_x = 0, margin_y = 0;
-  cv::Mat map_x, map_y;          // CV_32F, pinhole render (top-left origin) coordinates
-  cv::Mat map_y_gl;              // H - 1 - map_y: rows of the bottom-up GL read-back
-  // (map_x, map_y_gl) in cv::remap's fixed-point form (CV_16SC2 + CV_16UC1), converted once:
-  // remap converts float maps to exactly this per call, so the output is the same, only cheaper.
-  cv::Mat fixed_xy, fixed_frac;
   std::vector<int32_t> nearest;  // source pixel index in the bottom-up GL read-back, -1 outside
+  // Depth (bilinear within one id): the 2x2 source block at the floor (x0, y0) of the float map
+  // (map_x, map_y). block_base: GL index of (x0, y0), so the block is base, base + 1 (x0 + 1),
+  // base - W, base - W + 1 (y0 + 1); -1 when the block is not inside or `nearest` is -1.
+  // frac_x = map_x - x0, frac_y = map_y - y0 (float). corner: which block pixel `nearest` is
+  // (bit 0: x0 + 1, bit 1: y0 + 1), kSlowTap when none (the scalar path decides then).
+  std::vector<int32_t> block_base;
+  std::vector<float> frac_x, frac_y;
+  std::vector<uint8_t> corner;
+  // RGB: (map_x, H - 1 - map_y) in cv::remap's fixed-point form (CV_16SC2 + CV_16UC1), as
+  // cv::convertMaps makes it (remap converts float maps to exactly this per call).
+  cv::Mat fixed_xy, fixed_frac;
+  // Inverse of `nearest` (occlusion statistics over a source rectangle): the output pixels whose
+  // nearest source is GL pixel p are inverse_out[inverse_begin[p] .. inverse_begin[p + 1]).
+  std::vector<uint32_t> inverse_begin, inverse_out;
 };
+constexpr uint8_t kSlowTap = 4;
+
+// ---- RGB remap: cv::remap(INTER_LINEAR, BORDER_REPLICATE) of an 8-bit RGBA image with
+// fixed-point maps, written as RGB ----
+// cv::remap interpolates 8-bit images in fixed point: 5 fraction bits per axis (code
+// fy * 32 + fx), 15-bit weights; out = (sum of the 4 pixels x weights + 2^14) >> 15. The weights
+// are OpenCV's (initInterTab2D: products of 1D weights, rounded; at code 0 its sum correction
+// makes them 32767, 0, 0, 1). Doing it here skips cv::remap's RGBA output and the RGBA -> RGB
+// copy, and is ~2x faster per pixel; RemapMatchesOpenCv() checks it against cv::remap once per
+// process and the caller falls back to cv::remap if it ever differs (another OpenCV version).
+struct RemapWeights {
+  int16_t w[1024][4];
+#if defined(__SSE2__)
+  alignas(16) int16_t pairs[1024][2][8];  // (w0, w1) x 4 channels, (w2, w3) x 4 channels
+#endif
+};
+
+const RemapWeights& BilinearRemapWeights() {
+  static const RemapWeights table = [] {
+    RemapWeights t{};
+    for (int fy = 0; fy < 32; ++fy)
+      for (int fx = 0; fx < 32; ++fx) {
+        const float ay = fy * (1.0f / 32), ax = fx * (1.0f / 32);
+        const float wy[2] = {1.0f - ay, ay}, wx[2] = {1.0f - ax, ax};
+        int16_t* w = t.w[fy * 32 + fx];
+        int sum = 0;
+        for (int r = 0; r < 2; ++r)
+          for (int c = 0; c < 2; ++c) {
+            const int iw = std::clamp(static_cast<int>(std::lrint(wy[r] * wx[c] * 32768.0f)), -32768, 32767);
+            w[2 * r + c] = static_cast<int16_t>(iw);
+            sum += iw;
+          }
+        if (sum != 32768) w[3] = static_cast<int16_t>(w[3] - (sum - 32768));
+      }
+#if defined(__SSE2__)
+    for (int f = 0; f < 1024; ++f)
+      for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 2; ++r) {
+          t.pairs[f][r][2 * c] = t.w[f][2 * r];
+          t.pairs[f][r][2 * c + 1] = t.w[f][2 * r + 1];
+        }
+#endif
+    return t;
+  }();
+  return table;
+}
+
+// One output pixel: the 2x2 block at fixed-point source (sx, sy) of `src` (W x H RGBA, rows of
+// `step` bytes), fraction code f; outside pixels replicate the border (cv::BORDER_REPLICATE).
+inline void RemapRgbPixel(const uint8_t* src, int W, int H, size_t step, int sx, int sy, uint16_t f, uint8_t* out) {
+  const int16_t* w = BilinearRemapWeights().w[f];
+  const uint8_t *p0, *p1, *p2, *p3;
+  if (static_cast<unsigned>(sx) < static_cast<unsigned>(W - 1) && static_cast<unsigned>(sy) < static_cast<unsigned>(H - 1)) {
+    p0 = src + sy * step + 4 * static_cast<size_t>(sx);
+    p1 = p0 + 4;
+    p2 = p0 + step;
+    p3 = p2 + 4;
+  } else {
+    auto clip = [](int x, int n) { return x < 0 ? 0 : x < n ? x : n - 1; };
+    const size_t x0 = 4 * static_cast<size_t>(clip(sx, W)), x1 = 4 * static_cast<size_t>(clip(sx + 1, W));
+    const uint8_t* r0 = src + clip(sy, H) * step;
+    const uint8_t* r1 = src + clip(sy + 1, H) * step;
+    p0 = r0 + x0, p1 = r0 + x1, p2 = r1 + x0, p3 = r1 + x1;
+  }
+  for (int c = 0; c < 3; ++c) {
+    const int t = p0[c] * w[0] + p1[c] * w[1] + p2[c] * w[2] + p3[c] * w[3];
+    out[c] = static_cast<uint8_t>(std::clamp((t + (1 << 14)) >> 15, 0, 255));
+  }
+}
+
+// Output pixels [0, width) of one row: xy (sx, sy pairs) and frac from the fixed-point maps.
+void RemapRgbRow(const uint8_t* src, int W, int H, const int16_t* xy, const uint16_t* frac, int width, uint8_t* out) {
+  const size_t step = static_cast<size_t>(W) * 4;
+  int u = 0;
+#if defined(__SSE2__)
+  const RemapWeights& tab = BilinearRemapWeights();
+  const __m128i zero = _mm_setzero_si128(), half = _mm_set1_epi32(1 << 14);
+  // Two pixels' 4 channels per step: top-row pairs (p0, p1) and bottom-row pairs (p2, p3)
+  // interleaved per channel, times (w0, w1) and (w2, w3) by madd: the same integer sums.
+  auto two = [&](int i) {
+    __m128i r[2];
+    for (int j = 0; j < 2; ++j) {
+      const uint8_t* p = src + xy[2 * (i + j) + 1] * step + 4 * static_cast<size_t>(xy[2 * (i + j)]);
+      __m128i t = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p));
+      __m128i b = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + step));
+      t = _mm_unpacklo_epi8(_mm_unpacklo_epi8(t, _mm_srli_si128(t, 4)), zero);
+      b = _mm_unpacklo_epi8(_mm_unpacklo_epi8(b, _mm_srli_si128(b, 4)), zero);
+      const __m128i* w = reinterpret_cast<const __m128i*>(tab.pairs[frac[i + j]]);
+      const __m128i sum = _mm_add_epi32(_mm_madd_epi16(t, _mm_load_si128(w)), _mm_madd_epi16(b, _mm_load_si128(w + 1)));
+      r[j] = _mm_srai_epi32(_mm_add_epi32(sum, half), 15);
+    }
+    return static_cast<uint64_t>(_mm_cvtsi128_si64(_mm_packus_epi16(_mm_packs_epi32(r[0], r[1]), zero)));
+  };
+  for (; u + 4 <= width; u += 4) {
+    bool inside = true;
+    for (int j = 0; j < 4; ++j)
+      inside &= static_cast<unsigned>(xy[2 * (u + j)]) < static_cast<unsigned>(W - 1) &&
+                static_cast<unsigned>(xy[2 * (u + j) + 1]) < static_cast<unsigned>(H - 1);
+    if (!inside) {
+      for (int j = 0; j < 4; ++j) RemapRgbPixel(src, W, H, step, xy[2 * (u + j)], xy[2 * (u + j) + 1], frac[u + j], out + 3 * (u + j));
+      continue;
+    }
+    const uint64_t a = two(u), b = two(u + 2);  // RGBA RGBA each, little-endian
+    const uint64_t lo = (a & 0xFFFFFFu) | (((a >> 32) & 0xFFFFFFu) << 24) | ((b & 0xFFFFu) << 48);
+    const uint32_t hi = static_cast<uint32_t>(((b >> 16) & 0xFFu) | (((b >> 32) & 0xFFFFFFu) << 8));
+    std::memcpy(out + 3 * u, &lo, 8);
+    std::memcpy(out + 3 * u + 8, &hi, 4);
+  }
+#endif
+  for (; u < width; ++u) RemapRgbPixel(src, W, H, step, xy[2 * u], xy[2 * u + 1], frac[u], out + 3 * u);
+}
+
+// RGBA -> RGB, one row of `width` pixels: two pixels per 8-byte store on little-endian hosts
+// (each store's last two bytes are overwritten by the next one).
+void RgbaToRgbRow(const uint8_t* in, int width, uint8_t* out) {
+  int u = 0;
+  constexpr bool kLittleEndian = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__;
+  for (; kLittleEndian && 3 * u + 8 <= 3 * width; u += 2) {
+    uint64_t v;
+    std::memcpy(&v, in + 4 * u, 8);
+    v = (v & 0xFFFFFFull) | ((v >> 8) & 0xFFFFFF000000ull);
+    std::memcpy(out + 3 * u, &v, 8);
+  }
+  for (; u < width; ++u)
+    for (int c = 0; c < 3; ++c) out[3 * u + c] = in[4 * u + c];
+}
+
+// Whether RemapRgbRow reproduces cv::remap (checked once per process on a probe covering every
+// fraction code, the vector and the scalar path and the replicated border).
+bool RemapMatchesOpenCv() {
+  static const bool same = [] {
+    const int W = 23, H = 17, w = 64, h = 40;
+    cv::Mat src(H, W, CV_8UC4);
+    uint32_t state = 12345;
+    for (size_t i = 0; i < src.total() * 4; ++i) {
+      state = state * 1664525u + 1013904223u;
+      src.data[i] = static_cast<uint8_t>(state >> 24);
+    }
+    cv::Mat map_x(h, w, CV_32F), map_y(h, w, CV_32F);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const int code = (v * w + u) % 1024;
+        state = state * 1664525u + 1013904223u;
+        // Mostly inside; every 7th pixel anywhere in [-3, W + 2) x [-3, H + 2) (border).
+        const bool border = (v * w + u) % 7 == 0;
+        const int ix = border ? static_cast<int>(state >> 8) % (W + 5) - 3 : static_cast<int>(state >> 8) % (W - 1);
+        const int iy = border ? static_cast<int>(state >> 20) % (H + 5) - 3 : static_cast<int>(state >> 20) % (H - 1);
+        map_x.at<float>(v, u) = ix + (code % 32) / 32.0f;
+        map_y.at<float>(v, u) = iy + (code / 32) / 32.0f;
+      }
+    cv::Mat xy, frac, ref4, ref;
+    cv::convertMaps(map_x, map_y, xy, frac, CV_16SC2, false);
+    cv::remap(src, ref4, xy, frac, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::cvtColor(ref4, ref, cv::COLOR_RGBA2RGB);
+    cv::Mat mine(h, w, CV_8UC3);
+    for (int v = 0; v < h; ++v)
+      RemapRgbRow(src.data, W, H, xy.ptr<int16_t>(v), frac.ptr<uint16_t>(v), w, mine.ptr<uint8_t>(v));
+    return cv::countNonZero(mine.reshape(1) != ref.reshape(1)) == 0;
+  }();
+  return same;
+}
+
+// Pinhole pixel (distortion removed: CameraIntrinsics::Undistort, 20 fixed-point steps of
+// Distort) of kUndistortBatch distorted pixels (u[j], v) of one row at once, with the same
+// double operations in the same order as sim/camera.cc, so the compiler interleaves and
+// vectorizes the independent pixels: ~6x faster than a call per pixel, the same bits (no
+// reassociation, no FMA at the baseline ISA). PrepareDistortion checks it against
+// CameraIntrinsics::Undistort on a sample grid before using it.
+constexpr int kUndistortBatch = 8;
+void PinholeOfDistortedBatch(const CameraIntrinsics& k, const double* u, double v, double* qx, double* qy) {
+  double xd[kUndistortBatch], yd[kUndistortBatch], x[kUndistortBatch], y[kUndistortBatch];
+  for (int j = 0; j < kUndistortBatch; ++j) {
+    yd[j] = (v - k.cy) / k.fy;
+    xd[j] = (u[j] - k.cx - k.skew * yd[j]) / k.fx;
+    x[j] = xd[j];
+    y[j] = yd[j];
+  }
+  const double k1 = k.k1, k2 = k.k2, k3 = k.k3, p1 = k.p1, p2 = k.p2;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < kUndistortBatch; ++j) {
+      const double r2 = x[j] * x[j] + y[j] * y[j];
+      const double radial = 1 + k1 * r2 + k2 * r2 * r2 + k3 * r2 * r2 * r2;
+      const double dx = x[j] * radial + 2 * p1 * x[j] * y[j] + p2 * (r2 + 2 * x[j] * x[j]);
+      const double dy = y[j] * radial + p1 * (r2 + 2 * y[j] * y[j]) + 2 * p2 * x[j] * y[j];
+      const double ex = dx - xd[j], ey = dy - yd[j];
+      x[j] -= ex;
+      y[j] -= ey;
+    }
+  for (int j = 0; j < kUndistortBatch; ++j) {
+    qx[j] = k.fx * x[j] + k.skew * y[j] + k.cx;
+    qy[j] = k.fy * y[j] + k.cy;
+  }
+}
 
 bool SameIntrinsics(const CameraIntrinsics& a, const CameraIntrinsics& b) {
   return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy &&
@@ -1812,111 +2021,203 @@ class OsmesaRasterizer final : public Rasterizer {
     maps_.margin_x = std::min(k.width / 2, static_cast<int>(std::ceil(std::max(-umin, umax - (k.width - 1)))) + 2);
     maps_.margin_y = std::min(k.height / 2, static_cast<int>(std::ceil(std::max(-vmin, vmax - (k.height - 1)))) + 2);
     const int W = k.width + 2 * maps_.margin_x, H = k.height + 2 * maps_.margin_y;
-    maps_.map_x.create(k.height, k.width, CV_32F);
-    maps_.map_y.create(k.height, k.width, CV_32F);
-    maps_.map_y_gl.create(k.height, k.width, CV_32F);
-    maps_.nearest.assign(static_cast<size_t>(k.width) * k.height, -1);
+    const size_t n = static_cast<size_t>(k.width) * k.height;
+    // The batched pinhole map when it reproduces the camera's own on a 33 x 33 sample grid.
+    bool batched = true;
+    for (int gy = 0; gy <= 32 && batched; ++gy)
+      for (int gx = 0; gx <= 32 && batched; ++gx) {
+        const double u = std::round(gx * (k.width - 1) / 32.0), v = std::round(gy * (k.height - 1) / 32.0);
+        double us[kUndistortBatch], qx[kUndistortBatch], qy[kUndistortBatch];
+        std::fill(us, us + kUndistortBatch, u);
+        PinholeOfDistortedBatch(k, us, v, qx, qy);
+        const Eigen::Vector2d q = pinhole(u, v);
+        batched = qx[0] == q.x() && qy[0] == q.y();
+      }
+    cv::Mat map_x(k.height, k.width, CV_32F), map_y_gl(k.height, k.width, CV_32F);
+    maps_.nearest.assign(n, -1);
+    maps_.block_base.assign(n, -1);
+    maps_.frac_x.assign(n, 0.0f);
+    maps_.frac_y.assign(n, 0.0f);
+    maps_.corner.assign(n, kSlowTap);
     // Every pixel's map entry is independent: rows in parallel (same values for any split).
     cv::parallel_for_(cv::Range(0, k.height), [&](const cv::Range& rows) {
-      for (int v = rows.start; v < rows.end; ++v)
+      std::vector<double> row_x(k.width + kUndistortBatch), row_y(k.width + kUndistortBatch);
+      for (int v = rows.start; v < rows.end; ++v) {
+        for (int u0 = 0; u0 < k.width; u0 += batched ? kUndistortBatch : 1) {
+          if (!batched) {
+            const Eigen::Vector2d q = pinhole(u0, v);
+            row_x[u0] = q.x();
+            row_y[u0] = q.y();
+            continue;
+          }
+          double us[kUndistortBatch];
+          for (int j = 0; j < kUndistortBatch; ++j) us[j] = u0 + j;  // past the row end: unused
+          PinholeOfDistortedBatch(k, us, v, &row_x[u0], &row_y[u0]);
+        }
         for (int u = 0; u < k.width; ++u) {
-          const Eigen::Vector2d q = pinhole(u, v) + Eigen::Vector2d(maps_.margin_x, maps_.margin_y);
-          maps_.map_x.at<float>(v, u) = static_cast<float>(q.x());
-          maps_.map_y.at<float>(v, u) = static_cast<float>(q.y());
-          maps_.map_y_gl.at<float>(v, u) = static_cast<float>(H - 1 - q.y());
+          const size_t i = static_cast<size_t>(v) * k.width + u;
+          const Eigen::Vector2d q = Eigen::Vector2d(row_x[u], row_y[u]) + Eigen::Vector2d(maps_.margin_x, maps_.margin_y);
+          const float sx = static_cast<float>(q.x()), sy = static_cast<float>(q.y());
+          map_x.at<float>(v, u) = sx;
+          map_y_gl.at<float>(v, u) = static_cast<float>(H - 1 - q.y());
           const long su = std::lround(q.x()), sv = std::lround(q.y());
-          if (su >= 0 && su < W && sv >= 0 && sv < H)
-            maps_.nearest[static_cast<size_t>(v) * k.width + u] = static_cast<int32_t>((H - 1 - sv) * W + su);
+          if (su < 0 || su >= W || sv < 0 || sv >= H) continue;
+          maps_.nearest[i] = static_cast<int32_t>((H - 1 - sv) * W + su);
+          // Floor done inline (std::floor is a libm call without SSE4.1).
+          int x0 = static_cast<int>(sx), y0 = static_cast<int>(sy);
+          x0 -= sx < static_cast<float>(x0);
+          y0 -= sy < static_cast<float>(y0);
+          maps_.frac_x[i] = sx - x0;
+          maps_.frac_y[i] = sy - y0;
+          if (x0 < 0 || y0 < 0 || x0 + 1 >= W || y0 + 1 >= H) continue;
+          maps_.block_base[i] = static_cast<int32_t>((H - 1 - y0) * W + x0);
+          if ((su == x0 || su == x0 + 1) && (sv == y0 || sv == y0 + 1))
+            maps_.corner[i] = static_cast<uint8_t>((su - x0) | ((sv - y0) << 1));
         }
-    });
-    cv::convertMaps(maps_.map_x, maps_.map_y_gl, maps_.fixed_xy, maps_.fixed_frac, CV_16SC2, false);
-  }
-
-  // Index into the GL (bottom-up) W x H buffers of the source of output pixel (u, v), or -1.
-  template <typename F>
-  void ForEachSource(const CameraIntrinsics& k, int W, int H, F&& f) const {
-    ForEachSourceRows(k, W, H, 0, k.height, f);
-  }
-  // Output rows [v0, v1) only.
-  template <typename F>
-  void ForEachSourceRows(const CameraIntrinsics& k, int W, int H, int v0, int v1, F&& f) const {
-    for (int v = v0; v < v1; ++v)
-      for (int u = 0; u < k.width; ++u) {
-        long src;
-        if (maps_.nearest.empty()) {
-          src = static_cast<long>(H - 1 - (v + maps_.margin_y)) * W + (u + maps_.margin_x);
-        } else {
-          src = maps_.nearest[static_cast<size_t>(v) * k.width + u];
-        }
-        f(static_cast<size_t>(v) * k.width + u, src);
       }
+    });
+    cv::convertMaps(map_x, map_y_gl, maps_.fixed_xy, maps_.fixed_frac, CV_16SC2, false);
+    // Inverse of `nearest`, output pixels in increasing order per source pixel.
+    maps_.inverse_begin.assign(static_cast<size_t>(W) * H + 1, 0);
+    for (int32_t s : maps_.nearest)
+      if (s >= 0) ++maps_.inverse_begin[s + 1];
+    for (size_t p = 1; p < maps_.inverse_begin.size(); ++p) maps_.inverse_begin[p] += maps_.inverse_begin[p - 1];
+    maps_.inverse_out.resize(maps_.inverse_begin.back());
+    std::vector<uint32_t> cursor(maps_.inverse_begin.begin(), maps_.inverse_begin.end() - 1);
+    for (size_t i = 0; i < n; ++i)
+      if (maps_.nearest[i] >= 0) maps_.inverse_out[cursor[maps_.nearest[i]]++] = static_cast<uint32_t>(i);
   }
 
+  // Output row v of the instance ids (nearest source) and depth: bilinear where the 2x2 source
+  // block is one surface (same id), so the value belongs to the output pixel's own ray; nearest
+  // at id edges (never blended). The vector path computes 4 pixels with the same float
+  // operations in the same order as the scalar one (no FMA): the same bits.
+  void ResampleGtRow(int v, int width, int W, const uint16_t* ids, const float* depth, uint16_t* out_id,
+                     float* out_z) const {
+    const size_t row = static_cast<size_t>(v) * width;
+    const int32_t* nearest = &maps_.nearest[row];
+    const int32_t* base = &maps_.block_base[row];
+    const float* fx = &maps_.frac_x[row];
+    const float* fy = &maps_.frac_y[row];
+    const uint8_t* corner = &maps_.corner[row];
+    const float inf = std::numeric_limits<float>::infinity();
+    auto scalar = [&](int u) {
+      const int32_t s = nearest[u];
+      if (s < 0) {
+        out_id[u] = 0;
+        out_z[u] = inf;
+        return;
+      }
+      const uint16_t id = ids[s];
+      out_id[u] = id;
+      out_z[u] = depth[s];
+      if (id == 0 || base[u] < 0) return;
+      const size_t q0 = base[u], q2 = q0 - W;
+      if (ids[q0] != id || ids[q0 + 1] != id || ids[q2] != id || ids[q2 + 1] != id) return;
+      const float ax = fx[u], ay = fy[u];
+      out_z[u] = (1 - ay) * ((1 - ax) * depth[q0] + ax * depth[q0 + 1]) + ay * ((1 - ax) * depth[q2] + ax * depth[q2 + 1]);
+    };
+    int u = 0;
+#if defined(__SSE2__)
+    const __m128i low16 = _mm_set1_epi32(0xFFFF), zero = _mm_setzero_si128();
+    const __m128i one_i = _mm_set1_epi32(1), two_i = _mm_set1_epi32(2);
+    const __m128 one = _mm_set1_ps(1.0f);
+    for (; u + 4 <= width; u += 4) {
+      uint32_t codes;
+      std::memcpy(&codes, corner + u, 4);
+      if (codes & 0x04040404u) {  // kSlowTap in a lane
+        for (int j = 0; j < 4; ++j) scalar(u + j);
+        continue;
+      }
+      // Per lane: the block's ids as two 32-bit pairs (rows y0 and y0 + 1) and its 4 depths.
+      alignas(16) uint32_t pair0[4], pair1[4];
+      alignas(16) float d[4][4];
+      for (int j = 0; j < 4; ++j) {
+        const size_t q = base[u + j];
+        std::memcpy(&pair0[j], ids + q, 4);
+        std::memcpy(&pair1[j], ids + q - W, 4);
+        std::memcpy(&d[j][0], depth + q, 8);
+        std::memcpy(&d[j][2], depth + q - W, 8);
+      }
+      const __m128i r0 = _mm_load_si128(reinterpret_cast<const __m128i*>(pair0));  // ids (x0, y0), (x0 + 1, y0)
+      const __m128i r1 = _mm_load_si128(reinterpret_cast<const __m128i*>(pair1));  // ids (x0, y0 + 1), (x0 + 1, y0 + 1)
+      const __m128i c = _mm_set_epi32(corner[u + 3], corner[u + 2], corner[u + 1], corner[u]);
+      const __m128i at_x1 = _mm_cmpeq_epi32(_mm_and_si128(c, one_i), one_i);
+      const __m128i at_y1 = _mm_cmpeq_epi32(_mm_and_si128(c, two_i), two_i);
+      const __m128i pair = _mm_or_si128(_mm_and_si128(at_y1, r1), _mm_andnot_si128(at_y1, r0));
+      const __m128i id = _mm_or_si128(_mm_and_si128(at_x1, _mm_srli_epi32(pair, 16)),
+                                      _mm_andnot_si128(at_x1, _mm_and_si128(pair, low16)));
+      // One id in the block (and not sky): both pairs equal and both halves of a pair equal.
+      const __m128i same = _mm_andnot_si128(
+          _mm_cmpeq_epi32(id, zero),
+          _mm_and_si128(_mm_cmpeq_epi32(r0, r1), _mm_cmpeq_epi32(_mm_srli_epi32(r0, 16), _mm_and_si128(r0, low16))));
+      __m128 d0 = _mm_load_ps(d[0]), d1 = _mm_load_ps(d[1]), d2 = _mm_load_ps(d[2]), d3 = _mm_load_ps(d[3]);
+      _MM_TRANSPOSE4_PS(d0, d1, d2, d3);  // d0..d3: the block's (x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)
+      const __m128 ax = _mm_loadu_ps(fx + u), ay = _mm_loadu_ps(fy + u);
+      const __m128 bx = _mm_sub_ps(one, ax), by = _mm_sub_ps(one, ay);
+      const __m128 bilinear = _mm_add_ps(_mm_mul_ps(by, _mm_add_ps(_mm_mul_ps(bx, d0), _mm_mul_ps(ax, d1))),
+                                         _mm_mul_ps(ay, _mm_add_ps(_mm_mul_ps(bx, d2), _mm_mul_ps(ax, d3))));
+      const __m128 at_x1_f = _mm_castsi128_ps(at_x1), at_y1_f = _mm_castsi128_ps(at_y1);
+      const __m128 near_y0 = _mm_or_ps(_mm_and_ps(at_x1_f, d1), _mm_andnot_ps(at_x1_f, d0));
+      const __m128 near_y1 = _mm_or_ps(_mm_and_ps(at_x1_f, d3), _mm_andnot_ps(at_x1_f, d2));
+      const __m128 nearest_z = _mm_or_ps(_mm_and_ps(at_y1_f, near_y1), _mm_andnot_ps(at_y1_f, near_y0));
+      const __m128 same_f = _mm_castsi128_ps(same);
+      _mm_storeu_ps(out_z + u, _mm_or_ps(_mm_and_ps(same_f, bilinear), _mm_andnot_ps(same_f, nearest_z)));
+      __m128i packed = _mm_shufflelo_epi16(id, _MM_SHUFFLE(3, 3, 2, 0));  // 16-bit ids (no unsigned pack in SSE2)
+      packed = _mm_shufflehi_epi16(packed, _MM_SHUFFLE(3, 3, 2, 0));
+      packed = _mm_shuffle_epi32(packed, _MM_SHUFFLE(3, 3, 2, 0));
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(out_id + u), packed);
+    }
+#endif
+    for (; u < width; ++u) scalar(u);
+  }
+
+  // Resamples the W x H bottom-up read-back to the k.width x k.height frame: crop, or the lens
+  // distortion (RGB bilinear as cv::remap, ids nearest, depth bilinear within one id). Also
+  // records the id runs of every row (stripe_runs_) for GroundTruth.
   void Resample(const CameraIntrinsics& k, int W, int H, const std::vector<uint8_t>& rgba,
                 const std::vector<uint16_t>& ids, const std::vector<float>& depth, RasterFrame* fr) {
     const size_t n = static_cast<size_t>(k.width) * k.height;
     fr->rgb.resize(n * 3);
     fr->instance.resize(n);
     fr->depth.resize(n);
-    // Every output pixel depends on the sources only: row blocks run in parallel, the result
-    // does not depend on the split.
-    // (One fused pass per row, floor done inline: std::floor is a libm call without SSE4.1.)
-    const float inf = std::numeric_limits<float>::infinity();
-    cv::parallel_for_(cv::Range(0, k.height), [&](const cv::Range& rows) {
-      for (int v = rows.start; v < rows.end; ++v) {
-        uint16_t* out_id = &fr->instance[static_cast<size_t>(v) * k.width];
-        float* out_z = &fr->depth[static_cast<size_t>(v) * k.width];
-        if (maps_.nearest.empty()) {
-          const size_t src = static_cast<size_t>(H - 1 - (v + maps_.margin_y)) * W + maps_.margin_x;
-          std::memcpy(out_id, &ids[src], k.width * sizeof(uint16_t));
-          std::memcpy(out_z, &depth[src], k.width * sizeof(float));
-          continue;
-        }
-        const int32_t* nearest = &maps_.nearest[static_cast<size_t>(v) * k.width];
-        const float* mx = maps_.map_x.ptr<float>(v);
-        const float* my = maps_.map_y.ptr<float>(v);
-        for (int u = 0; u < k.width; ++u) {
-          const int32_t s = nearest[u];
-          if (s < 0) {
-            out_id[u] = 0;
-            out_z[u] = inf;
-            continue;
+    const bool distorted = !maps_.nearest.empty();
+    const bool own_remap = distorted && RemapMatchesOpenCv();
+    // Every output pixel depends on the sources only: kResampleStripes fixed row stripes run in
+    // parallel, the result does not depend on the split. Each stripe also records the runs of
+    // equal ids of its rows (GroundTruth's statistics and contour masks), in row order.
+    stripe_runs_.resize(kResampleStripes);
+    cv::parallel_for_(cv::Range(0, kResampleStripes), [&](const cv::Range& stripes) {
+      for (int si = stripes.start; si < stripes.end; ++si) {
+        std::vector<IdRun>& runs = stripe_runs_[si];
+        runs.clear();
+        for (int v = k.height * si / kResampleStripes; v < k.height * (si + 1) / kResampleStripes; ++v) {
+          uint16_t* out_id = &fr->instance[static_cast<size_t>(v) * k.width];
+          float* out_z = &fr->depth[static_cast<size_t>(v) * k.width];
+          uint8_t* out_rgb = &fr->rgb[static_cast<size_t>(v) * k.width * 3];
+          if (!distorted) {
+            const size_t src = static_cast<size_t>(H - 1 - (v + maps_.margin_y)) * W + maps_.margin_x;
+            std::memcpy(out_id, &ids[src], k.width * sizeof(uint16_t));
+            std::memcpy(out_z, &depth[src], k.width * sizeof(float));
+            RgbaToRgbRow(&rgba[src * 4], k.width, out_rgb);
+          } else {
+            ResampleGtRow(v, k.width, W, ids.data(), depth.data(), out_id, out_z);
+            if (own_remap)
+              RemapRgbRow(rgba.data(), W, H, maps_.fixed_xy.ptr<int16_t>(v), maps_.fixed_frac.ptr<uint16_t>(v),
+                          k.width, out_rgb);
           }
-          const uint16_t id = ids[s];
-          out_id[u] = id;
-          out_z[u] = depth[s];
-          if (id == 0) continue;
-          // Depth: bilinear where the 2x2 source neighbourhood is one surface (same id), so the
-          // value belongs to the output pixel's own ray; nearest at id edges (never blended).
-          const float sx = mx[u], sy = my[u];
-          int x0 = static_cast<int>(sx), y0 = static_cast<int>(sy);
-          x0 -= sx < static_cast<float>(x0);
-          y0 -= sy < static_cast<float>(y0);
-          if (x0 < 0 || y0 < 0 || x0 + 1 >= W || y0 + 1 >= H) continue;
-          const float ax = sx - x0, ay = sy - y0;
-          const size_t q0 = static_cast<size_t>(H - 1 - y0) * W + x0, q2 = q0 - W;
-          if (ids[q0] != id || ids[q0 + 1] != id || ids[q2] != id || ids[q2 + 1] != id) continue;
-          out_z[u] = (1 - ay) * ((1 - ax) * depth[q0] + ax * depth[q0 + 1]) + ay * ((1 - ax) * depth[q2] + ax * depth[q2 + 1]);
+          AppendRuns(out_id, k.width, v, &runs);
         }
       }
-    }, 8);
-    prof_.Mark("resample_gt", false);  // (the "resample" mark that follows: RGB)
-    if (maps_.nearest.empty()) {
-      for (int v = 0; v < k.height; ++v) {
-        const uint8_t* src = &rgba[(static_cast<size_t>(H - 1 - (v + maps_.margin_y)) * W + maps_.margin_x) * 4];
-        uint8_t* dst = &fr->rgb[static_cast<size_t>(v) * k.width * 3];
-        for (int u = 0; u < k.width; ++u)
-          for (int c = 0; c < 3; ++c) dst[3 * u + c] = src[4 * u + c];
-      }
-      return;
+    });
+    if (distorted && !own_remap) {
+      // Bilinear remap straight from the bottom-up RGBA read-back (map_y_gl = H - 1 - map_y).
+      cv::Mat gl(H, W, CV_8UC4, const_cast<uint8_t*>(rgba.data()));
+      cv::Mat out;
+      cv::remap(gl, out, maps_.fixed_xy, maps_.fixed_frac, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      cv::Mat dst(k.height, k.width, CV_8UC3, fr->rgb.data());
+      cv::cvtColor(out, dst, cv::COLOR_RGBA2RGB);
     }
-    // Bilinear remap straight from the bottom-up RGBA read-back (map_y_gl = H - 1 - map_y).
-    // (remap_out_ is kept across frames: remap reuses it when the size matches.)
-    cv::Mat gl(H, W, CV_8UC4, const_cast<uint8_t*>(rgba.data()));
-    cv::Mat& out = remap_out_;
-    cv::remap(gl, out, maps_.fixed_xy, maps_.fixed_frac, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    cv::Mat dst(k.height, k.width, CV_8UC3, fr->rgb.data());
-    cv::cvtColor(out, dst, cv::COLOR_RGBA2RGB);
   }
 
   // ---- ground truth ----
@@ -1939,18 +2240,38 @@ class OsmesaRasterizer final : public Rasterizer {
     }
   };
 
-  // `member(id)`: whether instance id belongs to the object.
-  template <typename Member>
-  static void Contours(const std::vector<uint16_t>& inst, int width, const Stats& s, Member&& member,
-                       VisibleObject* o) {
+  // A run of equal nonzero instance ids in one row of the final image: pixels x0..x1 (inclusive).
+  struct IdRun {
+    int32_t y, x0, x1;
+    uint16_t id;
+  };
+  static constexpr int kResampleStripes = 8;  // fixed row stripes of Resample (split-independent)
+  static void AppendRuns(const uint16_t* row, int width, int y, std::vector<IdRun>* runs) {
+    for (int x = 0; x < width;) {
+      const uint16_t id = row[x];
+      int e = x + 1;
+      while (e < width && row[e] == id) ++e;
+      if (id) runs->push_back({y, x, e - 1, id});
+      x = e;
+    }
+  }
+  // The runs of instance id `id` (row order): [begin, end) of runs_by_id_.
+  struct RunSpan {
+    const IdRun* begin = nullptr;
+    const IdRun* end = nullptr;
+  };
+  RunSpan RunsOf(uint16_t id) const {
+    return {runs_by_id_.data() + run_begin_[id], runs_by_id_.data() + run_begin_[id + 1u]};
+  }
+
+  // External contours of the union of the runs in `spans` (bounding box s), largest first.
+  static void Contours(const std::vector<RunSpan>& spans, const Stats& s, VisibleObject* o) {
     // ROI with a 1-pixel frame so contours along the ROI edge close properly.
     const int w = s.x1 - s.x0 + 3, h = s.y1 - s.y0 + 3;
     cv::Mat mask = cv::Mat::zeros(h, w, CV_8U);
-    for (int y = s.y0; y <= s.y1; ++y) {
-      const uint16_t* row = &inst[static_cast<size_t>(y) * width];
-      uint8_t* m = mask.ptr<uint8_t>(y - s.y0 + 1);
-      for (int x = s.x0; x <= s.x1; ++x) m[x - s.x0 + 1] = member(row[x]) ? 255 : 0;
-    }
+    for (const RunSpan& span : spans)
+      for (const IdRun* r = span.begin; r != span.end; ++r)
+        std::memset(mask.ptr<uint8_t>(r->y - s.y0 + 1) + (r->x0 - s.x0 + 1), 255, r->x1 - r->x0 + 1);
     std::vector<std::vector<cv::Point>> cs;
     cv::findContours(mask, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE, cv::Point(s.x0 - 1, s.y0 - 1));
     std::vector<std::pair<double, size_t>> order;
@@ -1968,6 +2289,39 @@ class OsmesaRasterizer final : public Rasterizer {
     return s.count > 0 && (s.x0 == 0 || s.y0 == 0 || s.x1 == width - 1 || s.y1 == height - 1);
   }
 
+  // Disjoint rectangles {x0, y0, x1, y1} (exclusive ends) covering the union of `rects`: horizontal
+  // bands between the rectangles' y bounds, the merged x intervals of each band, bands with the
+  // same intervals joined.
+  static std::vector<std::array<int, 4>> DisjointCover(const std::vector<std::array<int, 4>>& rects) {
+    std::vector<int> ys;
+    for (const auto& r : rects) ys.insert(ys.end(), {r[1], r[3]});
+    std::sort(ys.begin(), ys.end());
+    ys.erase(std::unique(ys.begin(), ys.end()), ys.end());
+    std::vector<std::array<int, 4>> out;
+    std::vector<std::pair<int, int>> previous;
+    for (size_t i = 0; i + 1 < ys.size(); ++i) {
+      std::vector<std::pair<int, int>> spans;
+      for (const auto& r : rects)
+        if (r[1] <= ys[i] && r[3] >= ys[i + 1]) spans.emplace_back(r[0], r[2]);
+      std::sort(spans.begin(), spans.end());
+      std::vector<std::pair<int, int>> merged;
+      for (const auto& sp : spans) {
+        if (!merged.empty() && sp.first <= merged.back().second) {
+          merged.back().second = std::max(merged.back().second, sp.second);
+        } else {
+          merged.push_back(sp);
+        }
+      }
+      if (!merged.empty() && merged == previous) {  // the band below has the same intervals
+        for (size_t k = out.size() - merged.size(); k < out.size(); ++k) out[k][3] = ys[i + 1];
+      } else {
+        for (const auto& sp : merged) out.push_back({sp.first, ys[i], sp.second, ys[i + 1]});
+      }
+      previous = std::move(merged);
+    }
+    return out;
+  }
+
   std::string NameOf(uint16_t id) const {
     if (id == kGroundInstanceId) return "ground";
     if (id >= kClutterInstanceIdBase) {
@@ -1980,30 +2334,35 @@ class OsmesaRasterizer final : public Rasterizer {
   void GroundTruth(const CameraIntrinsics& k, int W, int H, const Frustum& view, const CullPlanes* cam_cull,
                    const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA, RasterFrame* fr) {
     const int w = k.width, h = k.height;
-    // Per-id statistics in kStatBlocks fixed row blocks on the worker threads, merged in block
-    // order (sums and min/max: the result does not depend on the split or the thread count).
-    constexpr int kStatBlocks = 4;
-    // Kept across frames (4 x 1.3 MB: fresh ones would page-fault every frame).
-    std::vector<std::vector<Stats>>& block_stats = gt_block_stats_;
-    block_stats.resize(kStatBlocks);
-    cv::parallel_for_(cv::Range(0, kStatBlocks), [&](const cv::Range& r) {
-      for (int bi = r.start; bi < r.end; ++bi) {
-        std::vector<Stats>& st = block_stats[bi];
-        st.assign(65536, Stats{});
-        for (int y = h * bi / kStatBlocks; y < h * (bi + 1) / kStatBlocks; ++y) {
-          const uint16_t* row = &fr->instance[static_cast<size_t>(y) * w];
-          for (int x = 0; x < w; ++x)
-            if (row[x]) st[row[x]].Add(x, y);
-        }
-      }
-    });
-    std::vector<Stats>& stats = block_stats[0];
-    for (int bi = 1; bi < kStatBlocks; ++bi)
-      for (size_t id = 1; id < stats.size(); ++id)
-        if (block_stats[bi][id].count) stats[id].Merge(block_stats[bi][id]);
+    // Per-id statistics from the runs Resample recorded (sums and min/max: the result does not
+    // depend on the stripes or the thread count). The runs are bucketed by id (counting sort,
+    // row order kept) for the contour masks.
+    std::vector<uint32_t>& begin = run_begin_;
+    begin.assign(65537, 0);
+    for (const auto& runs : stripe_runs_)
+      for (const IdRun& r : runs) ++begin[r.id + 1u];
+    for (size_t id = 1; id < begin.size(); ++id) begin[id] += begin[id - 1];
+    runs_by_id_.resize(begin.back());
+    {
+      std::vector<uint32_t>& cursor = run_cursor_;
+      cursor.assign(begin.begin(), begin.end() - 1);
+      for (const auto& runs : stripe_runs_)
+        for (const IdRun& r : runs) runs_by_id_[cursor[r.id]++] = r;
+    }
     std::map<uint16_t, Stats> per_id;
-    for (size_t id = 1; id < stats.size(); ++id)
-      if (stats[id].count) per_id.emplace(static_cast<uint16_t>(id), stats[id]);
+    for (uint32_t id = 1; id < 65536; ++id) {
+      if (begin[id] == begin[id + 1]) continue;
+      Stats s;
+      const RunSpan span = RunsOf(static_cast<uint16_t>(id));
+      s.y0 = span.begin->y;
+      s.y1 = (span.end - 1)->y;
+      for (const IdRun* r = span.begin; r != span.end; ++r) {
+        s.count += r->x1 - r->x0 + 1;
+        s.x0 = std::min(s.x0, r->x0);
+        s.x1 = std::max(s.x1, r->x1);
+      }
+      per_id.emplace(static_cast<uint16_t>(id), s);
+    }
     std::vector<Stats> part_stats;
     for (const auto& [id, s] : per_id) {
       VisibleObject o;
@@ -2019,8 +2378,7 @@ class OsmesaRasterizer final : public Rasterizer {
     // Contours per object are independent: in parallel, each into its own slot.
     cv::parallel_for_(cv::Range(0, static_cast<int>(fr->parts.size())), [&](const cv::Range& r) {
       for (int i = r.start; i < r.end; ++i) {
-        const uint16_t id = fr->parts[i].instance_id;
-        Contours(fr->instance, w, part_stats[i], [id](uint16_t v) { return v == id; }, &fr->parts[i]);
+        Contours({RunsOf(fr->parts[i].instance_id)}, part_stats[i], &fr->parts[i]);
       }
     });
     // Items: union of their parts.
@@ -2049,10 +2407,9 @@ class OsmesaRasterizer final : public Rasterizer {
     }
     cv::parallel_for_(cv::Range(0, static_cast<int>(fr->items.size())), [&](const cv::Range& r) {
       for (int i = r.start; i < r.end; ++i) {
-        const std::vector<uint16_t>& ids = *visible_ids[i];
-        Contours(fr->instance, w, item_stats[i],
-                 [&ids](uint16_t v) { return v != 0 && std::find(ids.begin(), ids.end(), v) != ids.end(); },
-                 &fr->items[i]);
+        std::vector<RunSpan> spans;
+        for (uint16_t id : *visible_ids[i]) spans.push_back(RunsOf(id));
+        Contours(spans, item_stats[i], &fr->items[i]);
       }
     });
     prof_.Mark("gt_stats", false);
@@ -2081,7 +2438,10 @@ class OsmesaRasterizer final : public Rasterizer {
         for (size_t j = 0; j < nb; ++j) {
           glUniform1ui(mask_.Loc("u_bit"), 1u << j);
           Eigen::AlignedBox2d rect;
-          for (uint16_t id : *visible_ids[b0 + j]) rect.extend(WindowRect(parts_[id - 1].box, mvp, X_CA, W, H));
+          // (Parts without triangles, e.g. an absent cover, have an empty box, which WindowRect
+          // would widen to the whole target.)
+          for (uint16_t id : *visible_ids[b0 + j])
+            if (!parts_[id - 1].chunks.empty()) rect.extend(WindowRect(parts_[id - 1].box, mvp, X_CA, W, H));
           if (rect.isEmpty()) continue;
           glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
                     static_cast<GLsizei>(rect.max().x() - rect.min().x()),
@@ -2091,25 +2451,66 @@ class OsmesaRasterizer final : public Rasterizer {
         glDisable(GL_SCISSOR_TEST);
         glDisable(GL_COLOR_LOGIC_OP);
         prof_.Mark("occ_draw", true, &drawn_indices_);
+        // Coverage lies inside the window rectangles of the batch's drawn parts (the scissors are
+        // their unions per item; a part without triangles draws nothing): read back a disjoint
+        // cover of their union (each into its place in the W x H buffer) and visit it only.
+        std::vector<std::array<int, 4>> rects;
+        for (size_t j = 0; j < nb; ++j)
+          for (uint16_t id : *visible_ids[b0 + j]) {
+            if (parts_[id - 1].chunks.empty()) continue;
+            const Eigen::AlignedBox2d r = WindowRect(parts_[id - 1].box, mvp, X_CA, W, H);
+            const int x0 = std::clamp(static_cast<int>(r.min().x()), 0, W), y0 = std::clamp(static_cast<int>(r.min().y()), 0, H);
+            const int x1 = std::clamp(static_cast<int>(r.max().x()), 0, W), y1 = std::clamp(static_cast<int>(r.max().y()), 0, H);
+            if (!r.isEmpty() && x1 > x0 && y1 > y0) rects.push_back({x0, y0, x1, y1});
+          }
+        const std::vector<std::array<int, 4>> cover = DisjointCover(rects);
+        uint32_t* mask = mask_buf_.data();
         glBindFramebuffer(GL_READ_FRAMEBUFFER, mask_fbo_);
         glReadBuffer(GL_COLOR_ATTACHMENT0);
-        glReadPixels(0, 0, W, H, GL_RED_INTEGER, GL_UNSIGNED_INT, mask_buf_.data());
-        // Per-row-block statistics merged afterwards (sums and min/max: split-independent).
+        glPixelStorei(GL_PACK_ROW_LENGTH, W);
+        for (const auto& c : cover)
+          glReadPixels(c[0], c[1], c[2] - c[0], c[3] - c[1], GL_RED_INTEGER, GL_UNSIGNED_INT,
+                       mask + static_cast<size_t>(c[1]) * W + c[0]);
+        glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+        // The cover's row segments (y, x0, x1) in fixed blocks, statistics per block merged
+        // afterwards (sums and min/max: split-independent). Each output pixel counts the bits of
+        // its nearest source (the inverse map lists the output pixels of a source pixel).
+        std::vector<std::array<int, 3>> segments;
+        for (const auto& c : cover)
+          for (int y = c[1]; y < c[3]; ++y) segments.push_back({y, c[0], c[2]});
         constexpr int kBlocks = 16;
         std::vector<std::vector<Stats>> part(kBlocks, std::vector<Stats>(nb));
-        const uint32_t* mask = mask_buf_.data();
+        const bool distorted = !maps_.nearest.empty();
+        const int n_seg = static_cast<int>(segments.size());
         cv::parallel_for_(cv::Range(0, kBlocks), [&](const cv::Range& r) {
           for (int bi = r.start; bi < r.end; ++bi) {
             std::vector<Stats>& a = part[bi];
-            ForEachSourceRows(k, W, H, h * bi / kBlocks, h * (bi + 1) / kBlocks, [&](size_t out, long src) {
-              if (src < 0) return;
-              uint32_t bits = mask[src];
+            auto add = [&](uint32_t bits, int x, int y) {
               while (bits) {
                 const int j = __builtin_ctz(bits);
                 bits &= bits - 1;
-                a[j].Add(static_cast<int>(out % w), static_cast<int>(out / w));
+                a[j].Add(x, y);
               }
-            });
+            };
+            for (int si = n_seg * bi / kBlocks; si < n_seg * (bi + 1) / kBlocks; ++si) {
+              const auto [y, x_begin, x_end] = segments[si];
+              const uint32_t* row = mask + static_cast<size_t>(y) * W;
+              if (distorted) {
+                for (int x = x_begin; x < x_end; ++x) {
+                  if (!row[x]) continue;
+                  const size_t p = static_cast<size_t>(y) * W + x;
+                  for (uint32_t e = maps_.inverse_begin[p]; e < maps_.inverse_begin[p + 1]; ++e) {
+                    const uint32_t out = maps_.inverse_out[e];
+                    add(row[x], static_cast<int>(out % w), static_cast<int>(out / w));
+                  }
+                }
+              } else {
+                const int v = H - 1 - y - maps_.margin_y;
+                if (v < 0 || v >= h) continue;
+                for (int x = std::max(x_begin, maps_.margin_x); x < std::min(x_end, maps_.margin_x + w); ++x)
+                  if (row[x]) add(row[x], x - maps_.margin_x, v);
+              }
+            }
           }
         });
         std::vector<Stats> a(nb);
@@ -2155,8 +2556,9 @@ class OsmesaRasterizer final : public Rasterizer {
   std::vector<uint16_t> ids_buf_;
   std::vector<float> depth_buf_;
   std::vector<uint32_t> mask_buf_;
-  std::vector<std::vector<Stats>> gt_block_stats_;
-  cv::Mat remap_out_;
+  std::vector<std::vector<IdRun>> stripe_runs_;  // Resample's id runs per stripe (row order)
+  std::vector<IdRun> runs_by_id_;                // the same, bucketed by id (row order kept)
+  std::vector<uint32_t> run_begin_, run_cursor_;  // runs of id i: [run_begin_[i], run_begin_[i + 1])
   GLuint empty_vao_ = 0;
   std::vector<GpuPart> parts_, env_parts_;
   raster_internal::SkinLayout skin_;
