@@ -1059,6 +1059,7 @@ class OsmesaRasterizer final : public Rasterizer {
     const bool single_pass = samples_ <= 1;
 
     ++frame_counter_;
+    CullSkinDoors(mvp);
     const bool sky = env_.site == RasterSite::kTarmac && env_.draw_sky;
     GLuint query = 0;
     if (prof_.on) {
@@ -1388,7 +1389,9 @@ class OsmesaRasterizer final : public Rasterizer {
     const bool soft = lighting_.pcf_radius > 2.0f;
     const bool cascade1 = sun && detail_shadow_.valid;
     const bool spots = !lighting_.spots.empty();
-    const int key = kind | (skin << 2) | (mode << 6) | (sun << 8) | (soft << 9) | (cascade1 << 10) | (spots << 11);
+    const int door_slots = skin == raster_internal::kSkinFuselage ? skin_door_slots_ : 0;
+    const int key = kind | (skin << 2) | (mode << 6) | (sun << 8) | (soft << 9) | (cascade1 << 10) | (spots << 11) |
+                    (door_slots << 12);
     auto it = surfaces_.find(key);
     if (it != surfaces_.end()) return it->second;
     const std::string defs = "#define SURF_KIND " + std::to_string(kind) + "\n#define SURF_SKIN " +
@@ -1397,7 +1400,8 @@ class OsmesaRasterizer final : public Rasterizer {
                              std::to_string(int(cascade1)) + "\n#define SURF_SPOTS " + std::to_string(int(spots)) +
                              "\n#define GROUND_FINE_TILE " +
                              std::to_string(raster_internal::kGroundFineTileM) + "\n#define GROUND_COARSE_TILE " +
-                             std::to_string(raster_internal::kGroundCoarseTileM) + "\n" +
+                             std::to_string(raster_internal::kGroundCoarseTileM) + "\n#define SKIN_DOOR_SLOTS " +
+                             std::to_string(door_slots) + "\n" +
                              (mode == kDeferred ? "#define DEFERRED\n" : "");
     Program prog = Link(mode == kDeferred ? raster_internal::kSkyVertexShader : raster_internal::kMeshVertexShader,
                         WithHeader(raster_internal::kSurfaceFragmentShader, mode == kForwardGt, defs));
@@ -1644,17 +1648,48 @@ class OsmesaRasterizer final : public Rasterizer {
     }
   }
 
-  // Per-model weathering layout: fuselage axis, door boxes, APU exhaust (see shaders.h).
+  // The doors whose weathering (shaders.cc FuselageSkin) can reach into the view of clip matrix
+  // mvp, in the model's order (skin_doors_in_view_), and the number of door slots the fuselage
+  // variant tests per pixel (skin_door_slots_: 0, 2, 4, 8 or 12, one compiled variant each). A
+  // pixel picks the same door as from the full list (it can only pick a door that reaches it),
+  // but an unrolled slot costs every fuselage pixel ~4 ms a 1920 x 1080 frame, and a loop over
+  // the doors cost ~45 ms (measured, P3 oxygen bay: 2 of the A320's 10 doors in view).
+  void CullSkinDoors(const Eigen::Matrix4d& mvp) {
+    const raster_internal::SkinLayout& s = skin_;
+    const Frustum view(mvp);  // conservative: without a far plane when mvp has none (reverse z)
+    const int n_all = std::min(static_cast<int>(s.doors.size()), raster_internal::kMaxSkinDoors);
+    skin_doors_in_view_.clear();
+    for (int i = 0; i < n_all; ++i) {
+      const raster_internal::SkinDoor& d = s.doors[i];
+      // Where door i acts: x in (lo.x - 1, hi.x + 4.5), |z - lo.z| < 2, on its side of the XZ
+      // plane (p.y (lo.y + hi.y) > 0) and on the fuselage (|y| < its half width: a box of the
+      // whole half-space would meet nearly every frustum by the box-vs-planes test); 1 cm and
+      // 20 % larger.
+      const float side = d.lo[1] + d.hi[1];
+      if (side == 0) continue;  // reaches no pixel
+      const float yw = 1.2f * s.radius + 0.01f;
+      const Eigen::AlignedBox3f reach(Eigen::Vector3f(d.lo[0] - 1.01f, side > 0 ? 0.0f : -yw, d.lo[2] - 2.01f),
+                                      Eigen::Vector3f(d.hi[0] + 4.51f, side > 0 ? yw : 0.0f, d.lo[2] + 2.01f));
+      if (view.Classify(reach) != 0) skin_doors_in_view_.push_back(i);
+    }
+    const int n = static_cast<int>(skin_doors_in_view_.size());
+    skin_door_slots_ = n == 0 ? 0 : n <= 2 ? 2 : n <= 4 ? 4 : n <= 8 ? 8 : raster_internal::kMaxSkinDoors;
+  }
+
+  // Per-model weathering layout: fuselage axis, APU exhaust and the doors in view (see shaders.h
+  // and CullSkinDoors; u_door_hi[k].w = the door's index in the layout, its placards' seed).
   void SetSkinUniforms(Program* p) {
     const raster_internal::SkinLayout& s = skin_;
     glUniform4f(p->Loc("u_fus"), s.axis_z, s.x_begin, s.x_end, s.radius);
     glUniform3f(p->Loc("u_apu"), s.apu[0], s.apu[1], s.apu[2]);
-    const int nd = std::min(static_cast<int>(s.doors.size()), raster_internal::kMaxSkinDoors);
+    const int nd = static_cast<int>(skin_doors_in_view_.size());
     glUniform1i(p->Loc("u_num_doors"), nd);
-    for (int i = 0; i < nd; ++i) {
-      const std::string idx = "[" + std::to_string(i) + "]";
+    for (int k = 0; k < nd; ++k) {
+      const int i = skin_doors_in_view_[k];
+      const std::string idx = "[" + std::to_string(k) + "]";
+      const float hi[4] = {s.doors[i].hi[0], s.doors[i].hi[1], s.doors[i].hi[2], static_cast<float>(i)};
       glUniform4fv(p->Loc("u_door_lo" + idx), 1, s.doors[i].lo);
-      glUniform4fv(p->Loc("u_door_hi" + idx), 1, s.doors[i].hi);
+      glUniform4fv(p->Loc("u_door_hi" + idx), 1, hi);
     }
     const int ni = std::min(static_cast<int>(s.inlets.size()), raster_internal::kMaxSkinInlets);
     glUniform1i(p->Loc("u_num_inlets"), ni);
@@ -2562,6 +2597,8 @@ class OsmesaRasterizer final : public Rasterizer {
   GLuint empty_vao_ = 0;
   std::vector<GpuPart> parts_, env_parts_;
   raster_internal::SkinLayout skin_;
+  std::vector<int> skin_doors_in_view_;  // this frame's (CullSkinDoors): indices into skin_.doors
+  int skin_door_slots_ = raster_internal::kMaxSkinDoors;
   GpuPart ground_;
   std::vector<std::string> part_names_, part_items_;
   Eigen::AlignedBox3d model_bounds_;

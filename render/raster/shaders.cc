@@ -260,21 +260,13 @@ float ValueNoise(vec2 p) {
   return mix(mix(a, b, u.x), mix(c, d, u.x), u.y);
 }
 // Octaves of value noise from wavelength lambda0 up, each faded out when smaller than the pixel
-// footprint fp (metres) so the texture does not alias at distance.
+// footprint fp (metres) so the texture does not alias at distance (a faded-out octave adds
+// exactly w * 0.5). (`octaves` is a literal at every call: the loop unrolls. Skipping the
+// faded-out octaves in a data-dependent loop, which llvmpipe leaves once no lane needs it, cost
+// more than their noise: measured 7 ms of the P3 frame's 270 ms of fuselage shading.)
 float Fbm(vec2 p, float lambda0, int octaves, float fp) {
   float s = 0.0, w = 0.5, lambda = lambda0, norm = 0.0;
-  // Octaves fully faded out (fp / lambda >= 1.2: fade 0, the term is exactly w * 0.5) come
-  // first since lambda grows; they are skipped without a noise lookup. (llvmpipe leaves a
-  // loop as soon as no lane needs another iteration, unlike an if, whose both sides run.)
-  int o = 0;
-  while (o < octaves && fp >= 1.2 * lambda) {
-    s += w * 0.5;
-    norm += w;
-    w *= 0.55;
-    lambda *= 2.1;
-    ++o;
-  }
-  for (; o < octaves; ++o) {
+  for (int o = 0; o < octaves; ++o) {
     float fade = 1.0 - smoothstep(0.3, 1.2, fp / lambda);
     s += w * mix(0.5, ValueNoise(p / lambda + vec2(17.0 * float(o), 31.0 * float(o))), fade);
     norm += w;
@@ -355,9 +347,14 @@ void HangarFloor(vec2 p, float fp, inout vec3 albedo, inout float rough) {
 const int u_skin = SURF_SKIN;
 uniform vec4 u_fus;          // fuselage axis z, skin x begin, x end, half width
 uniform vec3 u_apu;          // APU exhaust centre
+#ifndef SKIN_DOOR_SLOTS
+#define SKIN_DOOR_SLOTS 12
+#endif
+// The doors whose weathering can reach into the view (osmesa_rasterizer.cc CullSkinDoors), in
+// the model's order; SKIN_DOOR_SLOTS (>= u_num_doors) of them are tested per pixel.
 uniform int u_num_doors;
 uniform vec4 u_door_lo[12];  // xyz min, w = kind (0 door, 1 overwing exit, 2 cargo)
-uniform vec4 u_door_hi[12];
+uniform vec4 u_door_hi[12];  // xyz max, w = the door's index in the model's layout (its placards' seed)
 uniform int u_num_inlets;
 uniform vec4 u_inlet[4];     // engine inlet throats: x, centre y, z, radius (shaders.h SkinLayout)
 
@@ -466,12 +463,17 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
   }
   // Doors: streaks from the sill corners running aft and down, drips below the sill, and
   // small dark placard bars ("text") beside the passenger doors and above the exits.
-  // (The nearest door is picked first so only its streaks are evaluated.)
+  // (The last door reaching the pixel is picked first so only its streaks are evaluated. The
+  // slots are unrolled, a compile-time count: the same search as a loop over u_num_doors, the
+  // door arrays indexed by the loop counter, cost ~45 ms of the P3 frame's 270 ms of fuselage
+  // shading whatever the door count, 2 or 10; an unrolled slot costs ~4 ms.)
   float mark = 0.0;
   int di = -1;
-  for (int i = 0; i < u_num_doors; ++i) {
+  for (int i = 0; i < SKIN_DOOR_SLOTS; ++i) {
     vec3 lo = u_door_lo[i].xyz, hi = u_door_hi[i].xyz;
-    if (p.x > lo.x - 1.0 && p.x < hi.x + 4.5 && p.y * (lo.y + hi.y) > 0.0 && abs(p.z - lo.z) < 2.0) di = i;
+    if (i < u_num_doors && p.x > lo.x - 1.0 && p.x < hi.x + 4.5 && p.y * (lo.y + hi.y) > 0.0 &&
+        abs(p.z - lo.z) < 2.0)
+      di = i;
   }
   if (di >= 0) {
     vec3 lo = u_door_lo[di].xyz, hi = u_door_hi[di].xyz;
@@ -496,7 +498,7 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
       float line = floor(lz / 0.022);
       float inline_z = lz - 0.022 * line;
       float ch = floor(lx / 0.011);
-      float word = Hash01(vec2(ch * 0.13 + float(di), line + 31.0));
+      float word = Hash01(vec2(ch * 0.13 + u_door_hi[di].w, line + 31.0));
       float on = step(0.0, lx) * step(lx, 0.32 - 0.1 * line) * step(0.0, lz) * step(lz, 0.045) *
                  step(0.004, inline_z) * step(inline_z, 0.013) * step(0.18, word) * step(0.002, lx - 0.011 * ch);
       mark = on * (0.25 + 0.65 * (1.0 - smoothstep(0.002, 0.008, fp)));

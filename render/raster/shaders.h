@@ -21,7 +21,9 @@ extern const char* const kMeshVertexShader;
 /// 2x2 or 3x3 PCF taps) and SURF_CASCADE1 (0/1: detail shadow cascade valid): llvmpipe executes
 /// both sides of a branch under a lane mask, so one shader branching on uniforms made every
 /// pixel pay for every material's code, both PCF kernels and both cascades. Also needs
-/// GROUND_FINE_TILE / GROUND_COARSE_TILE (kGroundFineTileM / kGroundCoarseTileM). Samplers:
+/// GROUND_FINE_TILE / GROUND_COARSE_TILE (kGroundFineTileM / kGroundCoarseTileM), and
+/// SKIN_DOOR_SLOTS (0..kMaxSkinDoors, default kMaxSkinDoors): how many of the door uniforms
+/// (u_num_doors <= SKIN_DOOR_SLOTS) the fuselage skin tests per pixel, unrolled. Samplers:
 /// u_shadow (one depth atlas holding both cascades, so a pixel does one PCF lookup in the
 /// cascade it picks), u_ground_fine / u_ground_coarse (baked ground noise).
 /// With "#define DEFERRED" it is a full-screen pass (with kSkyVertexShader) that shades from the
