@@ -214,12 +214,7 @@ TEST(RasterGeometry, OcclusionAndBorderCut) {
   // Item "back" partly hidden by item "front"; its unoccluded count must equal its visible
   // count in a render without the occluder (exactly: same pixels, same pipeline).
   Model both, alone;
-  for (Model* m : {&both, &alone}) {
-    Part& b = m->AddPart("back", "paint_white", "back");
-    AddBox(&b.mesh, {0.5, 1.0, 1.0}, At(10, 0, 1.5));
-  }
-  Part& fr = both.AddPart("front", "decal_red", "front");
-  AddBox(&fr.mesh, {0.2, 0.4, 0.4}, At(6, 0.3, 1.5));
+  raster_test::OccluderScene(&both, &alone);
   RasterEnvironment env;
   env.clutter_density = 0;
   const CameraIntrinsics k = raster_test::SmallCamera();

@@ -92,6 +92,17 @@ inline double Luma(const RasterFrame& f, size_t i) {
   return 0.299 * f.rgb[3 * i] + 0.587 * f.rgb[3 * i + 1] + 0.114 * f.rgb[3 * i + 2];
 }
 
+/// Item "back" (a white box 10 m ahead of a camera at (0, 0, 1.5) looking along +X) partly
+/// hidden by item "front" (a red box at 6 m) in `both`; `alone` has "back" only.
+inline void OccluderScene(Model* both, Model* alone) {
+  for (Model* m : {both, alone}) {
+    Part& b = m->AddPart("back", "paint_white", "back");
+    AddBox(&b.mesh, {0.5, 1.0, 1.0}, At(10, 0, 1.5));
+  }
+  Part& fr = both->AddPart("front", "decal_red", "front");
+  AddBox(&fr.mesh, {0.2, 0.4, 0.4}, At(6, 0.3, 1.5));
+}
+
 /// A named view of the A320 (tests that compare two renders over many views).
 struct View {
   std::string name;
