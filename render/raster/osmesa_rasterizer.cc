@@ -957,13 +957,14 @@ class OsmesaRasterizer final : public Rasterizer {
     model_bounds_ = model.Bounds();
     // The parts' chunks and levels of detail on the worker threads (into ChunkMesh's cache;
     // each part's result depends on its mesh only), then uploaded in order on this thread.
+    std::vector<std::shared_ptr<const ChunkedMesh>> chunked(model.parts.size());
     cv::parallel_for_(cv::Range(0, static_cast<int>(model.parts.size())), [&](const cv::Range& r) {
       for (int i = r.start; i < r.end; ++i)
-        if (!model.parts[i].mesh.Empty()) ChunkMesh(model.parts[i].mesh);
+        if (!model.parts[i].mesh.Empty()) chunked[i] = ChunkMesh(model.parts[i].mesh);
     });
     for (size_t i = 0; i < model.parts.size(); ++i) {
       const Part& part = model.parts[i];
-      parts_.push_back(Upload(part.name, part.mesh, part.material, static_cast<uint16_t>(i + 1)));
+      parts_.push_back(Upload(part.name, part.mesh, part.material, static_cast<uint16_t>(i + 1), chunked[i]));
       parts_.back().skin = raster_internal::SkinClassOfPart(part.name);
       part_names_.push_back(part.name);
       part_items_.push_back(part.item_id);
@@ -1243,7 +1244,9 @@ class OsmesaRasterizer final : public Rasterizer {
       throw RuntimeFailure("OSMesaMakeCurrent failed");
   }
 
-  GpuPart Upload(const std::string& name, const TriangleMesh& mesh, const std::string& material, uint16_t id) {
+  // `chunked`: the mesh's ChunkMesh when the caller has it already.
+  GpuPart Upload(const std::string& name, const TriangleMesh& mesh, const std::string& material, uint16_t id,
+                 std::shared_ptr<const ChunkedMesh> chunked = nullptr) {
     GpuPart g;
     g.id = id;
     const Material* m = FindMaterial(material);
@@ -1262,7 +1265,7 @@ class OsmesaRasterizer final : public Rasterizer {
       }
       g.box.extend(mesh.positions[i]);
     }
-    const std::shared_ptr<const ChunkedMesh> chunked = ChunkMesh(mesh);
+    if (!chunked) chunked = ChunkMesh(mesh);
     const std::vector<uint32_t>& indices = chunked->indices;
     g.chunks = chunked->chunks;
     g.has_whole = chunked->has_whole;
@@ -1439,14 +1442,9 @@ class OsmesaRasterizer final : public Rasterizer {
       GLuint first;
       GLsizei count;
       p.whole.Level(lod_rule_->AllowedM(p.whole.box), &first, &count);
-      size_t chunked = 0;  // the chunks in view
-      for (const Chunk& ch : p.chunks) {
-        if (c != 2 && f.Classify(ch.box) == 0) continue;
-        GLuint cf;
-        GLsizei cn;
-        ch.Level(lod_rule_->AllowedM(ch.box), &cf, &cn);
-        chunked += cn;
-      }
+      size_t chunked = 0;  // the chunks in view (full detail: a compact part's chunks have no levels)
+      for (const Chunk& ch : p.chunks)
+        if (c == 2 || f.Classify(ch.box) != 0) chunked += ch.count;
       if (static_cast<size_t>(count) < chunked) {  // the whole part at its level
         const bool culled = cull && p.cull_back && cull->Clear(p.box);
         if (culled) glEnable(GL_CULL_FACE);
@@ -2247,8 +2245,9 @@ class OsmesaRasterizer final : public Rasterizer {
     });
     if (distorted && !own_remap) {
       // Bilinear remap straight from the bottom-up RGBA read-back (map_y_gl = H - 1 - map_y).
+      // (remap_out_ is kept across frames: remap reuses it when the size matches.)
       cv::Mat gl(H, W, CV_8UC4, const_cast<uint8_t*>(rgba.data()));
-      cv::Mat out;
+      cv::Mat& out = remap_out_;
       cv::remap(gl, out, maps_.fixed_xy, maps_.fixed_frac, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
       cv::Mat dst(k.height, k.width, CV_8UC3, fr->rgb.data());
       cv::cvtColor(out, dst, cv::COLOR_RGBA2RGB);
@@ -2591,6 +2590,7 @@ class OsmesaRasterizer final : public Rasterizer {
   std::vector<uint16_t> ids_buf_;
   std::vector<float> depth_buf_;
   std::vector<uint32_t> mask_buf_;
+  cv::Mat remap_out_;  // the cv::remap fallback's output (Resample)
   std::vector<std::vector<IdRun>> stripe_runs_;  // Resample's id runs per stripe (row order)
   std::vector<IdRun> runs_by_id_;                // the same, bucketed by id (row order kept)
   std::vector<uint32_t> run_begin_, run_cursor_;  // runs of id i: [run_begin_[i], run_begin_[i + 1])
