@@ -25,7 +25,6 @@
 namespace preflight {
 namespace {
 
-using raster_test::CatalogViews;
 using raster_test::LookAt;
 using raster_test::View;
 
@@ -79,21 +78,9 @@ TEST(RasterCulling, CatalogViewsAgreeWithTheUnculledRender) {
   o.lod_max_error_px = 0;
   auto culled = MakeRasterizer(o);
   auto unculled = MakeUnculled(o);
-  RasterEnvironment tarmac, hangar;
-  hangar.site = RasterSite::kHangar;
-  bool env_hangar = false;
-  for (Rasterizer* r : {culled.get(), unculled.get()}) {
-    r->SetModel(ac.model);
-    r->SetEnvironment(tarmac);
-  }
   Difference worst;
-  for (const View& v : CatalogViews(ac, kScale)) {
-    if (v.hangar != env_hangar) {
-      env_hangar = v.hangar;
-      for (Rasterizer* r : {culled.get(), unculled.get()}) r->SetEnvironment(env_hangar ? hangar : tarmac);
-    }
-    SCOPED_TRACE(v.name);
-    const RasterFrame a = culled->Render(v.K, v.X_AC), b = unculled->Render(v.K, v.X_AC);
+  raster_test::ForEachCatalogViewPair(ac, kScale, culled.get(), unculled.get(),
+                                      [&](const View&, const RasterFrame& a, const RasterFrame& b) {
     ASSERT_EQ(a.items.size(), b.items.size());
     const Difference d = Compare(a, b);
     EXPECT_LE(d.ids_or_depth, kMaxIdsOrDepthPx);
@@ -102,7 +89,7 @@ TEST(RasterCulling, CatalogViewsAgreeWithTheUnculledRender) {
     worst.ids_or_depth = std::max(worst.ids_or_depth, d.ids_or_depth);
     worst.rgb_elsewhere = std::max(worst.rgb_elsewhere, d.rgb_elsewhere);
     worst.occlusion_px = std::max(worst.occlusion_px, d.occlusion_px);
-  }
+  });
   std::printf("culled vs unculled, worst view: ids/depth %d px, colour elsewhere %d px, occlusion %d px\n",
               worst.ids_or_depth, worst.rgb_elsewhere, worst.occlusion_px);
 }

@@ -211,34 +211,42 @@ TEST(RasterGeometry, DepthOfAFrontalPlaneIsItsDistance) {
 }
 
 TEST(RasterGeometry, OcclusionAndBorderCut) {
-  // Item "back" partly hidden by item "front"; its unoccluded count must equal its visible
-  // count in a render without the occluder (exactly: same pixels, same pipeline).
+  // Item "back" partly hidden by item "front" (both items: both drawn in the occlusion pass);
+  // its unoccluded count must equal its visible count in a render without the occluder
+  // (exactly: same pixels, same pipeline), through the pinhole and through the distortion remap.
   Model both, alone;
   raster_test::OccluderScene(&both, &alone);
   RasterEnvironment env;
   env.clutter_density = 0;
-  const CameraIntrinsics k = raster_test::SmallCamera();
   const Eigen::Isometry3d X_AC = LookAt({0, 0, 1.5}, {10, 0, 1.5});
   auto r = MakeRasterizer();
-  r->SetModel(alone);
   r->SetEnvironment(env);
-  const RasterFrame f_alone = r->Render(k, X_AC);
-  r->SetModel(both);
-  const RasterFrame f_both = r->Render(k, X_AC);
-  const VisibleObject* a = raster_test::FindObject(f_alone.items, "back");
-  const VisibleObject* b = raster_test::FindObject(f_both.items, "back");
-  ASSERT_NE(a, nullptr);
-  ASSERT_NE(b, nullptr);
-  EXPECT_EQ(b->unoccluded_pixel_count, a->pixel_count);
-  EXPECT_LT(b->pixel_count, a->pixel_count);
-  EXPECT_NEAR(b->occluded_fraction, 1.0 - double(b->pixel_count) / a->pixel_count, 1e-12);
-  EXPECT_GT(b->occluded_fraction, 0.05);
-  EXPECT_FALSE(b->cut_by_border);
-  // Look to the side: the back box leaves the frame.
-  const RasterFrame f_cut = r->Render(k, LookAt({0, 0, 1.5}, {10, 5.5, 1.5}));
-  const VisibleObject* c = raster_test::FindObject(f_cut.items, "back");
-  ASSERT_NE(c, nullptr);
-  EXPECT_TRUE(c->cut_by_border);
+  for (const CameraIntrinsics& k : {raster_test::SmallCamera(), raster_test::DistortedSmallCamera()}) {
+    SCOPED_TRACE(k.HasDistortion() ? "distorted" : "pinhole");
+    r->SetModel(alone);
+    const RasterFrame f_alone = r->Render(k, X_AC);
+    r->SetModel(both);
+    const RasterFrame f_both = r->Render(k, X_AC);
+    const VisibleObject* a = raster_test::FindObject(f_alone.items, "back");
+    const VisibleObject* b = raster_test::FindObject(f_both.items, "back");
+    const VisibleObject* front = raster_test::FindObject(f_both.items, "front");
+    ASSERT_NE(a, nullptr);
+    ASSERT_NE(b, nullptr);
+    ASSERT_NE(front, nullptr);
+    EXPECT_EQ(a->unoccluded_pixel_count, a->pixel_count);
+    EXPECT_EQ(b->unoccluded_pixel_count, a->pixel_count);
+    EXPECT_LT(b->pixel_count, a->pixel_count);
+    EXPECT_NEAR(b->occluded_fraction, 1.0 - double(b->pixel_count) / a->pixel_count, 1e-12);
+    EXPECT_GT(b->occluded_fraction, 0.05);
+    EXPECT_EQ(front->unoccluded_pixel_count, front->pixel_count);  // nothing in front of it
+    EXPECT_EQ(front->occluded_fraction, 0.0);
+    EXPECT_FALSE(b->cut_by_border);
+    // Look to the side: the back box leaves the frame.
+    const RasterFrame f_cut = r->Render(k, LookAt({0, 0, 1.5}, {10, 5.5, 1.5}));
+    const VisibleObject* c = raster_test::FindObject(f_cut.items, "back");
+    ASSERT_NE(c, nullptr);
+    EXPECT_TRUE(c->cut_by_border);
+  }
 }
 
 }  // namespace

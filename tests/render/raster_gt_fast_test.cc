@@ -1,8 +1,8 @@
 // Ground truth of the rasterizer after the lens distortion remap: the per-part / per-item
 // statistics and contours describe the frame's own instance mask, and the occlusion statistics
 // (drawn per item, 32 items per pass, read back over the items' window rectangles only) equal
-// the visible statistics of a render without the occluder — with and without distortion, and
-// across more than one pass of 32 items.
+// the visible statistics of a render without the occluder across more than one pass of 32 items
+// (one item pair, with and without distortion: raster_geometry_test.cc OcclusionAndBorderCut).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -20,18 +20,8 @@ namespace preflight {
 namespace {
 
 using raster_test::At;
+using raster_test::DistortedSmallCamera;
 using raster_test::LookAt;
-
-// Barrel distortion strong enough that the nearest/bilinear maps are far from the identity
-// (margins of tens of pixels at 640 x 360), with a tangential term breaking the symmetry.
-CameraIntrinsics DistortedSmallCamera() {
-  CameraIntrinsics k = raster_test::SmallCamera();
-  k.k1 = -0.14;
-  k.k2 = 0.02;
-  k.p1 = 0.0015;
-  k.cx += 0.3;
-  return k;
-}
 
 struct MaskStats {
   int count = 0;
@@ -126,41 +116,6 @@ TEST(RasterGtFast, PartAndItemStatisticsDescribeTheDistortedInstanceMask) {
       ExpectDescribesMask(f, item, ids);
     }
   }
-}
-
-TEST(RasterGtFast, DistortedOcclusionEqualsTheRenderWithoutTheOccluder) {
-  // Item "back" partly hidden by item "front" (both items: both drawn in the occlusion pass).
-  Model both, alone;
-  raster_test::OccluderScene(&both, &alone);
-  RasterEnvironment env;
-  env.clutter_density = 0;
-  const CameraIntrinsics k = DistortedSmallCamera();
-  const Eigen::Isometry3d X_AC = LookAt({0, 0, 1.5}, {10, 0, 1.5});
-  auto r = MakeRasterizer();
-  r->SetModel(alone);
-  r->SetEnvironment(env);
-  const RasterFrame f_alone = r->Render(k, X_AC);
-  r->SetModel(both);
-  const RasterFrame f_both = r->Render(k, X_AC);
-  const VisibleObject* a = raster_test::FindObject(f_alone.items, "back");
-  const VisibleObject* b = raster_test::FindObject(f_both.items, "back");
-  const VisibleObject* front = raster_test::FindObject(f_both.items, "front");
-  ASSERT_NE(a, nullptr);
-  ASSERT_NE(b, nullptr);
-  ASSERT_NE(front, nullptr);
-  EXPECT_EQ(a->unoccluded_pixel_count, a->pixel_count);
-  EXPECT_EQ(b->unoccluded_pixel_count, a->pixel_count);  // exactly: same pixels, same pipeline
-  EXPECT_LT(b->pixel_count, a->pixel_count);
-  EXPECT_NEAR(b->occluded_fraction, 1.0 - double(b->pixel_count) / a->pixel_count, 1e-12);
-  EXPECT_GT(b->occluded_fraction, 0.05);
-  EXPECT_EQ(front->unoccluded_pixel_count, front->pixel_count);  // nothing in front of it
-  EXPECT_EQ(front->occluded_fraction, 0.0);
-  EXPECT_FALSE(b->cut_by_border);
-  // Turned to the side, the back box leaves the distorted frame.
-  const RasterFrame f_cut = r->Render(k, LookAt({0, 0, 1.5}, {10, 5.5, 1.5}));
-  const VisibleObject* c = raster_test::FindObject(f_cut.items, "back");
-  ASSERT_NE(c, nullptr);
-  EXPECT_TRUE(c->cut_by_border);
 }
 
 // 40 small items on a wall of 8 x 5 (two occlusion passes of 32 items, many separate window

@@ -22,7 +22,6 @@
 namespace preflight {
 namespace {
 
-using raster_test::CatalogViews;
 using raster_test::View;
 
 struct LodDifference {
@@ -104,21 +103,9 @@ TEST(RasterLod, ViewsStayWithinTheErrorBoundAndHaveNoCracks) {
   const Aircraft ac = BuildA320();
   auto lod = MakeRasterizer(WithLod(0.25));
   auto full = MakeRasterizer(WithLod(0));
-  RasterEnvironment tarmac, hangar;
-  hangar.site = RasterSite::kHangar;
-  bool env_hangar = false;
-  for (Rasterizer* r : {lod.get(), full.get()}) {
-    r->SetModel(ac.model);
-    r->SetEnvironment(tarmac);
-  }
   LodDifference worst;
-  for (const View& v : CatalogViews(ac, 1.0 / 3.0)) {
-    if (v.hangar != env_hangar) {
-      env_hangar = v.hangar;
-      for (Rasterizer* r : {lod.get(), full.get()}) r->SetEnvironment(env_hangar ? hangar : tarmac);
-    }
-    SCOPED_TRACE(v.name);
-    const RasterFrame a = lod->Render(v.K, v.X_AC), b = full->Render(v.K, v.X_AC);
+  raster_test::ForEachCatalogViewPair(ac, 1.0 / 3.0, lod.get(), full.get(),
+                                      [&](const View& v, const RasterFrame& a, const RasterFrame& b) {
     ASSERT_EQ(a.instance.size(), b.instance.size());
     EXPECT_LE(a.triangles, b.triangles);
     const LodDifference d = Compare(a, b, v.K);
@@ -132,7 +119,7 @@ TEST(RasterLod, ViewsStayWithinTheErrorBoundAndHaveNoCracks) {
     worst.shift_p50 = std::max(worst.shift_p50, d.shift_p50);
     worst.shift_p99 = std::max(worst.shift_p99, d.shift_p99);
     worst.rgb_changed = std::max(worst.rgb_changed, d.rgb_changed);
-  }
+  });
   std::printf("LOD vs full detail, worst view: ids %.2e, interior holes %.2e, depth shift p50 %.3f px p99 %.3f px, "
               "colour > 24 DN %.2e\n",
               worst.ids, worst.holes, worst.shift_p50, worst.shift_p99, worst.rgb_changed);

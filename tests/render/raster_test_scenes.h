@@ -1,6 +1,8 @@
 #pragma once
 // Small analytic scenes and helpers for the rasterizer tests (tests/render/raster_*_test.cc).
 
+#include <gtest/gtest.h>
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
@@ -39,6 +41,17 @@ inline CameraIntrinsics SmallCamera() {
   k.fx = k.fy = 550;
   k.cx = 319.5;
   k.cy = 179.5;
+  return k;
+}
+
+/// SmallCamera with barrel distortion strong enough that the remap maps are far from the
+/// identity (margins of tens of pixels at 640 x 360) and a tangential term breaking the symmetry.
+inline CameraIntrinsics DistortedSmallCamera() {
+  CameraIntrinsics k = SmallCamera();
+  k.k1 = -0.14;
+  k.k2 = 0.02;
+  k.p1 = 0.0015;
+  k.cx += 0.3;
   return k;
 }
 
@@ -136,6 +149,29 @@ inline std::vector<View> CatalogViews(const Aircraft& ac, double scale) {
     for (const auto& w : wides)
       views.push_back({std::string(hangar ? "hangar " : "tarmac ") + w.name, wide, LookAt(w.eye, w.target), hangar});
   return views;
+}
+
+/// Renders every CatalogViews(ac, scale) view with both rasterizers (the A320 on the tarmac, the
+/// hangar views in the hangar) and calls f(view, frame_a, frame_b) under a trace of the view's
+/// name; stops at the first fatal failure.
+template <typename F>
+void ForEachCatalogViewPair(const Aircraft& ac, double scale, Rasterizer* a, Rasterizer* b, F&& f) {
+  RasterEnvironment tarmac, hangar;
+  hangar.site = RasterSite::kHangar;
+  bool env_hangar = false;
+  for (Rasterizer* r : {a, b}) {
+    r->SetModel(ac.model);
+    r->SetEnvironment(tarmac);
+  }
+  for (const View& v : CatalogViews(ac, scale)) {
+    if (v.hangar != env_hangar) {
+      env_hangar = v.hangar;
+      for (Rasterizer* r : {a, b}) r->SetEnvironment(env_hangar ? hangar : tarmac);
+    }
+    SCOPED_TRACE(v.name);
+    f(v, a->Render(v.K, v.X_AC), b->Render(v.K, v.X_AC));
+    if (::testing::Test::HasFatalFailure()) return;
+  }
 }
 
 inline const VisibleObject* FindObject(const std::vector<VisibleObject>& v, const std::string& name) {
