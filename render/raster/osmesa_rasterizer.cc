@@ -939,7 +939,8 @@ class OsmesaRasterizer final : public Rasterizer {
       if (*t) glDeleteTextures(1, t);
     FreeTargets();
     for (auto& [key, p] : surfaces_) glDeleteProgram(p.id);
-    for (Program* p : {&gt_, &gbuf_, &mask_, &shadow_, &sky_, &sky_gt_}) glDeleteProgram(p->id);
+    for (Program* p : {&gt_, &gbuf_, &mask_, &shadow_, &sky_, &sky_gt_, &ground_shadow_bake_[0], &ground_shadow_bake_[1]})
+      if (p->id) glDeleteProgram(p->id);
     if (materials_tex_) glDeleteTextures(1, &materials_tex_);
     glDeleteVertexArrays(1, &empty_vao_);
     OSMesaDestroyContext(ctx_);
@@ -1393,14 +1394,17 @@ class OsmesaRasterizer final : public Rasterizer {
     const bool cascade1 = sun && detail_shadow_.valid;
     const bool spots = !lighting_.spots.empty();
     const int door_slots = skin == raster_internal::kSkinFuselage ? skin_door_slots_ : 0;
+    // The baked ground shadow serves the ground where the global map is the only cascade.
+    const bool ground_bake = (kind == kTarmac || kind == kHangarFloor) && sun && !cascade1 && ground_shadow_valid_;
     const int key = kind | (skin << 2) | (mode << 6) | (sun << 8) | (soft << 9) | (cascade1 << 10) | (spots << 11) |
-                    (door_slots << 12);
+                    (door_slots << 12) | (ground_bake << 16);
     auto it = surfaces_.find(key);
     if (it != surfaces_.end()) return it->second;
     const std::string defs = "#define SURF_KIND " + std::to_string(kind) + "\n#define SURF_SKIN " +
                              std::to_string(skin) + "\n#define SURF_SUN " + std::to_string(int(sun)) +
                              "\n#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n#define SURF_CASCADE1 " +
-                             std::to_string(int(cascade1)) + "\n#define SURF_SPOTS " + std::to_string(int(spots)) +
+                             std::to_string(int(cascade1)) + "\n#define SURF_GROUND_BAKE " +
+                             std::to_string(int(ground_bake)) + "\n#define SURF_SPOTS " + std::to_string(int(spots)) +
                              "\n#define GROUND_FINE_TILE " +
                              std::to_string(raster_internal::kGroundFineTileM) + "\n#define GROUND_COARSE_TILE " +
                              std::to_string(raster_internal::kGroundCoarseTileM) + "\n#define SKIN_DOOR_SLOTS " +
@@ -1619,6 +1623,8 @@ class OsmesaRasterizer final : public Rasterizer {
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, atlas_tex_);
     glUniform1i(p->Loc("u_shadow"), 0);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, ground_shadow_tex_);
     glActiveTexture(GL_TEXTURE2);
     glBindTexture(GL_TEXTURE_2D, ground_fine_tex_);
     glActiveTexture(GL_TEXTURE3);
@@ -1626,6 +1632,7 @@ class OsmesaRasterizer final : public Rasterizer {
     glActiveTexture(GL_TEXTURE0);
     glUniform1i(p->Loc("u_ground_fine"), 2);
     glUniform1i(p->Loc("u_ground_coarse"), 3);
+    glUniform1i(p->Loc("u_ground_shadow"), 1);
     glUniformMatrix4fv(p->Loc("u_shadow_mat0"), 1, GL_FALSE, ShadowLookup(global_shadow_).data());
     glUniformMatrix4fv(p->Loc("u_shadow_mat1"), 1, GL_FALSE, ShadowLookup(detail_shadow_).data());
     glUniform4fv(p->Loc("u_shadow_rect0"), 1, AtlasRect(global_shadow_).data());
@@ -1688,7 +1695,13 @@ class OsmesaRasterizer final : public Rasterizer {
       const float hi[4] = {s.doors[i].hi[0], s.doors[i].hi[1], s.doors[i].hi[2], static_cast<float>(i)};
       glUniform4fv(p->Loc("u_door_lo" + idx), 1, s.doors[i].lo);
       glUniform4fv(p->Loc("u_door_hi" + idx), 1, hi);
+      const raster_internal::SkinDoor& d = s.doors[i];
+      const float reach[4] = {d.lo[0] - 1.0f, d.hi[0] + 4.5f, d.lo[1] + d.hi[1], d.lo[2]};
+      glUniform4fv(p->Loc("u_door_reach" + idx), 1, reach);
     }
+    const float never[4] = {1e30f, -1e30f, 0.0f, 0.0f};  // the unused slots match no pixel
+    for (int k = nd; k < raster_internal::kMaxSkinDoors; ++k)
+      glUniform4fv(p->Loc("u_door_reach[" + std::to_string(k) + "]"), 1, never);
     const int ni = std::min(static_cast<int>(s.inlets.size()), raster_internal::kMaxSkinInlets);
     glUniform1i(p->Loc("u_num_inlets"), ni);
     for (int i = 0; i < ni; ++i) glUniform4fv(p->Loc("u_inlet[" + std::to_string(i) + "]"), 1, s.inlets[i].data());
@@ -1836,6 +1849,10 @@ class OsmesaRasterizer final : public Rasterizer {
     if (atlas_fbo_) glDeleteFramebuffers(1, &atlas_fbo_);
     if (atlas_tex_) glDeleteTextures(1, &atlas_tex_);
     atlas_fbo_ = atlas_tex_ = 0;
+    if (ground_shadow_fbo_) glDeleteFramebuffers(1, &ground_shadow_fbo_);
+    if (ground_shadow_tex_) glDeleteTextures(1, &ground_shadow_tex_);
+    ground_shadow_fbo_ = ground_shadow_tex_ = 0;
+    ground_shadow_valid_ = false;
     atlas_w_ = atlas_h_ = 0;
   }
 
@@ -1971,6 +1988,68 @@ class OsmesaRasterizer final : public Rasterizer {
     s->valid = true;
   }
 
+  // The sun's visibility on the ground plane z = 0 per texel of the global map (shaders.cc
+  // kGroundShadowBakeFragmentShader), baked with the map: the ground shades from one bilinear
+  // fetch of it instead of the PCF taps when the global map is the only cascade (wide views;
+  // measured on the bench frame: tarmac shading -8 ms of 38). The texel (u, v) holds the
+  // lookup of the ground point whose biased map coordinates (SunShadow: the point raised by
+  // 1.5 texels along its normal +Z) are (u, v); their map depth is affine in (u, v):
+  // q_z = dot((u, v, 1), u_bake_depth). Not baked for a sun within 3 degrees of the horizon
+  // (the ground's map coordinates degenerate) or with RasterOptions::bake_ground_shadow off.
+  void BakeGroundShadow() {
+    ground_shadow_valid_ = false;
+    if (!options_.bake_ground_shadow || lighting_.sun_dir.z() < 0.05f) return;
+    const int n = global_shadow_.size;
+    if (!ground_shadow_tex_) {
+      glGenTextures(1, &ground_shadow_tex_);
+      glBindTexture(GL_TEXTURE_2D, ground_shadow_tex_);
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, n, n, 0, GL_RED, GL_UNSIGNED_BYTE, nullptr);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+      glGenFramebuffers(1, &ground_shadow_fbo_);
+      glBindFramebuffer(GL_FRAMEBUFFER, ground_shadow_fbo_);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, ground_shadow_tex_, 0);
+      CheckFbo("ground shadow");
+    }
+    const bool soft = lighting_.pcf_radius > 2.0f;
+    Program& bake = ground_shadow_bake_[soft];
+    if (!bake.id)
+      bake = Link(raster_internal::kSkyVertexShader,
+                  WithHeader(raster_internal::kGroundShadowBakeFragmentShader, false,
+                             "#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n"));
+    // Map coordinates of the raised ground point (x, y, b): q = L (x, y, b, 1), L affine.
+    const Eigen::Matrix4d L = ShadowLookup(global_shadow_).cast<double>();
+    const double b = 1.5 * static_cast<double>(global_shadow_.texel_m);
+    const Eigen::Matrix2d A = L.block<2, 2>(0, 0);
+    const Eigen::Vector2d t = L.block<2, 1>(0, 2) * b + L.block<2, 1>(0, 3);
+    if (std::abs(A.determinant()) < 1e-12) return;
+    const Eigen::RowVector2d g = L.block<1, 2>(2, 0) * A.inverse();
+    const double c = L(2, 2) * b + L(2, 3) - g * t;
+    glBindFramebuffer(GL_FRAMEBUFFER, ground_shadow_fbo_);
+    const GLenum buf = GL_COLOR_ATTACHMENT0;
+    glDrawBuffers(1, &buf);
+    glViewport(0, 0, n, n);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_STENCIL_TEST);
+    glDisable(GL_SCISSOR_TEST);
+    glDisable(GL_CULL_FACE);
+    bake.Use();
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, atlas_tex_);
+    glUniform1i(bake.Loc("u_shadow"), 0);
+    glUniform4fv(bake.Loc("u_shadow_rect0"), 1, AtlasRect(global_shadow_).data());
+    glUniform1f(bake.Loc("u_pcf_radius"), lighting_.pcf_radius);
+    glUniform3f(bake.Loc("u_bake_depth"), static_cast<float>(g.x()), static_cast<float>(g.y()), static_cast<float>(c));
+    glUniform1f(bake.Loc("u_bake_size"), static_cast<float>(n));
+    glBindVertexArray(empty_vao_);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glEnable(GL_DEPTH_TEST);
+    CheckGl("ground shadow bake");
+    ground_shadow_valid_ = true;
+  }
+
   void UpdateShadows(const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC, const Frustum& view, int W, int H,
                      double cx, double cy) {
     if (lighting_.sun_e.maxCoeff() <= 0) {
@@ -1987,6 +2066,7 @@ class OsmesaRasterizer final : public Rasterizer {
       for (int c = 0; c < 8; ++c) corners.push_back(b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
       global_shadow_.clip = LightClip(corners, d0, d1, &global_shadow_.texel_m, global_shadow_.size);
       RenderShadow(&global_shadow_);
+      BakeGroundShadow();
     }
     detail_shadow_.valid = false;
     if (detail_shadow_.size <= 0) return;
@@ -2608,6 +2688,9 @@ class OsmesaRasterizer final : public Rasterizer {
   Lighting lighting_;
   ShadowMap global_shadow_, detail_shadow_;
   GLuint atlas_tex_ = 0, atlas_fbo_ = 0;
+  GLuint ground_shadow_tex_ = 0, ground_shadow_fbo_ = 0;  // BakeGroundShadow
+  bool ground_shadow_valid_ = false;
+  Program ground_shadow_bake_[2];  // by PCF kernel (crisp, soft)
   GLuint ground_fine_tex_ = 0, ground_coarse_tex_ = 0;
   int atlas_w_ = 0, atlas_h_ = 0;
   DistortionMaps maps_;

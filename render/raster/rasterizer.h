@@ -70,6 +70,12 @@ struct RasterOptions {
   int detail_shadow_map_size = 2048;  ///< view-fitted cascade, texels per side (0 = off)
   double near_m = 0.05;               ///< near clip plane (m along +z_C)
   double far_m = 3000.0;              ///< far clip plane (m along +z_C)
+  /// Shade the ground from a per-environment bake of the sun's visibility on it (one texel per
+  /// texel of the global shadow map) where the global map is the only cascade (wide views),
+  /// instead of the PCF lookups per pixel. Ground pixels change by the bake's bilinear
+  /// filtering only (tests/render/raster_ground_shadow_test.cc). Costs one full-map pass when
+  /// the sun or the model changes.
+  bool bake_ground_shadow = true;
   /// Render each visible item alone to measure its unoccluded pixel count (occlusion GT).
   bool compute_occlusion = true;
   /// Cull the back faces of closed parts and of the aircraft's outer skins (osmesa_rasterizer.cc
@@ -79,9 +85,13 @@ struct RasterOptions {
   /// (meshoptimizer, borders locked) whose geometric error bound, projected at the chunk's
   /// nearest depth, is at most this many pixels; shadow casters within half a shadow texel.
   /// Ids, depth and colour all come from the same geometry, so the ground truth describes the
-  /// image exactly; against the full mesh (the ray-caster's) a surface moves by at most this
-  /// much (tests/render/raster_lod_test.cc). 0 = full detail everywhere.
-  double lod_max_error_px = 0.25;
+  /// image exactly; against the full mesh (the ray-caster's) a surface moves by about this
+  /// much (the simplifier's error is an estimate: 99th percentile 0.57 px at 0.5, measured by
+  /// tests/render/raster_lod_test.cc). 0 = full detail everywhere. Default 0.5 (owner's
+  /// decision, issue 4 performance: at 0.25 the bench frame drew 171k triangles, at 0.5 133k,
+  /// -7 ms of G-buffer and occlusion; half a pixel is below the lens' and the effects chain's
+  /// blur, and the ground truth follows the drawn geometry either way).
+  double lod_max_error_px = 0.5;
   /// If > 0, sets LP_NUM_THREADS before the first GL context of the process is created.
   /// llvmpipe reads it once per process; the output does not depend on it (tested).
   int lp_num_threads = 0;

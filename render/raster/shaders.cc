@@ -196,6 +196,31 @@ void main() {
   "  return normalize(n);\n"                                                               \
   "}\n"
 
+// PCF over a footprint of about +-r texels. Every tap is a hardware 2x2 bilinear comparison
+// (GL_LINEAR compare), so a crisp footprint (r <= 2) needs only 2x2 taps at +-r/2 (the tents
+// overlap: no gap in the kernel); a soft one keeps the 3x3 taps at spacing r.
+// The kernel is chosen at compile time (SURF_PCF_SOFT = u_pcf_radius > 2, a per-environment
+// constant), so only one of them is evaluated. Shared by the surface shader and the ground
+// shadow bake (kGroundShadowBakeFragmentShader), which must give the same visibility.
+#define PREFLIGHT_SHADOW_TAP_GLSL                                                                          \
+  "float ShadowTap(sampler2DShadow s, vec3 q, float r) {\n"                                               \
+  "  vec2 ts = 1.0 / vec2(textureSize(s, 0));\n"                                                          \
+  "#if SURF_PCF_SOFT == 0\n"                                                                              \
+  "  vec2 d = ts * (0.5 * r);\n"                                                                          \
+  "  return 0.25 * (texture(s, vec3(q.xy + vec2(-d.x, -d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, -d.y), q.z)) +\n" \
+  "                 texture(s, vec3(q.xy + vec2(-d.x, d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, d.y), q.z)));\n"  \
+  "#else\n"                                                                                               \
+  "  float sum = 0.0;\n"                                                                                  \
+  "  for (int i = -1; i <= 1; ++i)\n"                                                                     \
+  "    for (int j = -1; j <= 1; ++j) sum += texture(s, vec3(q.xy + vec2(i, j) * ts * r, q.z));\n"       \
+  "  return sum / 9.0;\n"                                                                                 \
+  "#endif\n"                                                                                              \
+  "}\n"                                                                                                   \
+  "float InsideMap(vec3 q, float margin) {\n"                                                             \
+  "  return step(margin, q.x) * step(q.x, 1.0 - margin) * step(margin, q.y) * step(q.y, 1.0 - margin) *\n" \
+  "         step(q.z, 1.0);\n"                                                                            \
+  "}\n"
+
 const char* const kSurfaceFragmentShader =
     "layout(location = 0) out vec4 o_color;\n"
     "#ifdef DEFERRED\n"
@@ -355,6 +380,9 @@ uniform vec3 u_apu;          // APU exhaust centre
 uniform int u_num_doors;
 uniform vec4 u_door_lo[12];  // xyz min, w = kind (0 door, 1 overwing exit, 2 cargo)
 uniform vec4 u_door_hi[12];  // xyz max, w = the door's index in the model's layout (its placards' seed)
+// Where door k acts (osmesa_rasterizer.cc SetSkinUniforms): x in (lo.x - 1, hi.x + 4.5), on
+// its side (p.y (lo.y + hi.y) > 0), |z - lo.z| < 2; slots past u_num_doors never match.
+uniform vec4 u_door_reach[12];  // lo.x - 1, hi.x + 4.5, lo.y + hi.y, lo.z
 uniform int u_num_inlets;
 uniform vec4 u_inlet[4];     // engine inlet throats: x, centre y, z, radius (shaders.h SkinLayout)
 
@@ -470,10 +498,8 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
   float mark = 0.0;
   int di = -1;
   for (int i = 0; i < SKIN_DOOR_SLOTS; ++i) {
-    vec3 lo = u_door_lo[i].xyz, hi = u_door_hi[i].xyz;
-    if (i < u_num_doors && p.x > lo.x - 1.0 && p.x < hi.x + 4.5 && p.y * (lo.y + hi.y) > 0.0 &&
-        abs(p.z - lo.z) < 2.0)
-      di = i;
+    vec4 r = u_door_reach[i];
+    di = p.x > r.x && p.x < r.y && p.y * r.z > 0.0 && abs(p.z - r.w) < 2.0 ? i : di;
   }
   if (di >= 0) {
     vec3 lo = u_door_lo[di].xyz, hi = u_door_hi[di].xyz;
@@ -599,30 +625,18 @@ float V_Smith(float nl, float nv, float a) {
   return 1.0 / ((nl * (1.0 - k) + k) * (nv * (1.0 - k) + k) * 4.0);
 }
 
-// PCF over a footprint of about +-r texels. Every tap is a hardware 2x2 bilinear comparison
-// (GL_LINEAR compare), so a crisp footprint (r <= 2) needs only 2x2 taps at +-r/2 (the tents
-// overlap: no gap in the kernel); a soft one keeps the 3x3 taps at spacing r.
-// The kernel is chosen at compile time (SURF_PCF_SOFT = u_pcf_radius > 2, a per-environment
-// constant), so only one of them is evaluated.
-float ShadowTap(sampler2DShadow s, vec3 q, float r) {
-  vec2 ts = 1.0 / vec2(textureSize(s, 0));
-#if SURF_PCF_SOFT == 0
-  vec2 d = ts * (0.5 * r);
-  return 0.25 * (texture(s, vec3(q.xy + vec2(-d.x, -d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, -d.y), q.z)) +
-                 texture(s, vec3(q.xy + vec2(-d.x, d.y), q.z)) + texture(s, vec3(q.xy + vec2(d.x, d.y), q.z)));
-#else
-  float sum = 0.0;
-  for (int i = -1; i <= 1; ++i)
-    for (int j = -1; j <= 1; ++j) sum += texture(s, vec3(q.xy + vec2(i, j) * ts * r, q.z));
-  return sum / 9.0;
-#endif
-}
-float InsideMap(vec3 q, float margin) {
-  return step(margin, q.x) * step(q.x, 1.0 - margin) * step(margin, q.y) * step(q.y, 1.0 - margin) *
-         step(q.z, 1.0);
-}
-// One cascade per pixel: the detail cascade where the point is inside it, else the global map
+)" PREFLIGHT_SHADOW_TAP_GLSL R"(// One cascade per pixel: the detail cascade where the point is inside it, else the global map
 // (lit outside both). The choice only selects coordinates, so there is a single PCF lookup.
+#if SURF_GROUND_BAKE != 0
+// The ground (n = +Z) in the global map only (no detail cascade this frame): the visibility
+// baked per texel of the global map (kGroundShadowBakeFragmentShader, the same lookup at each
+// texel centre's ground point), filtered bilinearly: one fetch instead of the PCF taps.
+uniform sampler2D u_ground_shadow;
+float SunShadow(vec3 p, vec3 n) {
+  vec3 q = (u_shadow_mat0 * vec4(p + vec3(0.0, 0.0, 1.5 * u_shadow_texel.x), 1.0)).xyz;
+  return texture(u_ground_shadow, q.xy).r;
+}
+#else
 float SunShadow(vec3 p, vec3 n) {
   vec3 q = (u_shadow_mat0 * vec4(p + n * (1.5 * u_shadow_texel.x), 1.0)).xyz;
   float inside = InsideMap(q, 0.002);
@@ -637,6 +651,7 @@ float SunShadow(vec3 p, vec3 n) {
   float sh = ShadowTap(u_shadow, vec3(q.xy * rect.xy + rect.zw, q.z), u_pcf_radius);
   return inside > 0.5 ? sh : 1.0;
 }
+#endif
 
 // Inside an engine inlet (u_skin == 6) the surfaces see the outside only through the throat
 // disc ahead of them; the rest of their hemisphere is the duct's grey acoustic liner, lit
@@ -834,6 +849,24 @@ void main() {
     o_noise = vec4(PFbm(x, 2.5, 3), PFbm(x + vec2(311.0, 97.0), 0.9, 2), PNoise(x * (n / u_tile), n),
                    PFbm(x, 1.5, 3));
   }
+}
+)";
+
+// Ground shadow bake (see SunShadow with SURF_GROUND_BAKE): one fragment per texel of the
+// global map region, whose centre (u, v) is the biased lookup of the ground point there; its
+// map depth is affine in (u, v) on the plane z = 0 (u_bake_depth, osmesa_rasterizer.cc).
+const char* const kGroundShadowBakeFragmentShader =
+    "layout(location = 0) out vec4 o_vis;\n"
+    "uniform sampler2DShadow u_shadow;\n"
+    "uniform vec4 u_shadow_rect0;\n"
+    "uniform float u_pcf_radius;\n"
+    "uniform vec3 u_bake_depth;\n"
+    "uniform float u_bake_size;\n" PREFLIGHT_SHADOW_TAP_GLSL R"(
+void main() {
+  vec2 uv = gl_FragCoord.xy / u_bake_size;
+  vec3 q = vec3(uv, dot(vec3(uv, 1.0), u_bake_depth));
+  float sh = ShadowTap(u_shadow, vec3(q.xy * u_shadow_rect0.xy + u_shadow_rect0.zw, q.z), u_pcf_radius);
+  o_vis = vec4(InsideMap(q, 0.002) > 0.5 ? sh : 1.0);
 }
 )";
 

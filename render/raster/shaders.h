@@ -18,7 +18,8 @@ extern const char* const kMeshVertexShader;
 /// and z_C (location 2); the skin detail changes colour and shading normal only.
 /// Needs the specialization #defines SURF_KIND (0 surface, 1 tarmac, 2 hangar floor, 3
 /// emissive), SURF_SKIN (SkinClass), SURF_SUN (0/1: sun or key light on), SURF_PCF_SOFT (0/1:
-/// 2x2 or 3x3 PCF taps) and SURF_CASCADE1 (0/1: detail shadow cascade valid): llvmpipe executes
+/// 2x2 or 3x3 PCF taps), SURF_CASCADE1 (0/1: detail shadow cascade valid) and SURF_GROUND_BAKE
+/// (0/1: the ground variants read the baked ground shadow, u_ground_shadow): llvmpipe executes
 /// both sides of a branch under a lane mask, so one shader branching on uniforms made every
 /// pixel pay for every material's code, both PCF kernels and both cascades. Also needs
 /// GROUND_FINE_TILE / GROUND_COARSE_TILE (kGroundFineTileM / kGroundCoarseTileM), and
@@ -43,6 +44,10 @@ constexpr float kGroundFineTileM = 4.0f;
 constexpr int kGroundFineSize = 1024;  // 3.9 mm texels: the finest grain octave (12 mm) resolved
 constexpr float kGroundCoarseTileM = 184.0f;
 constexpr int kGroundCoarseSize = 2048;  // 9 cm texels: the finest oil octave (0.9 m) resolved
+/// Bakes the sun's visibility on the ground plane per texel of the global shadow map (R8 target
+/// of the map's size, kSkyVertexShader; needs SURF_PCF_SOFT). The surface shader's ground
+/// variants read it with SURF_GROUND_BAKE 1 (u_ground_shadow) instead of the PCF taps.
+extern const char* const kGroundShadowBakeFragmentShader;
 /// Ground-truth only: instance id (location 1, uint) and z_C (location 2, float); location 0 unused.
 extern const char* const kGroundTruthFragmentShader;
 /// G-buffer pass of the deferred (single-sample) path: instance id (location 1, uint), z_C

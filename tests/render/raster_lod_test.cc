@@ -93,15 +93,18 @@ RasterOptions WithLod(double px) {
   return o;
 }
 
-// Measured (640x360, 44 views, lod_max_error_px = 0.25), worst view: 0.08 % of the pixels
-// change id (silhouettes), 0.004 % of the interior pixels show another part, the displacement
-// along the normal is 0.056 px at the median and 0.255 px at the 99th percentile, 0.34 % of
-// the pixels change colour by more than 24 DN. The bounds leave a margin over those; a crack
+// Measured (640x360, 44 views, the default lod_max_error_px = 0.5), worst view: 0.17 % of the
+// pixels change id (silhouettes), 0.005 % of the interior pixels show another part, the
+// displacement along the normal is 0.120 px at the median and 0.571 px at the 99th percentile
+// (the simplifier's error is an estimate, not a strict bound), 1.2 % of the pixels change
+// colour by more than 24 DN (re-triangulated curved shiny parts at the P14 tyres). (At 0.25:
+// 0.08 %, 0.004 %, 0.056 px, 0.255 px, 0.34 %.) The bounds leave a margin over those; a crack
 // between chunks or a level chosen at the wrong depth would exceed them. (Lens distortion is
 // left out of the normal estimate: it changes the cosine by a few percent.)
 TEST(RasterLod, ViewsStayWithinTheErrorBoundAndHaveNoCracks) {
   const Aircraft ac = BuildA320();
-  auto lod = MakeRasterizer(WithLod(0.25));
+  const double px = RasterOptions{}.lod_max_error_px;  // the default, what users get
+  auto lod = MakeRasterizer(WithLod(px));
   auto full = MakeRasterizer(WithLod(0));
   LodDifference worst;
   raster_test::ForEachCatalogViewPair(ac, 1.0 / 3.0, lod.get(), full.get(),
@@ -109,11 +112,11 @@ TEST(RasterLod, ViewsStayWithinTheErrorBoundAndHaveNoCracks) {
     ASSERT_EQ(a.instance.size(), b.instance.size());
     EXPECT_LE(a.triangles, b.triangles);
     const LodDifference d = Compare(a, b, v.K);
-    EXPECT_LT(d.ids, 2e-3);
+    EXPECT_LT(d.ids, 3e-3);
     EXPECT_LT(d.holes, 2e-4);
-    EXPECT_LT(d.shift_p50, 0.15);
-    EXPECT_LT(d.shift_p99, 0.5);
-    EXPECT_LT(d.rgb_changed, 6e-3);
+    EXPECT_LT(d.shift_p50, 0.3 * px);
+    EXPECT_LT(d.shift_p99, 1.3 * px);
+    EXPECT_LT(d.rgb_changed, 2e-2);
     worst.ids = std::max(worst.ids, d.ids);
     worst.holes = std::max(worst.holes, d.holes);
     worst.shift_p50 = std::max(worst.shift_p50, d.shift_p50);
@@ -134,7 +137,7 @@ TEST(RasterLod, WideViewDrawsFarFewerTriangles) {
   const Eigen::Isometry3d X_AC = raster_test::LookAt({-3.0, -9.0, 1.4}, {10.0, 0.0, 3.0});
   size_t tris[2] = {0, 0};
   for (int on = 0; on < 2; ++on) {
-    RasterOptions o = WithLod(on ? 0.25 : 0.0);
+    RasterOptions o = WithLod(on ? RasterOptions{}.lod_max_error_px : 0.0);
     o.compute_occlusion = false;
     auto r = MakeRasterizer(o);
     r->SetModel(ac.model);
