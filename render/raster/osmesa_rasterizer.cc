@@ -276,6 +276,9 @@ struct GpuPart {
   Material material{};
   int kind = kSurface;
   int skin = raster_internal::kSkinNone;  // weathering / panel-line class (shaders.h)
+  // Fuselage skin parts: per chunk, the view-independent skin features that can reach it
+  // (raster_internal::SkinStaticFeatures; the rivets are decided per view, RivetsReach).
+  std::vector<uint8_t> skin_static;
   uint16_t id = 0;
   bool casts = true;
   // Back faces may be culled (MayCullBackFaces): they are hidden from every viewpoint the
@@ -971,6 +974,9 @@ class OsmesaRasterizer final : public Rasterizer {
       part_items_.push_back(part.item_id);
     }
     skin_ = raster_internal::ComputeSkinLayout(model);
+    for (GpuPart& g : parts_)
+      if (g.skin == raster_internal::kSkinFuselage)
+        for (const Chunk& ch : g.chunks) g.skin_static.push_back(static_cast<uint8_t>(raster_internal::SkinStaticFeatures(skin_, ch.box)));
     materials_dirty_ = true;
     RebuildEnvironment();
     CheckGl("SetModel");
@@ -1033,6 +1039,10 @@ class OsmesaRasterizer final : public Rasterizer {
     camera_lod_.per_m = options_.lod_max_error_px / std::max(k.fx, k.fy);
     camera_lod_.near_m = n;
     lod_rule_ = options_.lod_max_error_px > 0 ? &camera_lod_ : nullptr;
+    {
+      const double xn = (std::max(cx, W - cx) + std::abs(k.skew) * std::max(cy, H - cy) / k.fy) / k.fx;
+      rivet_fp_per_m_ = 1.0 / (k.fx * std::sqrt(1.0 + xn * xn));
+    }
 
     prof_.Mark("setup");
     drawn_indices_ = 0;
@@ -1093,25 +1103,42 @@ class OsmesaRasterizer final : public Rasterizer {
       glStencilMask(0xFF);
       gbuf_.Use();
       SetViewUniforms(&gbuf_, mvp, X_CA, cam);
-      std::vector<const GpuPart*> variants;  // one part per variant drawn, by stencil code
-      std::map<int, Eigen::AlignedBox2d> variant_rect;  // window pixels a variant may cover
+      // The variants drawn, by stencil code: VariantCode of the part, or for the fuselage skin
+      // per chunk with the skin features that reach it (SkinCode), and the window pixels each
+      // may cover.
+      std::map<int, Variant> variants;
       const size_t indices0 = drawn_indices_;
       for (const GpuPart* p : sorted) {
         if (p == &ground_ && !env_.draw_ground) continue;
         if (p->chunks.empty() || view.Classify(p->box) == 0) continue;
-        const int code = VariantCode(*p);
-        if (std::none_of(variants.begin(), variants.end(), [&](const GpuPart* q) { return VariantCode(*q) == code; }))
-          variants.push_back(p);
-        variant_rect[code].extend(WindowRect(p->box, mvp, X_CA, W, H));
-        glStencilFunc(GL_ALWAYS, code, 0xFF);
         glUniform1ui(gbuf_.Loc("u_id"), p->id);
+        if (p->skin_static.size() == p->chunks.size() && !p->chunks.empty()) {
+          chunk_codes_.resize(p->chunks.size());
+          for (size_t c = 0; c < p->chunks.size(); ++c) {
+            const Chunk& ch = p->chunks[c];
+            const int features = p->skin_static[c] | (RivetsReach(ch.box) ? raster_internal::kSkinFeatureRivets : 0);
+            chunk_codes_[c] = static_cast<uint8_t>(SkinCode(*p, features));
+            if (view.Classify(ch.box) == 0) continue;
+            Variant& v = variants[chunk_codes_[c]];
+            v.kind = VariantKind(*p);
+            v.skin = VariantSkin(*p);
+            v.features = features;
+            v.rect.extend(WindowRect(ch.box, mvp, X_CA, W, H));
+          }
+          Draw(*p, view, cam_cull, chunk_codes_.data());
+          continue;
+        }
+        const int code = VariantCode(*p);
+        Variant& v = variants[code];
+        v.kind = VariantKind(*p);
+        v.skin = VariantSkin(*p);
+        v.rect.extend(WindowRect(p->box, mvp, X_CA, W, H));
+        glStencilFunc(GL_ALWAYS, code, 0xFF);
         Draw(*p, view, cam_cull);
       }
       main_indices = drawn_indices_ - indices0;
       end_query("gbuffer");
       glEnable(GL_STENCIL_TEST);
-      std::sort(variants.begin(), variants.end(),
-                [](const GpuPart* a, const GpuPart* b) { return VariantCode(*a) < VariantCode(*b); });
       RebuildMaterials();
       glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo_);
       const GLenum cbuf = GL_COLOR_ATTACHMENT0;
@@ -1127,11 +1154,12 @@ class OsmesaRasterizer final : public Rasterizer {
       Eigen::Matrix3d Kp;
       Kp << k.fx, k.skew, cx, 0, k.fy, cy, 0, 0, 1;
       const Eigen::Matrix3f ray = (X_AC.linear() * Kp.inverse()).cast<float>();
-      for (const GpuPart* v : variants) {
-        const Eigen::AlignedBox2d& rect = variant_rect[VariantCode(*v)];
+      for (const auto& [code, v] : variants) {
+        const Eigen::AlignedBox2d& rect = v.rect;
+        if (rect.isEmpty()) continue;
         glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
                   static_cast<GLsizei>(rect.max().x() - rect.min().x()), static_cast<GLsizei>(rect.max().y() - rect.min().y()));
-        Program* surf = &Surface(VariantKind(*v), VariantSkin(*v), kDeferred);
+        Program* surf = &Surface(v.kind, v.skin, kDeferred, v.features);
         surf->Use();
         if (SetFrameUniformsOnce(surf, mvp, X_CA, cam)) {
           glUniformMatrix3fv(surf->Loc("u_ray"), 1, GL_FALSE, ray.data());
@@ -1142,11 +1170,11 @@ class OsmesaRasterizer final : public Rasterizer {
           glUniform1i(surf->Loc("u_g_id"), 6);
           glUniform1i(surf->Loc("u_materials"), 7);
         }
-        glStencilFunc(GL_EQUAL, VariantCode(*v), 0xFF);
+        glStencilFunc(GL_EQUAL, code, 0xFF);
         glDrawArrays(GL_TRIANGLES, 0, 3);
         if (prof_.level >= 2) {  // per variant: shade_k<kind>s<skin>
           char label[32];
-          std::snprintf(label, sizeof(label), "shade_k%ds%d", VariantKind(*v), VariantSkin(*v));
+          std::snprintf(label, sizeof(label), "shade_k%ds%df%d", v.kind, v.skin, v.features);
           prof_.Mark(label);
         }
       }
@@ -1385,19 +1413,36 @@ class OsmesaRasterizer final : public Rasterizer {
   static int VariantSkin(const GpuPart& p) { return p.kind == kSurface ? p.skin : 0; }
   // Stencil code of a part's variant in the deferred path (1..31; 0 = nothing drawn).
   static int VariantCode(const GpuPart& p) { return 1 + VariantKind(p) * 8 + VariantSkin(p); }
+  // A fuselage skin chunk's code: its part's code + 32 x the skin features reaching it (up to 255).
+  static int SkinCode(const GpuPart& p, int features) { return VariantCode(p) + 32 * features; }
+  struct Variant {
+    int kind = kSurface, skin = raster_internal::kSkinNone, features = raster_internal::kSkinFeaturesAll;
+    Eigen::AlignedBox2d rect;
+  };
+  // Whether the rivet rows can show on a chunk in this view: the footprint of a pixel at depth
+  // z is at least z * rivet_fp_per_m_ (the tangent-plane step per pixel, |dp/du| >= z / (fx
+  // sqrt(1 + x_n^2)) at normalized image x_n), and the rows fade out completely at
+  // kSkinRivetFadeEnd radii (1 % margin).
+  bool RivetsReach(const Eigen::AlignedBox3f& b) const {
+    const double z = PlaneMin(camera_lod_.depth_row, b);
+    return z * rivet_fp_per_m_ < 1.01 * raster_internal::kSkinRivetFadeEnd * raster_internal::kSkinRivetRadiusM;
+  }
   Program& Surface(const GpuPart& p, bool with_gt) {
     return Surface(VariantKind(p), VariantSkin(p), with_gt ? kForwardGt : kForward);
   }
-  Program& Surface(int kind, int skin, SurfaceMode mode) {
+  Program& Surface(int kind, int skin, SurfaceMode mode, int features = raster_internal::kSkinFeaturesAll) {
     const bool sun = lighting_.sun_e.maxCoeff() > 0;
     const bool soft = lighting_.pcf_radius > 2.0f;
     const bool cascade1 = sun && detail_shadow_.valid;
     const bool spots = !lighting_.spots.empty();
-    const int door_slots = skin == raster_internal::kSkinFuselage ? skin_door_slots_ : 0;
+    if (skin != raster_internal::kSkinFuselage) features = raster_internal::kSkinFeaturesAll;
+    const int door_slots =
+        skin == raster_internal::kSkinFuselage && (features & raster_internal::kSkinFeatureDoors) ? skin_door_slots_ : 0;
+    const bool rivets = features & raster_internal::kSkinFeatureRivets, grime = features & raster_internal::kSkinFeatureGrime;
     // The baked ground shadow serves the ground where the global map is the only cascade.
     const bool ground_bake = (kind == kTarmac || kind == kHangarFloor) && sun && !cascade1 && ground_shadow_valid_;
     const int key = kind | (skin << 2) | (mode << 6) | (sun << 8) | (soft << 9) | (cascade1 << 10) | (spots << 11) |
-                    (door_slots << 12) | (ground_bake << 16);
+                    (door_slots << 12) | (ground_bake << 16) | (rivets << 17) | (grime << 18);
     auto it = surfaces_.find(key);
     if (it != surfaces_.end()) return it->second;
     const std::string defs = "#define SURF_KIND " + std::to_string(kind) + "\n#define SURF_SKIN " +
@@ -1408,7 +1453,9 @@ class OsmesaRasterizer final : public Rasterizer {
                              "\n#define GROUND_FINE_TILE " +
                              std::to_string(raster_internal::kGroundFineTileM) + "\n#define GROUND_COARSE_TILE " +
                              std::to_string(raster_internal::kGroundCoarseTileM) + "\n#define SKIN_DOOR_SLOTS " +
-                             std::to_string(door_slots) + "\n" +
+                             std::to_string(door_slots) + "\n#define SKIN_RIVETS " + std::to_string(int(rivets)) +
+                             "\n#define SKIN_GRIME_EXTRA " + std::to_string(int(grime)) + "\n#define SKIN_RIVET_R " +
+                             std::to_string(raster_internal::kSkinRivetRadiusM) + "\n" +
                              (mode == kDeferred ? "#define DEFERRED\n" : "");
     Program prog = Link(mode == kDeferred ? raster_internal::kSkyVertexShader : raster_internal::kMeshVertexShader,
                         WithHeader(raster_internal::kSurfaceFragmentShader, mode == kForwardGt, defs));
@@ -1437,12 +1484,14 @@ class OsmesaRasterizer final : public Rasterizer {
   // cheap next to its setup; so it is not done.)
   // Each chunk is drawn at the level of detail that the pass's rule (lod_rule_, set by the pass:
   // camera or sun) allows; with no rule, at full detail.
-  void Draw(const GpuPart& p, const Frustum& f, const CullPlanes* cull = nullptr) const {
+  // codes: per chunk, the stencil reference to draw it with (the G-buffer's variant tags),
+  // or null to keep the current one.
+  void Draw(const GpuPart& p, const Frustum& f, const CullPlanes* cull = nullptr, const uint8_t* codes = nullptr) const {
     if (p.chunks.empty()) return;
     const int c = f.Classify(p.box);
     if (c == 0) return;
     glBindVertexArray(p.vao);
-    if (lod_rule_ && p.has_whole) {
+    if (lod_rule_ && p.has_whole && !codes) {
       GLuint first;
       GLsizei count;
       p.whole.Level(lod_rule_->AllowedM(p.whole.box), &first, &count);
@@ -1460,7 +1509,7 @@ class OsmesaRasterizer final : public Rasterizer {
         return;
       }
     }
-    if (c == 2 && !(cull && p.cull_back) && !lod_rule_) {
+    if (c == 2 && !(cull && p.cull_back) && !lod_rule_ && !codes) {
       glDrawElements(GL_TRIANGLES, p.chunks.back().first + p.chunks.back().count, GL_UNSIGNED_INT, nullptr);
       drawn_indices_ += p.chunks.back().first + p.chunks.back().count;
       return;
@@ -1480,12 +1529,19 @@ class OsmesaRasterizer final : public Rasterizer {
       offsets.clear();
     };
     GLuint run_end = 0;  // index after the last chunk drawn
-    for (const Chunk& ch : p.chunks) {
+    int run_code = -1;
+    for (size_t ci = 0; ci < p.chunks.size(); ++ci) {
+      const Chunk& ch = p.chunks[ci];
       if (c != 2 && f.Classify(ch.box) == 0) continue;
       const bool culled = cull && p.cull_back && cull->Clear(ch.box);
       if (culled != run_culled) {
         flush();
         run_culled = culled;
+      }
+      if (codes && codes[ci] != run_code) {
+        flush();
+        run_code = codes[ci];
+        glStencilFunc(GL_ALWAYS, run_code, 0xFF);
       }
       GLuint first = ch.first;
       GLsizei count = ch.count;
@@ -2690,6 +2746,8 @@ class OsmesaRasterizer final : public Rasterizer {
   GLuint atlas_tex_ = 0, atlas_fbo_ = 0;
   GLuint ground_shadow_tex_ = 0, ground_shadow_fbo_ = 0;  // BakeGroundShadow
   bool ground_shadow_valid_ = false;
+  std::vector<uint8_t> chunk_codes_;  // scratch: per-chunk stencil codes of a fuselage part
+  double rivet_fp_per_m_ = 0;         // RivetsReach: smallest pixel footprint per metre of depth
   Program ground_shadow_bake_[2];  // by PCF kernel (crisp, soft)
   GLuint ground_fine_tex_ = 0, ground_coarse_tex_ = 0;
   int atlas_w_ = 0, atlas_h_ = 0;

@@ -98,6 +98,26 @@ SkinLayout ComputeSkinLayout(const Model& model) {
   return s;
 }
 
+int SkinStaticFeatures(const SkinLayout& s, const Eigen::AlignedBox3f& b) {
+  constexpr float m = 0.01f;  // margin (m)
+  auto overlaps = [&](float lo, float hi, int axis) { return b.max()[axis] > lo - m && b.min()[axis] < hi + m; };
+  int f = 0;
+  // Doors (FuselageSkin's door slots): x in (lo.x - 1, hi.x + 4.5), on the door's side of the
+  // XZ plane, |z - lo.z| < 2.
+  for (const SkinDoor& d : s.doors) {
+    const float side = d.lo[1] + d.hi[1];
+    const bool on_side = side > 0 ? b.max().y() > -m : side < 0 ? b.min().y() < m : false;
+    if (on_side && overlaps(d.lo[0] - 1.0f, d.hi[0] + 4.5f, 0) && overlaps(d.lo[2] - 2.0f, d.lo[2] + 2.0f, 2))
+      f |= kSkinFeatureDoors;
+  }
+  // Drain plumes: below the axis, within 9 m aft of a drain at 27 % or 63 % of the skin's
+  // length; APU soot: x in (apu.x - 4, apu.x + 0.5).
+  const float x1 = s.x_begin + 0.27f * (s.x_end - s.x_begin), x2 = s.x_begin + 0.63f * (s.x_end - s.x_begin);
+  const bool plume = b.min().z() < s.axis_z + m && (overlaps(x1, x1 + 9.0f, 0) || overlaps(x2, x2 + 9.0f, 0));
+  if (plume || overlaps(s.apu[0] - 4.0f, s.apu[0] + 0.5f, 0)) f |= kSkinFeatureGrime;
+  return f;
+}
+
 // Radiometric convention (all shaders): "irradiance" E and radiance L share one relative unit in
 // which a Lambertian surface returns albedo * E * cos(theta) (the 1/pi is folded into E), so a
 // uniform sky of radiance L gives E = L. The clear-day exposure (0.5)
@@ -375,6 +395,18 @@ uniform vec3 u_apu;          // APU exhaust centre
 #ifndef SKIN_DOOR_SLOTS
 #define SKIN_DOOR_SLOTS 12
 #endif
+// Fuselage features that reach only part of the skin (shaders.h SkinFeature): the rasterizer
+// tags each chunk of the fuselage with those that can reach it and shades each tag set with
+// its own variant, the others compiled out (their contribution there is exactly zero).
+#ifndef SKIN_RIVETS
+#define SKIN_RIVETS 1
+#endif
+#ifndef SKIN_GRIME_EXTRA
+#define SKIN_GRIME_EXTRA 1
+#endif
+#ifndef SKIN_RIVET_R
+#define SKIN_RIVET_R 0.0026
+#endif
 // The doors whose weathering can reach into the view (osmesa_rasterizer.cc CullSkinDoors), in
 // the model's order; SKIN_DOOR_SLOTS (>= u_num_doors) of them are tested per pixel.
 uniform int u_num_doors;
@@ -389,7 +421,7 @@ uniform vec4 u_inlet[4];     // engine inlet throats: x, centre y, z, radius (sh
 const float kPitch = 0.53;           // frame pitch (m)
 const float kX0 = 6.135;             // a frame station
 const float kJointHw = 0.0008;       // joint half width (m)
-const float kRivetR = 0.0026;        // flush rivet head radius (m)
+const float kRivetR = SKIN_RIVET_R;  // flush rivet head radius (m, shaders.h kSkinRivetRadiusM)
 const float kRivetPitch = 0.025;     // rivet pitch along a row (m)
 const vec3 kGrime = vec3(0.74, 0.70, 0.64);  // multiplicative grime tint (warm grey-brown)
 
@@ -462,6 +494,7 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
   n = normalize(n - 0.12 * (kink_x * e_x + kink_s * sign(phi) * e_s));
   // Rivet rows (only where a rivet head spans a pixel or more): double rows at the joints,
   // single rows on every frame and on the stringers (~0.19 m apart).
+#if SKIN_RIVETS
   float rfade = 1.0 - smoothstep(0.5 * kRivetR, 1.2 * kRivetR, fp);
   if (rfade > 0.0) {
     float cov = 0.0;
@@ -474,6 +507,7 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
     albedo *= 1.0 - 0.10 * cov;
     n = normalize(n + 0.35 * cov * (sl.x * e_x + sl.y * e_s));
   }
+#endif
   // Weathering. Low-frequency grime on everything, heavier and streaked aft on the lower half
   // (belly, behind the gear bays and drains).
   float g = Fbm(vec2(p.x, s), 1.3, 2, fp);
@@ -481,6 +515,7 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
   float streak = 1.4 * Streaks(p.x * 0.2, s * 5.0);
   float grime = 0.16 * (g - 0.47) + lower * (0.12 + 0.55 * streak);
   // Drain masts on the belly: plumes streaming aft and spreading (nearest one ahead).
+#if SKIN_GRIME_EXTRA
   {
     float x1 = mix(u_fus.y, u_fus.z, 0.27), x2 = mix(u_fus.y, u_fus.z, 0.63);
     float u = p.x - (p.x > x2 ? x2 : x1);
@@ -489,6 +524,7 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
                   (1.0 - smoothstep(0.2 + 0.06 * u, 0.5 + 0.12 * u, sb));
     grime += 0.45 * plume * (0.3 + 0.7 * Streaks(u * 0.25, sb * 9.0)) * lower;
   }
+#endif
   // Doors: streaks from the sill corners running aft and down, drips below the sill, and
   // small dark placard bars ("text") beside the passenger doors and above the exits.
   // (The last door reaching the pixel is picked first so only its streaks are evaluated. The
@@ -531,8 +567,12 @@ void FuselageSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout 
     }
   }
   // APU soot on the tail cone ahead of and around the exhaust.
+#if SKIN_GRIME_EXTRA
   float ua = u_apu.x - p.x;
   float soot = ua > -0.5 && ua < 4.0 ? exp(-max(ua, 0.0) / 0.9) * (0.45 + 0.55 * Streaks(ua * 0.6, s * 5.0)) : 0.0;
+#else
+  const float soot = 0.0;
+#endif
   grime = clamp(grime, -0.1, 0.8);
   albedo *= mix(vec3(1.0), kGrime, grime);
   albedo = mix(albedo, vec3(0.045, 0.042, 0.040), clamp(0.85 * soot, 0.0, 0.9));

@@ -2,6 +2,7 @@
 /// @file GLSL 3.30 core sources of the OSMesa rasterizer (internal to render/raster), and the
 /// per-model layout of the procedural skin (panel lines, rivets, weathering) they need.
 
+#include <Eigen/Geometry>
 #include <array>
 #include <string>
 #include <vector>
@@ -112,6 +113,27 @@ struct SkinLayout {
   /// disc, centre y, z, radius. Empty when the model has no inlet ducts.
   std::vector<std::array<float, 4>> inlets;
 };
+
+/// Flush rivet head radius of the skin shader (SKIN_RIVET_R, metres); rivets fade out
+/// completely once the pixel footprint reaches kSkinRivetFadeEnd radii.
+constexpr float kSkinRivetRadiusM = 0.0026f;
+constexpr float kSkinRivetFadeEnd = 1.2f;
+
+/// Fuselage skin features that reach only part of the skin (a bit set). The rasterizer tags
+/// each chunk of the fuselage with the features that can reach it and shades each tag set
+/// with a variant compiled without the others (SKIN_DOOR_SLOTS 0, SKIN_RIVETS 0,
+/// SKIN_GRIME_EXTRA 0), whose contribution is exactly zero there: the same pixels, less
+/// shader code per pixel (llvmpipe runs every branch).
+enum SkinFeature : int {
+  kSkinFeatureDoors = 1,   ///< door / exit streaks, drips and placards
+  kSkinFeatureRivets = 2,  ///< rivet rows (view-dependent: a pixel footprint under kSkinRivetFadeEnd radii)
+  kSkinFeatureGrime = 4,   ///< drain plumes on the belly, APU soot on the tail cone
+  kSkinFeaturesAll = 7,
+};
+
+/// The view-independent features (doors, grime) whose region meets `box` (frame A), from the
+/// same region tests as the shader's FuselageSkin.
+int SkinStaticFeatures(const SkinLayout& layout, const Eigen::AlignedBox3f& box);
 
 /// Maximum number of engine inlets passed to the shader.
 constexpr int kMaxSkinInlets = 4;
