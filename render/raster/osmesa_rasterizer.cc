@@ -1112,7 +1112,7 @@ class OsmesaRasterizer final : public Rasterizer {
         if (p == &ground_ && !env_.draw_ground) continue;
         if (p->chunks.empty() || view.Classify(p->box) == 0) continue;
         glUniform1ui(gbuf_.Loc("u_id"), p->id);
-        if (p->skin_static.size() == p->chunks.size() && !p->chunks.empty()) {
+        if (options_.skin_feature_variants && p->skin_static.size() == p->chunks.size() && !p->chunks.empty()) {
           chunk_codes_.resize(p->chunks.size());
           for (size_t c = 0; c < p->chunks.size(); ++c) {
             const Chunk& ch = p->chunks[c];

@@ -76,6 +76,11 @@ struct RasterOptions {
   /// filtering only (tests/render/raster_ground_shadow_test.cc). Costs one full-map pass when
   /// the sun or the model changes.
   bool bake_ground_shadow = true;
+  /// Shade each chunk of the fuselage skin with a shader variant holding only the skin features
+  /// that can reach it (doors' weathering, rivet rows at this view's footprint, drain plumes and
+  /// APU soot; shaders.h SkinFeature). The image is the same bytes either way
+  /// (tests/render/raster_skin_noise_test.cc); off, every fuselage pixel runs the whole skin.
+  bool skin_feature_variants = true;
   /// Render each visible item alone to measure its unoccluded pixel count (occlusion GT).
   bool compute_occlusion = true;
   /// Cull the back faces of closed parts and of the aircraft's outer skins (osmesa_rasterizer.cc

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "assets/a320.h"
 #include "render/raster/rasterizer.h"
 #include "render/raster/shaders.h"
 #include "tests/render/raster_test_scenes.h"
@@ -240,6 +241,42 @@ TEST(RasterSkinNoise, DoorWeatheringDoesNotDependOnWhatElseIsInView) {
   const CameraIntrinsics k = raster_test::SmallCamera();
   fresh->Render(k, LookAt({28, -2.6, 4.3}, {28, 0, 4.3}));
   EXPECT_TRUE(fresh->Render(k, views[0]).rgb == r->Render(k, views[0]).rgb);
+}
+
+// The fuselage is shaded per chunk with only the skin features that reach it
+// (RasterOptions::skin_feature_variants): a region test too tight would drop a door streak, a
+// placard, a drain plume, the APU soot or the rivets near the camera from some chunk. Every
+// catalog view (tarmac and hangar), a close look at the nose (rivets), the tail cone (soot) and
+// the belly behind the gear (plumes) must be the same bytes as with the whole skin shader.
+TEST(RasterSkinNoise, FeatureVariantsDrawTheSameImageAsTheWholeSkin) {
+  const Aircraft ac = BuildA320();
+  RasterOptions split_options, whole_options;
+  whole_options.skin_feature_variants = false;
+  split_options.compute_occlusion = whole_options.compute_occlusion = false;
+  auto split = MakeRasterizer(split_options);
+  auto whole = MakeRasterizer(whole_options);
+  int views = 0;
+  raster_test::ForEachCatalogViewPair(ac, 1.0 / 3.0, split.get(), whole.get(),
+                                      [&](const raster_test::View&, const RasterFrame& a, const RasterFrame& b) {
+    EXPECT_TRUE(a.rgb == b.rgb);
+    ++views;
+  });
+  EXPECT_GT(views, 30);
+  RasterEnvironment env;
+  for (Rasterizer* r : {split.get(), whole.get()}) r->SetEnvironment(env);
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  const std::vector<std::pair<const char*, Eigen::Isometry3d>> close = {
+      {"forward fuselage side at 0.9 m (rivets)", LookAt({6.0, -2.9, 3.2}, {6.0, 0.0, 3.2})},
+      {"tail cone (APU soot)", LookAt({30.0, -6.0, 4.0}, {37.0, 0.0, 4.6})},
+      {"belly behind the nose gear (drain plume)", LookAt({8.0, -4.0, 0.6}, {13.0, 0.0, 2.0})},
+      {"aft belly (drain plume)", LookAt({20.0, -4.5, 0.6}, {26.0, 0.0, 2.2})},
+  };
+  for (size_t i = 0; i < close.size(); ++i) {
+    SCOPED_TRACE(close[i].first);
+    const RasterFrame a = split->Render(k, close[i].second), b = whole->Render(k, close[i].second);
+    Dump(a, "raster_skin_features_" + std::to_string(i));
+    EXPECT_TRUE(a.rgb == b.rgb);
+  }
 }
 
 }  // namespace
