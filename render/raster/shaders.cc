@@ -102,13 +102,26 @@ int SkinStaticFeatures(const SkinLayout& s, const Eigen::AlignedBox3f& b) {
   constexpr float m = 0.01f;  // margin (m)
   auto overlaps = [&](float lo, float hi, int axis) { return b.max()[axis] > lo - m && b.min()[axis] < hi + m; };
   int f = 0;
-  // Doors (FuselageSkin's door slots): x in (lo.x - 1, hi.x + 4.5), on the door's side of the
-  // XZ plane, |z - lo.z| < 2.
+  // Doors (FuselageSkin): a pixel takes the weathering of the last door whose reach holds it,
+  // and that is zero outside the door's own streak band, drip box and placard box. So a region
+  // meeting none of those boxes (on the door's side of the XZ plane) has no door weathering,
+  // whichever door its pixels pick.
   for (const SkinDoor& d : s.doors) {
     const float side = d.lo[1] + d.hi[1];
     const bool on_side = side > 0 ? b.max().y() > -m : side < 0 ? b.min().y() < m : false;
-    if (on_side && overlaps(d.lo[0] - 1.0f, d.hi[0] + 4.5f, 0) && overlaps(d.lo[2] - 2.0f, d.lo[2] + 2.0f, 2))
-      f |= kSkinFeatureDoors;
+    if (!on_side) continue;
+    const float lx = d.lo[0], hx = d.hi[0], lz = d.lo[2], hz = d.hi[2];
+    // Streaks aft of the sill: u = x - hi.x in (-0.15, 4), z - lo.z + 0.12 max(u, 0) in (-0.35, 0.15).
+    const bool aft = overlaps(hx - 0.15f, hx + 4.0f, 0) && overlaps(lz - 0.35f - 0.12f * 4.0f, lz + 0.15f, 2);
+    // Drips below the sill: x in (lo.x - 0.1, hi.x + 0.3), lo.z - z in (-0.02, 1.6).
+    const bool drip = overlaps(lx - 0.1f, hx + 0.3f, 0) && overlaps(lz - 1.6f, lz + 0.02f, 2);
+    // Placards (doors and overwing exits): 0.32 x 0.045 m from (x0, z0).
+    bool placard = false;
+    if (d.lo[3] < 1.5f) {
+      const float x0 = d.lo[3] < 0.5f ? hx + 0.10f : lx - 0.05f, z0 = d.lo[3] < 0.5f ? lz + 0.95f : hz + 0.06f;
+      placard = overlaps(x0, x0 + 0.32f, 0) && overlaps(z0, z0 + 0.045f, 2);
+    }
+    if (aft || drip || placard) f |= kSkinFeatureDoors;
   }
   // Drain plumes: below the axis, within 9 m aft of a drain at 27 % or 63 % of the skin's
   // length; APU soot: x in (apu.x - 4, apu.x + 0.5).
