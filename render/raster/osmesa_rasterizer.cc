@@ -276,8 +276,9 @@ struct GpuPart {
   Material material{};
   int kind = kSurface;
   int skin = raster_internal::kSkinNone;  // weathering / panel-line class (shaders.h)
-  // Fuselage skin parts: per chunk, the view-independent skin features that can reach it
-  // (raster_internal::SkinStaticFeatures; the rivets are decided per view, RivetsReach).
+  // Fuselage, wing, tail and fin skins (HasSkinFeatures): per chunk, the view-independent skin
+  // features that can reach it (raster_internal::SkinStaticFeatures for the fuselage, none for
+  // the lifting skins; the rivets are decided per view, RivetsReach).
   std::vector<uint8_t> skin_static;
   uint16_t id = 0;
   bool casts = true;
@@ -975,8 +976,11 @@ class OsmesaRasterizer final : public Rasterizer {
     }
     skin_ = raster_internal::ComputeSkinLayout(model);
     for (GpuPart& g : parts_)
-      if (g.skin == raster_internal::kSkinFuselage)
-        for (const Chunk& ch : g.chunks) g.skin_static.push_back(static_cast<uint8_t>(raster_internal::SkinStaticFeatures(skin_, ch.box)));
+      if (HasSkinFeatures(g.skin))
+        for (const Chunk& ch : g.chunks)
+          g.skin_static.push_back(g.skin == raster_internal::kSkinFuselage
+                                      ? static_cast<uint8_t>(raster_internal::SkinStaticFeatures(skin_, ch.box))
+                                      : 0);
     materials_dirty_ = true;
     RebuildEnvironment();
     CheckGl("SetModel");
@@ -1413,8 +1417,13 @@ class OsmesaRasterizer final : public Rasterizer {
   static int VariantSkin(const GpuPart& p) { return p.kind == kSurface ? p.skin : 0; }
   // Stencil code of a part's variant in the deferred path (1..31; 0 = nothing drawn).
   static int VariantCode(const GpuPart& p) { return 1 + VariantKind(p) * 8 + VariantSkin(p); }
-  // A fuselage skin chunk's code: its part's code + 32 x the skin features reaching it (up to 255).
-  static int SkinCode(const GpuPart& p, int features) { return VariantCode(p) + 32 * features; }
+  // Skin classes whose chunks are tagged with the skin features reaching them.
+  static bool HasSkinFeatures(int skin) {
+    return skin == raster_internal::kSkinFuselage || skin == raster_internal::kSkinWing || skin == raster_internal::kSkinFin;
+  }
+  // The stencil code of a tagged skin chunk (surface kind): 32 + 8 x (skin - 1) + features,
+  // 32..55, above every VariantCode.
+  static int SkinCode(const GpuPart& p, int features) { return 32 + 8 * (p.skin - 1) + features; }
   struct Variant {
     int kind = kSurface, skin = raster_internal::kSkinNone, features = raster_internal::kSkinFeaturesAll;
     Eigen::AlignedBox2d rect;
@@ -1435,7 +1444,9 @@ class OsmesaRasterizer final : public Rasterizer {
     const bool soft = lighting_.pcf_radius > 2.0f;
     const bool cascade1 = sun && detail_shadow_.valid;
     const bool spots = !lighting_.spots.empty();
-    if (skin != raster_internal::kSkinFuselage) features = raster_internal::kSkinFeaturesAll;
+    // (Only the fuselage has doors, grime extras and placards; the lifting skins have rivets.)
+    if (!HasSkinFeatures(skin)) features = raster_internal::kSkinFeaturesAll;
+    if (skin != raster_internal::kSkinFuselage) features |= raster_internal::kSkinFeaturesAll & ~raster_internal::kSkinFeatureRivets;
     const int door_slots =
         skin == raster_internal::kSkinFuselage && (features & raster_internal::kSkinFeatureDoors) ? skin_door_slots_ : 0;
     const bool rivets = features & raster_internal::kSkinFeatureRivets, grime = features & raster_internal::kSkinFeatureGrime;

@@ -417,6 +417,7 @@ uniform vec3 u_apu;          // APU exhaust centre
 #ifndef SKIN_GRIME_EXTRA
 #define SKIN_GRIME_EXTRA 1
 #endif
+
 #ifndef SKIN_RIVET_R
 #define SKIN_RIVET_R 0.0026
 #endif
@@ -606,6 +607,7 @@ void LiftingSkin(float sp, float q, vec3 e_sp, vec3 e_q, float fp, float wsp, fl
   float dark = Joint(dsp, wsp, 0.35, kink_a) + Joint(dq, wq, 0.35, kink_b);
   albedo *= 1.0 - min(dark, 0.6);
   n = normalize(n - 0.10 * (kink_a * e_sp + kink_b * e_q));
+#if SKIN_RIVETS
   float rfade = 1.0 - smoothstep(0.5 * kRivetR, 1.2 * kRivetR, fp);
   if (rfade > 0.0) {
     float cov = 0.0;
@@ -617,6 +619,7 @@ void LiftingSkin(float sp, float q, vec3 e_sp, vec3 e_q, float fp, float wsp, fl
     albedo *= 1.0 - 0.10 * cov;
     n = normalize(n + 0.35 * cov * (sl.x * e_sp + sl.y * e_q));
   }
+#endif
   float grime = 0.10 * (Fbm(vec2(sp, q), 1.1, 2, fp) - 0.45) + 0.16 * Streaks(q * 0.5, sp * 5.0);
   albedo *= mix(vec3(1.0), kGrime, grime);
   rough = clamp(rough + 0.2 * grime, 0.05, 1.0);

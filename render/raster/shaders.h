@@ -119,11 +119,13 @@ struct SkinLayout {
 constexpr float kSkinRivetRadiusM = 0.0026f;
 constexpr float kSkinRivetFadeEnd = 1.2f;
 
-/// Fuselage skin features that reach only part of the skin (a bit set). The rasterizer tags
-/// each chunk of the fuselage with the features that can reach it and shades each tag set
-/// with a variant compiled without the others (SKIN_DOOR_SLOTS 0, SKIN_RIVETS 0,
-/// SKIN_GRIME_EXTRA 0), whose contribution is exactly zero there: the same pixels, less
-/// shader code per pixel (llvmpipe runs every branch).
+/// Skin features that reach only part of the skin (a bit set). The rasterizer tags each chunk
+/// of the fuselage (all features) and of the wings, tails and fin (rivets only) with the
+/// features that can reach it and shades each tag set with a variant compiled without the
+/// others (SKIN_DOOR_SLOTS 0, SKIN_RIVETS 0, SKIN_GRIME_EXTRA 0), whose contribution is
+/// exactly zero there: the same pixels, less shader code per pixel (llvmpipe runs every
+/// branch). (Splitting the placards from the doors' streaks cost more in passes than it saved:
+/// measured +0.7 ms on the bench frame.)
 enum SkinFeature : int {
   kSkinFeatureDoors = 1,   ///< door / exit streaks, drips and placards
   kSkinFeatureRivets = 2,  ///< rivet rows (view-dependent: a pixel footprint under kSkinRivetFadeEnd radii)
@@ -131,8 +133,8 @@ enum SkinFeature : int {
   kSkinFeaturesAll = 7,
 };
 
-/// The view-independent features (doors, grime) whose region meets `box` (frame A), from the
-/// same region tests as the shader's FuselageSkin.
+/// The view-independent fuselage features (doors, grime) whose region meets `box`
+/// (frame A), from the same region tests as the shader's FuselageSkin.
 int SkinStaticFeatures(const SkinLayout& layout, const Eigen::AlignedBox3f& box);
 
 /// Maximum number of engine inlets passed to the shader.
