@@ -44,6 +44,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
+#include <future>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -959,6 +960,7 @@ class OsmesaRasterizer final : public Rasterizer {
     parts_.clear();
     part_names_.clear();
     part_items_.clear();
+    item_parts_.clear();
     model_bounds_ = model.Bounds();
     // The parts' chunks and levels of detail on the worker threads (into ChunkMesh's cache;
     // each part's result depends on its mesh only), then uploaded in order on this thread.
@@ -1260,7 +1262,22 @@ class OsmesaRasterizer final : public Rasterizer {
     frame.width = k.width;
     frame.height = k.height;
     frame.triangles = main_indices / 3;
-    Resample(k, W, H, rgba, ids, depth, &frame);
+    {
+      // The frame is resampled on the worker threads while this thread draws the occlusion
+      // coverage of the items in view (DrawEarlyCoverage: GL, independent of the image).
+      // llvmpipe bins on this thread with its own threads idle, and rasterizes with this one
+      // waiting: alone, the coverage pass kept a core idle for most of its time.
+      std::future<void> resampled =
+          std::async(std::launch::async, [&] { Resample(k, W, H, rgba, ids, depth, &frame); });
+      try {
+        DrawEarlyCoverage(view, cam_cull, mvp, X_CA, W, H);
+        glFlush();
+      } catch (...) {
+        resampled.wait();
+        throw;
+      }
+      resampled.get();
+    }
     prof_.Mark("resample", false);
     const auto t1 = Clock::now();
     GroundTruth(k, W, H, view, cam_cull, mvp, X_CA, &frame);
@@ -2512,6 +2529,158 @@ class OsmesaRasterizer final : public Rasterizer {
     return id >= 1 && id - 1u < part_names_.size() ? part_names_[id - 1] : "?";
   }
 
+  // The parts of each catalog item (by item id; the model's part order), for the occlusion GT.
+  const std::map<std::string, std::vector<uint16_t>>& ItemParts() {
+    if (item_parts_.empty())
+      for (size_t i = 0; i < part_items_.size(); ++i)
+        if (!part_items_[i].empty()) item_parts_[part_items_[i]].push_back(static_cast<uint16_t>(i + 1));
+    return item_parts_;
+  }
+
+  // Occlusion coverage of up to 32 items, each drawn alone: coverage does not depend on the
+  // depth test, so they are drawn without one, items[j] OR-ing bit 1 << j into the R32UI mask
+  // target (logic op).
+  void DrawCoverage(const std::vector<const std::vector<uint16_t>*>& items, const Frustum& view,
+                    const CullPlanes* cam_cull, const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA, int W, int H) {
+    glBindFramebuffer(GL_FRAMEBUFFER, mask_fbo_);
+    glViewport(0, 0, W, H);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_STENCIL_TEST);
+    // A solid's coverage seen from outside is that of its front faces: the frame's culling.
+    mask_.Use();
+    glUniformMatrix4fv(mask_.Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
+    SetZRow(&mask_, X_CA);
+    const GLuint zero[4] = {0, 0, 0, 0};
+    glClearBufferuiv(GL_COLOR, 0, zero);
+    glEnable(GL_COLOR_LOGIC_OP);
+    glLogicOp(GL_OR);
+    // Each item drawn with a scissor on its parts' projected boxes (its coverage lies inside:
+    // exact), so llvmpipe bins only the triangles there.
+    glEnable(GL_SCISSOR_TEST);
+    for (size_t j = 0; j < items.size(); ++j) {
+      glUniform1ui(mask_.Loc("u_bit"), 1u << j);
+      Eigen::AlignedBox2d rect;
+      // (Parts without triangles, e.g. an absent cover, have an empty box, which WindowRect
+      // would widen to the whole target.)
+      for (uint16_t id : *items[j])
+        if (!parts_[id - 1].chunks.empty()) rect.extend(WindowRect(parts_[id - 1].box, mvp, X_CA, W, H));
+      if (rect.isEmpty()) continue;
+      glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
+                static_cast<GLsizei>(rect.max().x() - rect.min().x()), static_cast<GLsizei>(rect.max().y() - rect.min().y()));
+      for (uint16_t id : *items[j]) Draw(parts_[id - 1], view, cam_cull);
+    }
+    glDisable(GL_SCISSOR_TEST);
+    glDisable(GL_COLOR_LOGIC_OP);
+    glEnable(GL_DEPTH_TEST);
+  }
+
+  // The first 32 catalog items with a part in view, drawn by DrawCoverage while the frame is
+  // resampled (DoRender), before the ground-truth statistics know which items are visible: the
+  // visible ones among them need no coverage pass after the statistics. An item's coverage is
+  // the same whichever batch draws it.
+  void DrawEarlyCoverage(const Frustum& view, const CullPlanes* cam_cull, const Eigen::Matrix4d& mvp,
+                         const Eigen::Isometry3d& X_CA, int W, int H) {
+    early_items_.clear();
+    early_drawn_ = false;
+    if (!options_.compute_occlusion) return;
+    std::vector<const std::vector<uint16_t>*> items;
+    for (const auto& [item, ids] : ItemParts()) {
+      if (items.size() == 32) break;
+      const bool in_view = std::any_of(ids.begin(), ids.end(), [&](uint16_t id) {
+        const GpuPart& p = parts_[id - 1];
+        return !p.chunks.empty() && view.Classify(p.box) != 0;
+      });
+      if (!in_view) continue;
+      early_items_.push_back(item);
+      items.push_back(&ids);
+    }
+    if (items.empty()) return;
+    DrawCoverage(items, view, cam_cull, mvp, X_CA, W, H);
+    early_drawn_ = true;
+  }
+
+  // The statistics of each item's coverage in the final image: items[j] (its parts) has bit
+  // bits[j] of the mask target. Reads back a disjoint cover of the items' parts' window
+  // rectangles only (their coverage lies inside); other bits (early items that turned out
+  // hidden) are ignored.
+  std::vector<Stats> CountCoverage(const std::vector<const std::vector<uint16_t>*>& items, const std::vector<int>& bits,
+                                   int W, int H, int w, int h, const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA) {
+    const size_t nb = items.size();
+    mask_buf_.resize(static_cast<size_t>(W) * H);
+    std::vector<std::array<int, 4>> rects;
+    for (size_t j = 0; j < nb; ++j)
+      for (uint16_t id : *items[j]) {
+        if (parts_[id - 1].chunks.empty()) continue;
+        const Eigen::AlignedBox2d r = WindowRect(parts_[id - 1].box, mvp, X_CA, W, H);
+        const int x0 = std::clamp(static_cast<int>(r.min().x()), 0, W), y0 = std::clamp(static_cast<int>(r.min().y()), 0, H);
+        const int x1 = std::clamp(static_cast<int>(r.max().x()), 0, W), y1 = std::clamp(static_cast<int>(r.max().y()), 0, H);
+        if (!r.isEmpty() && x1 > x0 && y1 > y0) rects.push_back({x0, y0, x1, y1});
+      }
+    const std::vector<std::array<int, 4>> cover = DisjointCover(rects);
+    uint32_t* mask = mask_buf_.data();
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, mask_fbo_);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glPixelStorei(GL_PACK_ROW_LENGTH, W);
+    for (const auto& c : cover)
+      glReadPixels(c[0], c[1], c[2] - c[0], c[3] - c[1], GL_RED_INTEGER, GL_UNSIGNED_INT,
+                   mask + static_cast<size_t>(c[1]) * W + c[0]);
+    glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+    uint32_t wanted = 0;
+    std::array<int, 32> slot;
+    slot.fill(-1);
+    for (size_t j = 0; j < nb; ++j) {
+      wanted |= 1u << bits[j];
+      slot[bits[j]] = static_cast<int>(j);
+    }
+    // The cover's row segments (y, x0, x1) in fixed blocks, statistics per block merged
+    // afterwards (sums and min/max: split-independent). Each output pixel counts the bits of
+    // its nearest source (the inverse map lists the output pixels of a source pixel).
+    std::vector<std::array<int, 3>> segments;
+    for (const auto& c : cover)
+      for (int y = c[1]; y < c[3]; ++y) segments.push_back({y, c[0], c[2]});
+    constexpr int kBlocks = 16;
+    std::vector<std::vector<Stats>> part(kBlocks, std::vector<Stats>(nb));
+    const bool distorted = !maps_.nearest.empty();
+    const int n_seg = static_cast<int>(segments.size());
+    cv::parallel_for_(cv::Range(0, kBlocks), [&](const cv::Range& r) {
+      for (int bi = r.start; bi < r.end; ++bi) {
+        std::vector<Stats>& a = part[bi];
+        auto add = [&](uint32_t m, int x, int y) {
+          m &= wanted;
+          while (m) {
+            const int b = __builtin_ctz(m);
+            m &= m - 1;
+            a[slot[b]].Add(x, y);
+          }
+        };
+        for (int si = n_seg * bi / kBlocks; si < n_seg * (bi + 1) / kBlocks; ++si) {
+          const auto [y, x_begin, x_end] = segments[si];
+          const uint32_t* row = mask + static_cast<size_t>(y) * W;
+          if (distorted) {
+            for (int x = x_begin; x < x_end; ++x) {
+              if (!row[x]) continue;
+              const size_t p = static_cast<size_t>(y) * W + x;
+              for (uint32_t e = maps_.inverse_begin[p]; e < maps_.inverse_begin[p + 1]; ++e) {
+                const uint32_t out = maps_.inverse_out[e];
+                add(row[x], static_cast<int>(out % w), static_cast<int>(out / w));
+              }
+            }
+          } else {
+            const int v = H - 1 - y - maps_.margin_y;
+            if (v < 0 || v >= h) continue;
+            for (int x = std::max(x_begin, maps_.margin_x); x < std::min(x_end, maps_.margin_x + w); ++x)
+              if (row[x]) add(row[x], x - maps_.margin_x, v);
+          }
+        }
+      }
+    });
+    std::vector<Stats> a(nb);
+    for (const auto& pa : part)
+      for (size_t j = 0; j < nb; ++j) a[j].Merge(pa[j]);
+    return a;
+  }
+
   void GroundTruth(const CameraIntrinsics& k, int W, int H, const Frustum& view, const CullPlanes* cam_cull,
                    const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA, RasterFrame* fr) {
     const int w = k.width, h = k.height;
@@ -2595,116 +2764,47 @@ class OsmesaRasterizer final : public Rasterizer {
     });
     prof_.Mark("gt_stats", false);
     if (options_.compute_occlusion) {
-      // Occlusion GT: each visible item drawn alone. Coverage does not depend on the depth test,
-      // so 32 items are drawn per pass without one, each OR-ing its bit into an R32UI target
-      // (logic op), read back once and resampled like the frame.
-      glBindFramebuffer(GL_FRAMEBUFFER, mask_fbo_);
-      glViewport(0, 0, W, H);
-      glDisable(GL_DEPTH_TEST);
-      // A solid's coverage seen from outside is that of its front faces: the frame's culling.
-      mask_.Use();
-      glUniformMatrix4fv(mask_.Loc("u_mvp"), 1, GL_FALSE, mvp.cast<float>().eval().data());
-      SetZRow(&mask_, X_CA);
-      mask_buf_.resize(static_cast<size_t>(W) * H);
-      glPixelStorei(GL_PACK_ALIGNMENT, 4);
-      for (size_t b0 = 0; b0 < fr->items.size(); b0 += 32) {
-        const size_t nb = std::min<size_t>(32, fr->items.size() - b0);
-        const GLuint zero[4] = {0, 0, 0, 0};
-        glClearBufferuiv(GL_COLOR, 0, zero);
-        glEnable(GL_COLOR_LOGIC_OP);
-        glLogicOp(GL_OR);
-        // Each item drawn with a scissor on its parts' projected boxes (its coverage lies inside:
-        // exact), so llvmpipe bins only the triangles there.
-        glEnable(GL_SCISSOR_TEST);
-        for (size_t j = 0; j < nb; ++j) {
-          glUniform1ui(mask_.Loc("u_bit"), 1u << j);
-          Eigen::AlignedBox2d rect;
-          // (Parts without triangles, e.g. an absent cover, have an empty box, which WindowRect
-          // would widen to the whole target.)
-          for (uint16_t id : *visible_ids[b0 + j])
-            if (!parts_[id - 1].chunks.empty()) rect.extend(WindowRect(parts_[id - 1].box, mvp, X_CA, W, H));
-          if (rect.isEmpty()) continue;
-          glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
-                    static_cast<GLsizei>(rect.max().x() - rect.min().x()),
-                    static_cast<GLsizei>(rect.max().y() - rect.min().y()));
-          for (uint16_t id : *visible_ids[b0 + j]) Draw(parts_[id - 1], view, cam_cull);
+      // Occlusion GT: each visible item drawn alone (DrawCoverage). The first batch of items in
+      // view was drawn while the frame was shading (DrawEarlyCoverage); the visible items not in
+      // it are drawn now, 32 per batch.
+      std::vector<size_t> late;  // visible items (indices in fr->items) without early coverage
+      std::vector<size_t> early;
+      std::vector<int> early_bits;
+      for (size_t i = 0; i < fr->items.size(); ++i) {
+        const auto it = std::find(early_items_.begin(), early_items_.end(), fr->items[i].item_id);
+        if (early_drawn_ && it != early_items_.end()) {
+          early.push_back(i);
+          early_bits.push_back(static_cast<int>(it - early_items_.begin()));
+        } else {
+          late.push_back(i);
         }
-        glDisable(GL_SCISSOR_TEST);
-        glDisable(GL_COLOR_LOGIC_OP);
-        prof_.Mark("occ_draw", true, &drawn_indices_);
-        // Coverage lies inside the window rectangles of the batch's drawn parts (the scissors are
-        // their unions per item; a part without triangles draws nothing): read back a disjoint
-        // cover of their union (each into its place in the W x H buffer) and visit it only.
-        std::vector<std::array<int, 4>> rects;
-        for (size_t j = 0; j < nb; ++j)
-          for (uint16_t id : *visible_ids[b0 + j]) {
-            if (parts_[id - 1].chunks.empty()) continue;
-            const Eigen::AlignedBox2d r = WindowRect(parts_[id - 1].box, mvp, X_CA, W, H);
-            const int x0 = std::clamp(static_cast<int>(r.min().x()), 0, W), y0 = std::clamp(static_cast<int>(r.min().y()), 0, H);
-            const int x1 = std::clamp(static_cast<int>(r.max().x()), 0, W), y1 = std::clamp(static_cast<int>(r.max().y()), 0, H);
-            if (!r.isEmpty() && x1 > x0 && y1 > y0) rects.push_back({x0, y0, x1, y1});
-          }
-        const std::vector<std::array<int, 4>> cover = DisjointCover(rects);
-        uint32_t* mask = mask_buf_.data();
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, mask_fbo_);
-        glReadBuffer(GL_COLOR_ATTACHMENT0);
-        glPixelStorei(GL_PACK_ROW_LENGTH, W);
-        for (const auto& c : cover)
-          glReadPixels(c[0], c[1], c[2] - c[0], c[3] - c[1], GL_RED_INTEGER, GL_UNSIGNED_INT,
-                       mask + static_cast<size_t>(c[1]) * W + c[0]);
-        glPixelStorei(GL_PACK_ROW_LENGTH, 0);
-        // The cover's row segments (y, x0, x1) in fixed blocks, statistics per block merged
-        // afterwards (sums and min/max: split-independent). Each output pixel counts the bits of
-        // its nearest source (the inverse map lists the output pixels of a source pixel).
-        std::vector<std::array<int, 3>> segments;
-        for (const auto& c : cover)
-          for (int y = c[1]; y < c[3]; ++y) segments.push_back({y, c[0], c[2]});
-        constexpr int kBlocks = 16;
-        std::vector<std::vector<Stats>> part(kBlocks, std::vector<Stats>(nb));
-        const bool distorted = !maps_.nearest.empty();
-        const int n_seg = static_cast<int>(segments.size());
-        cv::parallel_for_(cv::Range(0, kBlocks), [&](const cv::Range& r) {
-          for (int bi = r.start; bi < r.end; ++bi) {
-            std::vector<Stats>& a = part[bi];
-            auto add = [&](uint32_t bits, int x, int y) {
-              while (bits) {
-                const int j = __builtin_ctz(bits);
-                bits &= bits - 1;
-                a[j].Add(x, y);
-              }
-            };
-            for (int si = n_seg * bi / kBlocks; si < n_seg * (bi + 1) / kBlocks; ++si) {
-              const auto [y, x_begin, x_end] = segments[si];
-              const uint32_t* row = mask + static_cast<size_t>(y) * W;
-              if (distorted) {
-                for (int x = x_begin; x < x_end; ++x) {
-                  if (!row[x]) continue;
-                  const size_t p = static_cast<size_t>(y) * W + x;
-                  for (uint32_t e = maps_.inverse_begin[p]; e < maps_.inverse_begin[p + 1]; ++e) {
-                    const uint32_t out = maps_.inverse_out[e];
-                    add(row[x], static_cast<int>(out % w), static_cast<int>(out / w));
-                  }
-                }
-              } else {
-                const int v = H - 1 - y - maps_.margin_y;
-                if (v < 0 || v >= h) continue;
-                for (int x = std::max(x_begin, maps_.margin_x); x < std::min(x_end, maps_.margin_x + w); ++x)
-                  if (row[x]) add(row[x], x - maps_.margin_x, v);
-              }
-            }
-          }
-        });
-        std::vector<Stats> a(nb);
-        for (const auto& pa : part)
-          for (size_t j = 0; j < nb; ++j) a[j].Merge(pa[j]);
-        for (size_t j = 0; j < nb; ++j) {
-          VisibleObject& o = fr->items[b0 + j];
+      }
+      auto finish = [&](const std::vector<size_t>& items, const std::vector<int>& bits) {
+        std::vector<const std::vector<uint16_t>*> parts;
+        for (size_t i : items) parts.push_back(visible_ids[i]);
+        const std::vector<Stats> a = CountCoverage(parts, bits, W, H, w, h, mvp, X_CA);
+        for (size_t j = 0; j < items.size(); ++j) {
+          VisibleObject& o = fr->items[items[j]];
           o.unoccluded_pixel_count = std::max(a[j].count, o.pixel_count);
           o.occluded_fraction = 1.0 - static_cast<double>(o.pixel_count) / o.unoccluded_pixel_count;
           o.cut_by_border = o.cut_by_border || TouchesBorder(a[j], w, h);
         }
+      };
+      if (!early.empty()) finish(early, early_bits);
+      for (size_t b0 = 0; b0 < late.size(); b0 += 32) {
+        const size_t nb = std::min<size_t>(32, late.size() - b0);
+        const std::vector<size_t> items(late.begin() + b0, late.begin() + b0 + nb);
+        std::vector<const std::vector<uint16_t>*> parts;
+        std::vector<int> bits;
+        for (size_t j = 0; j < nb; ++j) {
+          parts.push_back(visible_ids[items[j]]);
+          bits.push_back(static_cast<int>(j));
+        }
+        DrawCoverage(parts, view, cam_cull, mvp, X_CA, W, H);
+        prof_.Mark("occ_draw", true, &drawn_indices_);
+        finish(items, bits);
       }
-      glEnable(GL_DEPTH_TEST);
+      early_drawn_ = false;
       prof_.Mark("occlusion");
       prof_.Note("items", static_cast<double>(fr->items.size()));
     }
@@ -2757,7 +2857,10 @@ class OsmesaRasterizer final : public Rasterizer {
   GLuint atlas_tex_ = 0, atlas_fbo_ = 0;
   GLuint ground_shadow_tex_ = 0, ground_shadow_fbo_ = 0;  // BakeGroundShadow
   bool ground_shadow_valid_ = false;
-  std::vector<uint8_t> chunk_codes_;  // scratch: per-chunk stencil codes of a fuselage part
+  std::vector<uint8_t> chunk_codes_;
+  std::map<std::string, std::vector<uint16_t>> item_parts_;  // ItemParts (cleared by SetModel)
+  std::vector<std::string> early_items_;  // DrawEarlyCoverage's items, bit j = early_items_[j]
+  bool early_drawn_ = false;  // scratch: per-chunk stencil codes of a fuselage part
   double rivet_fp_per_m_ = 0;         // RivetsReach: smallest pixel footprint per metre of depth
   Program ground_shadow_bake_[2];  // by PCF kernel (crisp, soft)
   GLuint ground_fine_tex_ = 0, ground_coarse_tex_ = 0;

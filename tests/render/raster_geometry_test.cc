@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include "render/raster/rasterizer.h"
 #include "sim/rng.h"
@@ -247,6 +249,52 @@ TEST(RasterGeometry, OcclusionAndBorderCut) {
     ASSERT_NE(c, nullptr);
     EXPECT_TRUE(c->cut_by_border);
   }
+}
+
+TEST(RasterGeometry, OcclusionOfMoreThanOneBatchOfItems) {
+  // 40 items (the coverage pass takes 32 per batch; the first batch in view is drawn while the
+  // frame is resampled, the rest after the statistics): a back row of 20 boxes, each partly
+  // hidden by one of a front row of 20 smaller boxes. Every item's unoccluded count must equal
+  // its visible count when it is rendered alone, whichever batch drew it.
+  Model all;
+  std::vector<Model> alone(40);
+  for (int i = 0; i < 20; ++i) {
+    const double y = -4.75 + 0.5 * i;
+    // (Named so that the catalog order puts the front row first: some of the hidden back boxes
+    // then fall in the second batch.)
+    const std::string back = "z_back_" + std::string(i < 10 ? "0" : "") + std::to_string(i);
+    const std::string front = "front_" + std::string(i < 10 ? "0" : "") + std::to_string(i);
+    for (Model* m : {&all, &alone[i]}) AddBox(&m->AddPart(back, "paint_white", back).mesh, {0.3, 0.4, 0.8}, At(12, y, 1.5));
+    for (Model* m : {&all, &alone[20 + i]})
+      AddBox(&m->AddPart(front, "decal_red", front).mesh, {0.1, 0.15, 0.3}, At(8, y + 0.12, 1.5 + 0.04 * (i % 5)));
+  }
+  RasterEnvironment env;
+  env.clutter_density = 0;
+  const Eigen::Isometry3d X_AC = LookAt({0, 0, 1.5}, {10, 0, 1.5});
+  const CameraIntrinsics k = raster_test::DistortedSmallCamera();
+  RasterOptions o;
+  o.shadow_map_size = 256;  // (41 models: the shadow maps are redrawn per model)
+  o.detail_shadow_map_size = 0;
+  auto r = MakeRasterizer(o);
+  r->SetEnvironment(env);
+  r->SetModel(all);
+  const RasterFrame f = r->Render(k, X_AC);
+  ASSERT_EQ(f.items.size(), 40u);
+  int occluded = 0;
+  for (int i = 0; i < 40; ++i) {
+    const std::string name = alone[i].parts[0].name;
+    SCOPED_TRACE(name);
+    r->SetModel(alone[i]);
+    const RasterFrame fa = r->Render(k, X_AC);
+    const VisibleObject* a = raster_test::FindObject(fa.items, name);
+    const VisibleObject* b = raster_test::FindObject(f.items, name);
+    ASSERT_NE(a, nullptr);
+    ASSERT_NE(b, nullptr);
+    EXPECT_EQ(b->unoccluded_pixel_count, a->pixel_count);
+    EXPECT_LE(b->pixel_count, a->pixel_count);
+    occluded += b->occluded_fraction > 0.02;
+  }
+  EXPECT_GE(occluded, 15) << "the back row must be partly hidden";
 }
 
 }  // namespace
