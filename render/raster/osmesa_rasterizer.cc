@@ -1113,6 +1113,9 @@ class OsmesaRasterizer final : public Rasterizer {
       // per chunk with the skin features that reach it (SkinCode), and the window pixels each
       // may cover.
       std::map<int, Variant> variants;
+      Eigen::Matrix3d Kp;
+      Kp << k.fx, k.skew, cx, 0, k.fy, cy, 0, 0, 1;
+      const Eigen::Matrix3d ray_d = X_AC.linear() * Kp.inverse();  // pinhole pixel (u, v, 1) -> ray in A
       const size_t indices0 = drawn_indices_;
       for (const GpuPart* p : sorted) {
         if (p == &ground_ && !env_.draw_ground) continue;
@@ -1139,6 +1142,8 @@ class OsmesaRasterizer final : public Rasterizer {
         v.kind = VariantKind(*p);
         v.skin = VariantSkin(*p);
         v.rect.extend(WindowRect(p->box, mvp, X_CA, W, H));
+        // (The ground is seen only by rays going down, below the horizon.)
+        if (p == &ground_ && cam.z() > 0) v.rect = v.rect.intersection(RayZRect(ray_d, W, H, true, 1e-9));
         glStencilFunc(GL_ALWAYS, code, 0xFF);
         Draw(*p, view, cam_cull);
       }
@@ -1157,9 +1162,7 @@ class OsmesaRasterizer final : public Rasterizer {
       glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
       glStencilMask(0);
       glEnable(GL_SCISSOR_TEST);
-      Eigen::Matrix3d Kp;
-      Kp << k.fx, k.skew, cx, 0, k.fy, cy, 0, 0, 1;
-      const Eigen::Matrix3f ray = (X_AC.linear() * Kp.inverse()).cast<float>();
+      const Eigen::Matrix3f ray = ray_d.cast<float>();
       for (const auto& [code, v] : variants) {
         const Eigen::AlignedBox2d& rect = v.rect;
         if (rect.isEmpty()) continue;
@@ -1635,6 +1638,32 @@ class OsmesaRasterizer final : public Rasterizer {
     return out.isEmpty() ? Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0)) : out;
   }
 
+  // Window-pixel rectangle (GL origin, integer bounds, 2 px margin) covering the pixels whose
+  // ray (the shaders' u_ray (u, v, 1), frame A) has a z component `below` ? <= tau : >= tau.
+  // The ray's z is affine in the window position, so the region is the target clipped by a
+  // half-plane. Empty when no pixel qualifies.
+  static Eigen::AlignedBox2d RayZRect(const Eigen::Matrix3d& ray, int W, int H, bool below, double tau) {
+    // z(x, y) = r . (x - 0.5, H - y - 0.5, 1) for window position (x, y).
+    const Eigen::RowVector3d r = ray.row(2);
+    auto f = [&](const Eigen::Vector2d& q) {
+      const double z = r.dot(Eigen::Vector3d(q.x() - 0.5, H - q.y() - 0.5, 1.0)) - tau;
+      return below ? -z : z;  // >= 0 inside
+    };
+    const Eigen::Vector2d c[4] = {{0, 0}, {double(W), 0}, {double(W), double(H)}, {0, double(H)}};
+    Eigen::AlignedBox2d out;
+    for (int i = 0; i < 4; ++i) {  // Sutherland-Hodgman on the target's four edges
+      const Eigen::Vector2d& a = c[i];
+      const Eigen::Vector2d& b = c[(i + 1) % 4];
+      const double fa = f(a), fb = f(b);
+      if (fa >= 0) out.extend(a);
+      if ((fa >= 0) != (fb >= 0)) out.extend(a + (b - a) * (fa / (fa - fb)));
+    }
+    if (out.isEmpty()) return out;
+    out.min() = (out.min().array() - 2).floor().matrix();
+    out.max() = (out.max().array() + 2).ceil().matrix();
+    return out.intersection(Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(W, H)));
+  }
+
   // G-buffer textures on units 4 (normal), 5 (z_C), 6 (id); materials on 7.
   void BindGBuffer() {
     const GLuint tex[4] = {gt_normal_, gt_z_, gt_id_, materials_tex_};
@@ -1824,6 +1853,18 @@ class OsmesaRasterizer final : public Rasterizer {
     glUniformMatrix3fv(p->Loc("u_ray"), 1, GL_FALSE, ray.data());
     glUniform1f(p->Loc("u_height"), static_cast<float>(H));
     glUniform1f(p->Loc("u_inf"), std::numeric_limits<float>::infinity());
+    // The sky shows above the horizon and, with the ground drawn, just below it only beyond the
+    // ground's edge (the 3 km square or the far plane): rays whose ground hit lies beyond
+    // min(1.5 km, far / 2) along z_C are kept (a margin for the camera's offset and the ray's
+    // horizontal stretch at the corners).
+    const Eigen::Vector3d cam = X_AC.translation();
+    Eigen::AlignedBox2d rect(Eigen::Vector2d(0, 0), Eigen::Vector2d(W, H));
+    if (env_.draw_ground && cam.z() > 0)
+      rect = RayZRect(X_AC.linear() * Kp.inverse(), W, H, false, -cam.z() / std::min(1500.0, 0.5 * options_.far_m));
+    if (rect.isEmpty()) return;
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
+              static_cast<GLsizei>(rect.max().x() - rect.min().x()), static_cast<GLsizei>(rect.max().y() - rect.min().y()));
     // The triangle sits on the far plane; the depth test keeps it where nothing was drawn.
     glDepthFunc(reverse_z_ ? GL_GEQUAL : GL_LEQUAL);
     glDepthMask(GL_FALSE);
@@ -1834,6 +1875,7 @@ class OsmesaRasterizer final : public Rasterizer {
       glDepthRange(0.0, 0.0);
     }
     glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDisable(GL_SCISSOR_TEST);
     glDepthRange(0.0, 1.0);
     glDepthMask(GL_TRUE);
     glDepthFunc(reverse_z_ ? GL_GREATER : GL_LESS);
