@@ -944,7 +944,9 @@ class OsmesaRasterizer final : public Rasterizer {
       if (*t) glDeleteTextures(1, t);
     FreeTargets();
     for (auto& [key, p] : surfaces_) glDeleteProgram(p.id);
-    for (Program* p : {&gt_, &gbuf_, &mask_, &shadow_, &sky_, &sky_gt_, &ground_shadow_bake_[0], &ground_shadow_bake_[1]})
+    FreeSkinChart();
+    for (Program* p : {&gt_, &gbuf_, &mask_, &shadow_, &sky_, &sky_gt_, &ground_shadow_bake_[0], &ground_shadow_bake_[1],
+                       &skin_shadow_bake_[0], &skin_shadow_bake_[1], &skin_shadow_dilate_})
       if (p->id) glDeleteProgram(p->id);
     if (materials_tex_) glDeleteTextures(1, &materials_tex_);
     glDeleteVertexArrays(1, &empty_vao_);
@@ -977,12 +979,19 @@ class OsmesaRasterizer final : public Rasterizer {
       part_items_.push_back(part.item_id);
     }
     skin_ = raster_internal::ComputeSkinLayout(model);
-    for (GpuPart& g : parts_)
-      if (HasSkinFeatures(g.skin))
-        for (const Chunk& ch : g.chunks)
-          g.skin_static.push_back(g.skin == raster_internal::kSkinFuselage
-                                      ? static_cast<uint8_t>(raster_internal::SkinStaticFeatures(skin_, ch.box))
-                                      : 0);
+    BuildSkinChart(model);
+    for (size_t i = 0; i < parts_.size(); ++i) {
+      GpuPart& g = parts_[i];
+      if (!HasSkinFeatures(g.skin)) continue;
+      for (const Chunk& ch : g.chunks) {
+        int f = 0;
+        if (g.skin == raster_internal::kSkinFuselage) {
+          f = raster_internal::SkinStaticFeatures(skin_, ch.box);
+          if (OnSkinChart(model.parts[i].mesh, chunked[i]->indices, ch)) f |= raster_internal::kSkinFeatureChart;
+        }
+        g.skin_static.push_back(static_cast<uint8_t>(f));
+      }
+    }
     materials_dirty_ = true;
     RebuildEnvironment();
     CheckGl("SetModel");
@@ -1437,13 +1446,31 @@ class OsmesaRasterizer final : public Rasterizer {
   static int VariantSkin(const GpuPart& p) { return p.kind == kSurface ? p.skin : 0; }
   // Stencil code of a part's variant in the deferred path (1..31; 0 = nothing drawn).
   static int VariantCode(const GpuPart& p) { return 1 + VariantKind(p) * 8 + VariantSkin(p); }
+  // Whether vertex v of a fuselage skin mesh lies on the regular part of the skin chart: at
+  // least 0.25 m from the axis, its normal pointing away from it (radial within 60 degrees).
+  // Elsewhere (the tail cone's upswept end, whose section no longer holds the axis, end caps)
+  // the chart folds: two skin points share a texel.
+  bool OnSkinChart(const TriangleMesh& m, uint32_t v) const {
+    const Eigen::Vector3f& p = m.positions[v];
+    const Eigen::Vector2f r(p.y(), p.z() - skin_.axis_z);
+    if (r.norm() < 0.25f || v >= m.normals.size()) return false;
+    const Eigen::Vector3f& n = m.normals[v];
+    return Eigen::Vector2f(n.y(), n.z()).dot(r.normalized()) > 0.5f * n.norm();
+  }
+  // Whether a fuselage chunk's full triangles all lie on the regular part of the chart
+  // (kSkinFeatureChart).
+  bool OnSkinChart(const TriangleMesh& m, const std::vector<uint32_t>& indices, const Chunk& ch) const {
+    for (GLsizei i = 0; i < ch.count; ++i)
+      if (!OnSkinChart(m, indices[ch.first + i])) return false;
+    return true;
+  }
   // Skin classes whose chunks are tagged with the skin features reaching them.
   static bool HasSkinFeatures(int skin) {
     return skin == raster_internal::kSkinFuselage || skin == raster_internal::kSkinWing || skin == raster_internal::kSkinFin;
   }
-  // The stencil code of a tagged skin chunk (surface kind): 32 + 8 x (skin - 1) + features,
-  // 32..55, above every VariantCode.
-  static int SkinCode(const GpuPart& p, int features) { return 32 + 8 * (p.skin - 1) + features; }
+  // The stencil code of a tagged skin chunk (surface kind): 32 + 16 x (skin - 1) + features
+  // (with kSkinFeatureChart), 32..79, above every VariantCode.
+  static int SkinCode(const GpuPart& p, int features) { return 32 + 16 * (p.skin - 1) + features; }
   struct Variant {
     int kind = kSurface, skin = raster_internal::kSkinNone, features = raster_internal::kSkinFeaturesAll;
     Eigen::AlignedBox2d rect;
@@ -1472,15 +1499,18 @@ class OsmesaRasterizer final : public Rasterizer {
     const bool rivets = features & raster_internal::kSkinFeatureRivets, grime = features & raster_internal::kSkinFeatureGrime;
     // The baked ground shadow serves the ground where the global map is the only cascade.
     const bool ground_bake = (kind == kTarmac || kind == kHangarFloor) && sun && !cascade1 && ground_shadow_valid_;
+    const bool skin_bake = kind == kSurface && skin == raster_internal::kSkinFuselage && sun && !cascade1 &&
+                           skin_shadow_valid_ && (features & raster_internal::kSkinFeatureChart);
     const int key = kind | (skin << 2) | (mode << 6) | (sun << 8) | (soft << 9) | (cascade1 << 10) | (spots << 11) |
-                    (door_slots << 12) | (ground_bake << 16) | (rivets << 17) | (grime << 18);
+                    (door_slots << 12) | (ground_bake << 16) | (rivets << 17) | (grime << 18) | (skin_bake << 19);
     auto it = surfaces_.find(key);
     if (it != surfaces_.end()) return it->second;
     const std::string defs = "#define SURF_KIND " + std::to_string(kind) + "\n#define SURF_SKIN " +
                              std::to_string(skin) + "\n#define SURF_SUN " + std::to_string(int(sun)) +
                              "\n#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n#define SURF_CASCADE1 " +
                              std::to_string(int(cascade1)) + "\n#define SURF_GROUND_BAKE " +
-                             std::to_string(int(ground_bake)) + "\n#define SURF_SPOTS " + std::to_string(int(spots)) +
+                             std::to_string(int(ground_bake)) + "\n#define SURF_SKIN_BAKE " +
+                             std::to_string(int(skin_bake)) + "\n#define SURF_SPOTS " + std::to_string(int(spots)) +
                              "\n#define GROUND_FINE_TILE " +
                              std::to_string(raster_internal::kGroundFineTileM) + "\n#define GROUND_COARSE_TILE " +
                              std::to_string(raster_internal::kGroundCoarseTileM) + "\n#define SKIN_DOOR_SLOTS " +
@@ -1746,6 +1776,10 @@ class OsmesaRasterizer final : public Rasterizer {
     glUniform1i(p->Loc("u_ground_fine"), 2);
     glUniform1i(p->Loc("u_ground_coarse"), 3);
     glUniform1i(p->Loc("u_ground_shadow"), 1);
+    glActiveTexture(GL_TEXTURE8);
+    glBindTexture(GL_TEXTURE_2D, skin_shadow_tex_[0]);
+    glActiveTexture(GL_TEXTURE0);
+    glUniform1i(p->Loc("u_skin_shadow"), 8);
     glUniformMatrix4fv(p->Loc("u_shadow_mat0"), 1, GL_FALSE, ShadowLookup(global_shadow_).data());
     glUniformMatrix4fv(p->Loc("u_shadow_mat1"), 1, GL_FALSE, ShadowLookup(detail_shadow_).data());
     glUniform4fv(p->Loc("u_shadow_rect0"), 1, AtlasRect(global_shadow_).data());
@@ -1979,6 +2013,12 @@ class OsmesaRasterizer final : public Rasterizer {
     if (ground_shadow_tex_) glDeleteTextures(1, &ground_shadow_tex_);
     ground_shadow_fbo_ = ground_shadow_tex_ = 0;
     ground_shadow_valid_ = false;
+    for (int i = 0; i < 2; ++i) {
+      if (skin_shadow_fbo_[i]) glDeleteFramebuffers(1, &skin_shadow_fbo_[i]);
+      if (skin_shadow_tex_[i]) glDeleteTextures(1, &skin_shadow_tex_[i]);
+      skin_shadow_fbo_[i] = skin_shadow_tex_[i] = 0;
+    }
+    skin_shadow_valid_ = false;
     atlas_w_ = atlas_h_ = 0;
   }
 
@@ -2124,7 +2164,7 @@ class OsmesaRasterizer final : public Rasterizer {
   // (the ground's map coordinates degenerate) or with RasterOptions::bake_ground_shadow off.
   void BakeGroundShadow() {
     ground_shadow_valid_ = false;
-    if (!options_.bake_ground_shadow || lighting_.sun_dir.z() < 0.05f) return;
+    if (!options_.bake_sun_shadows || lighting_.sun_dir.z() < 0.05f) return;
     const int n = global_shadow_.size;
     if (!ground_shadow_tex_) {
       glGenTextures(1, &ground_shadow_tex_);
@@ -2176,6 +2216,142 @@ class OsmesaRasterizer final : public Rasterizer {
     ground_shadow_valid_ = true;
   }
 
+  // The fuselage skin's chart (shaders.h kSkinShadowBakeFragmentShader): u along X over the
+  // skin's extent, v the angle about the axis; a triangle across the angle's seam (below the
+  // belly line) is drawn twice, unwrapped to either side (the chart's v wraps).
+  void FreeSkinChart() {
+    for (SkinChartMesh& m : skin_chart_) {
+      if (m.vao) glDeleteVertexArrays(1, &m.vao);
+      if (m.vbo) glDeleteBuffers(1, &m.vbo);
+    }
+    skin_chart_.clear();
+  }
+  void BuildSkinChart(const Model& model) {
+    FreeSkinChart();
+    const raster_internal::SkinLayout& s = skin_;
+    if (!(s.x_end > s.x_begin)) return;
+    for (const Part& part : model.parts) {
+      if (raster_internal::SkinClassOfPart(part.name) != raster_internal::kSkinFuselage || part.mesh.Empty()) continue;
+      const TriangleMesh& m = part.mesh;
+      std::vector<float> v;
+      auto uv = [&](int i) {
+        const Eigen::Vector3f& p = m.positions[i];
+        return Eigen::Vector2f((p.x() - s.x_begin) / (s.x_end - s.x_begin),
+                               std::atan2(p.y(), p.z() - s.axis_z) * static_cast<float>(0.5 / M_PI) + 0.5f);
+      };
+      auto emit = [&](const Eigen::Vector3i& t, const std::array<Eigen::Vector2f, 3>& q) {
+        for (int c = 0; c < 3; ++c) {
+          const Eigen::Vector3f& p = m.positions[t[c]];
+          const Eigen::Vector3f n = t[c] < static_cast<int>(m.normals.size()) ? m.normals[t[c]] : Eigen::Vector3f::UnitZ();
+          v.insert(v.end(), {p.x(), p.y(), p.z(), n.x(), n.y(), n.z(), q[c].x(), q[c].y()});
+        }
+      };
+      for (const Eigen::Vector3i& t : m.triangles) {
+        // (Only the chart's regular part is baked, where it does not fold; OnSkinChart.)
+        if (!OnSkinChart(m, t[0]) || !OnSkinChart(m, t[1]) || !OnSkinChart(m, t[2])) continue;
+        std::array<Eigen::Vector2f, 3> q = {uv(t[0]), uv(t[1]), uv(t[2])};
+        const float lo = std::min({q[0].y(), q[1].y(), q[2].y()}), hi = std::max({q[0].y(), q[1].y(), q[2].y()});
+        if (hi - lo <= 0.5f) {
+          emit(t, q);
+          continue;
+        }
+        std::array<Eigen::Vector2f, 3> a = q, b = q;  // unwrapped upwards / downwards
+        for (int c = 0; c < 3; ++c) {
+          if (q[c].y() < 0.5f) a[c].y() += 1.0f;
+          if (q[c].y() >= 0.5f) b[c].y() -= 1.0f;
+        }
+        // (A triangle still spanning a quarter turn winds around the axis: left out, its texels
+        // are filled by the dilation.)
+        if (std::max({a[0].y(), a[1].y(), a[2].y()}) - std::min({a[0].y(), a[1].y(), a[2].y()}) > 0.25f) continue;
+        emit(t, a);
+        emit(t, b);
+      }
+      SkinChartMesh cm;
+      cm.vertices = static_cast<GLsizei>(v.size() / 8);
+      glGenVertexArrays(1, &cm.vao);
+      glBindVertexArray(cm.vao);
+      glGenBuffers(1, &cm.vbo);
+      glBindBuffer(GL_ARRAY_BUFFER, cm.vbo);
+      glBufferData(GL_ARRAY_BUFFER, v.size() * sizeof(float), v.data(), GL_STATIC_DRAW);
+      for (int a = 0; a < 3; ++a) glEnableVertexAttribArray(a);
+      glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 8 * sizeof(float), nullptr);
+      glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 8 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+      glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, 8 * sizeof(float), reinterpret_cast<void*>(6 * sizeof(float)));
+      glBindVertexArray(0);
+      skin_chart_.push_back(cm);
+    }
+  }
+
+  // The sun's visibility on the fuselage skin over its chart (kSkinShadowBake*), baked with the
+  // global map like the ground's (BakeGroundShadow) and read by the fuselage variants where the
+  // global map is the only cascade: one bilinear fetch instead of the PCF taps (measured on the
+  // bench frame: fuselage shading -5 ms). 4096 x 1024 texels over the skin: 9 mm along X, 12 mm
+  // around a 2 m section (the global map's texels are 13 mm there); two dilation steps fill the
+  // texels next to the skin's edges and holes (door cut-outs).
+  static constexpr int kSkinShadowW = 4096, kSkinShadowH = 1024;
+  void BakeSkinShadow() {
+    skin_shadow_valid_ = false;
+    if (!options_.bake_sun_shadows || skin_chart_.empty() || lighting_.sun_e.maxCoeff() <= 0) return;
+    if (!skin_shadow_tex_[0]) {
+      for (int i = 0; i < 2; ++i) {
+        glGenTextures(1, &skin_shadow_tex_[i]);
+        glBindTexture(GL_TEXTURE_2D, skin_shadow_tex_[i]);
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RG8, kSkinShadowW, kSkinShadowH, 0, GL_RG, GL_UNSIGNED_BYTE, nullptr);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+        glGenFramebuffers(1, &skin_shadow_fbo_[i]);
+        glBindFramebuffer(GL_FRAMEBUFFER, skin_shadow_fbo_[i]);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, skin_shadow_tex_[i], 0);
+        CheckFbo("skin shadow");
+      }
+    }
+    const bool soft = lighting_.pcf_radius > 2.0f;
+    Program& bake = skin_shadow_bake_[soft];
+    if (!bake.id)
+      bake = Link(raster_internal::kSkinShadowBakeVertexShader,
+                  WithHeader(raster_internal::kSkinShadowBakeFragmentShader, false,
+                             "#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n"));
+    if (!skin_shadow_dilate_.id)
+      skin_shadow_dilate_ = Link(raster_internal::kSkyVertexShader, raster_internal::kSkinShadowDilateFragmentShader);
+    const GLenum buf = GL_COLOR_ATTACHMENT0;
+    glViewport(0, 0, kSkinShadowW, kSkinShadowH);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_STENCIL_TEST);
+    glDisable(GL_SCISSOR_TEST);
+    glDisable(GL_CULL_FACE);
+    glBindFramebuffer(GL_FRAMEBUFFER, skin_shadow_fbo_[0]);
+    glDrawBuffers(1, &buf);
+    const float empty[4] = {1, 0, 0, 0};
+    glClearBufferfv(GL_COLOR, 0, empty);
+    bake.Use();
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, atlas_tex_);
+    glUniform1i(bake.Loc("u_shadow"), 0);
+    glUniformMatrix4fv(bake.Loc("u_shadow_mat0"), 1, GL_FALSE, ShadowLookup(global_shadow_).data());
+    glUniform4fv(bake.Loc("u_shadow_rect0"), 1, AtlasRect(global_shadow_).data());
+    glUniform2f(bake.Loc("u_shadow_texel"), global_shadow_.texel_m, detail_shadow_.texel_m);
+    glUniform1f(bake.Loc("u_pcf_radius"), lighting_.pcf_radius);
+    for (const SkinChartMesh& m : skin_chart_) {
+      glBindVertexArray(m.vao);
+      glDrawArrays(GL_TRIANGLES, 0, m.vertices);
+    }
+    skin_shadow_dilate_.Use();
+    glUniform1i(skin_shadow_dilate_.Loc("u_src"), 0);
+    glBindVertexArray(empty_vao_);
+    for (int step = 0; step < 2; ++step) {  // 0 -> 1 -> 0
+      glBindFramebuffer(GL_FRAMEBUFFER, skin_shadow_fbo_[1 - step]);
+      glDrawBuffers(1, &buf);
+      glBindTexture(GL_TEXTURE_2D, skin_shadow_tex_[step]);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glBindTexture(GL_TEXTURE_2D, 0);
+    glEnable(GL_DEPTH_TEST);
+    CheckGl("skin shadow bake");
+    skin_shadow_valid_ = true;
+  }
+
   void UpdateShadows(const CameraIntrinsics& k, const Eigen::Isometry3d& X_AC, const Frustum& view, int W, int H,
                      double cx, double cy) {
     if (lighting_.sun_e.maxCoeff() <= 0) {
@@ -2193,6 +2369,7 @@ class OsmesaRasterizer final : public Rasterizer {
       global_shadow_.clip = LightClip(corners, d0, d1, &global_shadow_.texel_m, global_shadow_.size);
       RenderShadow(&global_shadow_);
       BakeGroundShadow();
+      BakeSkinShadow();
     }
     detail_shadow_.valid = false;
     if (detail_shadow_.size <= 0) return;
@@ -2899,6 +3076,15 @@ class OsmesaRasterizer final : public Rasterizer {
   GLuint atlas_tex_ = 0, atlas_fbo_ = 0;
   GLuint ground_shadow_tex_ = 0, ground_shadow_fbo_ = 0;  // BakeGroundShadow
   bool ground_shadow_valid_ = false;
+  // BakeSkinShadow: the fuselage skin's triangles in its chart, the bake and its dilation.
+  struct SkinChartMesh {
+    GLuint vao = 0, vbo = 0;
+    GLsizei vertices = 0;
+  };
+  std::vector<SkinChartMesh> skin_chart_;
+  GLuint skin_shadow_tex_[2] = {0, 0}, skin_shadow_fbo_[2] = {0, 0};
+  bool skin_shadow_valid_ = false;
+  Program skin_shadow_bake_[2], skin_shadow_dilate_;
   std::vector<uint8_t> chunk_codes_;
   std::map<std::string, std::vector<uint16_t>> item_parts_;  // ItemParts (cleared by SetModel)
   std::vector<std::string> early_items_;  // DrawEarlyCoverage's items, bit j = early_items_[j]

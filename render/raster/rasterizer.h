@@ -70,12 +70,13 @@ struct RasterOptions {
   int detail_shadow_map_size = 2048;  ///< view-fitted cascade, texels per side (0 = off)
   double near_m = 0.05;               ///< near clip plane (m along +z_C)
   double far_m = 3000.0;              ///< far clip plane (m along +z_C)
-  /// Shade the ground from a per-environment bake of the sun's visibility on it (one texel per
-  /// texel of the global shadow map) where the global map is the only cascade (wide views),
-  /// instead of the PCF lookups per pixel. Ground pixels change by the bake's bilinear
-  /// filtering only (tests/render/raster_ground_shadow_test.cc). Costs one full-map pass when
-  /// the sun or the model changes.
-  bool bake_ground_shadow = true;
+  /// Shade the ground and the fuselage skin from per-environment bakes of the sun's visibility
+  /// on them (the ground: one texel per texel of the global shadow map; the skin: over its
+  /// (x, angle) chart) where the global map is the only cascade (wide views), instead of the
+  /// PCF lookups per pixel. Their pixels change by the bakes' bilinear filtering only
+  /// (tests/render/raster_ground_shadow_test.cc). Costs two bake passes when the sun or the
+  /// model changes.
+  bool bake_sun_shadows = true;
   /// Shade each chunk of the fuselage skin with a shader variant holding only the skin features
   /// that can reach it (doors' weathering, rivet rows at this view's footprint, drain plumes and
   /// APU soot; shaders.h SkinFeature). The image is the same bytes either way

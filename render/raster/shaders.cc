@@ -683,7 +683,16 @@ float V_Smith(float nl, float nv, float a) {
 
 )" PREFLIGHT_SHADOW_TAP_GLSL R"(// One cascade per pixel: the detail cascade where the point is inside it, else the global map
 // (lit outside both). The choice only selects coordinates, so there is a single PCF lookup.
-#if SURF_GROUND_BAKE != 0
+#if SURF_SKIN_BAKE != 0
+// The fuselage skin in the global map only (no detail cascade this frame): the visibility baked
+// over the skin's (x, angle about the axis) chart (kSkinShadowBakeFragmentShader: the same
+// lookup at the skin point of each texel), filtered bilinearly: one fetch instead of the PCF taps.
+uniform sampler2D u_skin_shadow;
+float SunShadow(vec3 p, vec3 n) {
+  vec2 uv = vec2((p.x - u_fus.y) / (u_fus.z - u_fus.y), atan(p.y, p.z - u_fus.x) * (0.5 / 3.14159265) + 0.5);
+  return texture(u_skin_shadow, uv).r;
+}
+#elif SURF_GROUND_BAKE != 0
 // The ground (n = +Z) in the global map only (no detail cascade this frame): the visibility
 // baked per texel of the global map (kGroundShadowBakeFragmentShader, the same lookup at each
 // texel centre's ground point), filtered bilinearly: one fetch instead of the PCF taps.
@@ -923,6 +932,62 @@ void main() {
   vec3 q = vec3(uv, dot(vec3(uv, 1.0), u_bake_depth));
   float sh = ShadowTap(u_shadow, vec3(q.xy * u_shadow_rect0.xy + u_shadow_rect0.zw, q.z), u_pcf_radius);
   o_vis = vec4(InsideMap(q, 0.002) > 0.5 ? sh : 1.0);
+}
+)";
+
+// Fuselage skin shadow bake (see SunShadow with SURF_SKIN_BAKE): the skin's triangles drawn in
+// their (x, angle) chart, each fragment the global map's lookup at its skin point (the normal
+// offset along the interpolated vertex normal); g = 1 marks the texels the skin covers.
+const char* const kSkinShadowBakeVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec3 a_nrm;
+layout(location = 2) in vec2 a_uv;
+out vec3 v_p;
+out vec3 v_n;
+void main() {
+  v_p = a_pos;
+  v_n = a_nrm;
+  gl_Position = vec4(a_uv * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+const char* const kSkinShadowBakeFragmentShader =
+    "in vec3 v_p;\n"
+    "in vec3 v_n;\n"
+    "layout(location = 0) out vec4 o_vis;\n"
+    "uniform sampler2DShadow u_shadow;\n"
+    "uniform mat4 u_shadow_mat0;\n"
+    "uniform vec4 u_shadow_rect0;\n"
+    "uniform vec2 u_shadow_texel;\n"
+    "uniform float u_pcf_radius;\n" PREFLIGHT_SHADOW_TAP_GLSL R"(
+void main() {
+  vec3 q = (u_shadow_mat0 * vec4(v_p + normalize(v_n) * (1.5 * u_shadow_texel.x), 1.0)).xyz;
+  float sh = ShadowTap(u_shadow, vec3(q.xy * u_shadow_rect0.xy + u_shadow_rect0.zw, q.z), u_pcf_radius);
+  o_vis = vec4(InsideMap(q, 0.002) > 0.5 ? sh : 1.0, 1.0, 0.0, 1.0);
+}
+)";
+// One dilation step of the skin bake: a texel the skin does not cover (g = 0) takes the mean of
+// its covered 8-neighbours (the chart's holes, e.g. door cut-outs, and its edges), so bilinear
+// lookups at the skin's edges never mix in empty texels.
+const char* const kSkinShadowDilateFragmentShader = R"(#version 330 core
+layout(location = 0) out vec4 o_vis;
+uniform sampler2D u_src;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  ivec2 size = textureSize(u_src, 0);
+  vec4 c = texelFetch(u_src, p, 0);
+  if (c.g > 0.5) {
+    o_vis = c;
+    return;
+  }
+  float sum = 0.0, n = 0.0;
+  for (int j = -1; j <= 1; ++j)
+    for (int i = -1; i <= 1; ++i) {
+      ivec2 q = ivec2(clamp(p.x + i, 0, size.x - 1), (p.y + j + size.y) % size.y);
+      vec4 t = texelFetch(u_src, q, 0);
+      sum += t.r * t.g;
+      n += t.g;
+    }
+  o_vis = n > 0.0 ? vec4(sum / n, 1.0, 0.0, 1.0) : vec4(1.0, 0.0, 0.0, 1.0);
 }
 )";
 

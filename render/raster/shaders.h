@@ -20,7 +20,8 @@ extern const char* const kMeshVertexShader;
 /// Needs the specialization #defines SURF_KIND (0 surface, 1 tarmac, 2 hangar floor, 3
 /// emissive), SURF_SKIN (SkinClass), SURF_SUN (0/1: sun or key light on), SURF_PCF_SOFT (0/1:
 /// 2x2 or 3x3 PCF taps), SURF_CASCADE1 (0/1: detail shadow cascade valid) and SURF_GROUND_BAKE
-/// (0/1: the ground variants read the baked ground shadow, u_ground_shadow): llvmpipe executes
+/// (0/1: the ground variants read the baked ground shadow, u_ground_shadow), SURF_SKIN_BAKE (0/1:
+/// the fuselage variants read the baked skin shadow, u_skin_shadow): llvmpipe executes
 /// both sides of a branch under a lane mask, so one shader branching on uniforms made every
 /// pixel pay for every material's code, both PCF kernels and both cascades. Also needs
 /// GROUND_FINE_TILE / GROUND_COARSE_TILE (kGroundFineTileM / kGroundCoarseTileM), and
@@ -49,6 +50,13 @@ constexpr int kGroundCoarseSize = 2048;  // 9 cm texels: the finest oil octave (
 /// of the map's size, kSkyVertexShader; needs SURF_PCF_SOFT). The surface shader's ground
 /// variants read it with SURF_GROUND_BAKE 1 (u_ground_shadow) instead of the PCF taps.
 extern const char* const kGroundShadowBakeFragmentShader;
+/// Bakes the sun's visibility on the fuselage skin (fuselage/skin, fuselage/belly) over its
+/// chart u = (x - x_begin) / (x_end - x_begin), v = atan(y, z - axis_z) / 2 pi + 0.5 (RG8: r
+/// visibility, g covered), from the global map; the dilation pass fills the texels next to the
+/// skin. The surface shader's fuselage variants read it with SURF_SKIN_BAKE 1 (u_skin_shadow).
+extern const char* const kSkinShadowBakeVertexShader;
+extern const char* const kSkinShadowBakeFragmentShader;  // needs SURF_PCF_SOFT
+extern const char* const kSkinShadowDilateFragmentShader;
 /// Ground-truth only: instance id (location 1, uint) and z_C (location 2, float); location 0 unused.
 extern const char* const kGroundTruthFragmentShader;
 /// G-buffer pass of the deferred (single-sample) path: instance id (location 1, uint), z_C
@@ -131,6 +139,10 @@ enum SkinFeature : int {
   kSkinFeatureRivets = 2,  ///< rivet rows (view-dependent: a pixel footprint under kSkinRivetFadeEnd radii)
   kSkinFeatureGrime = 4,   ///< drain plumes on the belly, APU soot on the tail cone
   kSkinFeaturesAll = 7,
+  /// Not a shading feature: the chunk lies on the regular part of the fuselage's (x, angle)
+  /// chart (a section at least 0.25 m in radius, normals across the axis), so its pixels may read
+  /// the baked skin shadow (SURF_SKIN_BAKE; the tail cone's end cap and the like may not).
+  kSkinFeatureChart = 8,
 };
 
 /// The view-independent fuselage features (doors, grime) whose region meets `box`

@@ -24,7 +24,7 @@ namespace {
 RasterFrame RenderA320(const Aircraft& ac, bool bake, const RasterEnvironment& env, const CameraIntrinsics& k,
                        const Eigen::Isometry3d& X_AC) {
   RasterOptions o;
-  o.bake_ground_shadow = bake;
+  o.bake_sun_shadows = bake;
   o.compute_occlusion = false;
   auto r = MakeRasterizer(o);
   r->SetModel(ac.model);
@@ -40,11 +40,14 @@ struct GroundDiff {
   double mean_abs = 0;     // mean |difference| over the ground (max over channels, DN)
   double over3 = 0;        // fraction of the ground pixels differing by more than 3 DN
   int max_abs = 0;
-  int other_changed = 0;   // pixels off the ground that differ at all
+  int other_changed = 0;   // pixels off the ground and the fuselage skin that differ at all
 };
 
 GroundDiff Compare(const RasterFrame& baked, const RasterFrame& direct) {
   GroundDiff d;
+  std::vector<uint16_t> skin;  // baked too (the next test)
+  for (const char* part : {"fuselage/skin", "fuselage/belly"})
+    if (const VisibleObject* o = raster_test::FindObject(direct.parts, part)) skin.push_back(o->instance_id);
   // The ground's brightest: the 99th percentile of its luma (green).
   std::vector<int> luma;
   for (size_t i = 0; i < direct.instance.size(); ++i)
@@ -58,7 +61,7 @@ GroundDiff Compare(const RasterFrame& baked, const RasterFrame& direct) {
     int m = 0;
     for (int c = 0; c < 3; ++c) m = std::max(m, std::abs(int(baked.rgb[3 * i + c]) - int(direct.rgb[3 * i + c])));
     if (direct.instance[i] != kGroundInstanceId) {
-      d.other_changed += m > 0;
+      if (std::find(skin.begin(), skin.end(), direct.instance[i]) == skin.end()) d.other_changed += m > 0;
       continue;
     }
     ++d.ground;
@@ -104,6 +107,55 @@ TEST(RasterGroundShadow, BakedShadowMatchesThePerPixelLookupInWideViews) {
     EXPECT_LE(d.max_abs, 16);
     EXPECT_EQ(d.other_changed, 0);
   }
+}
+
+// The same for the fuselage skin (fuselage/skin, fuselage/belly), baked over its (x, angle)
+// chart: both sides of the aircraft, the sun on the right, so the right side is lit with the
+// wing's and the tail's shadows on it. Measured (640x360): at most 0.20 % of the skin pixels
+// differ by more than 3 DN, 0.02 DN on average; the largest, 40 DN, on a few pixels of the
+// pitot probes' small shadows on the nose, which the chart's 9 x 12 mm texels blur. Before the
+// chart was restricted to where it does not fold, the upswept tail cone's end read another skin
+// point's shadow: 99 DN over a 20-pixel patch.
+TEST(RasterGroundShadow, BakedSkinShadowMatchesThePerPixelLookupInWideViews) {
+  const Aircraft ac = BuildA320();
+  const CameraIntrinsics k = raster_test::SmallCamera();
+  const std::vector<std::pair<const char*, Eigen::Isometry3d>> views = {
+      {"left, nose", raster_test::LookAt({-3.0, -9.0, 1.4}, {10.0, 0.0, 3.0})},
+      {"right, nose", raster_test::LookAt({-3.0, 9.0, 1.4}, {10.0, 0.0, 3.0})},
+      {"right, wing root from 25 m", raster_test::LookAt({5.0, 25.0, 1.4}, {15.0, 0.0, 3.0})},
+      {"right, tail from 25 m", raster_test::LookAt({20.0, 25.0, 1.4}, {32.0, 0.0, 4.0})},
+  };
+  RasterEnvironment env;
+  int lit_views = 0;
+  for (const auto& [name, X_AC] : views) {
+    SCOPED_TRACE(name);
+    const RasterFrame baked = RenderA320(ac, true, env, k, X_AC);
+    const RasterFrame direct = RenderA320(ac, false, env, k, X_AC);
+    std::vector<uint16_t> skin;
+    for (const char* part : {"fuselage/skin", "fuselage/belly"})
+      if (const VisibleObject* o = raster_test::FindObject(direct.parts, part)) skin.push_back(o->instance_id);
+    int n = 0, changed = 0, over3 = 0, max_abs = 0, bright = 0;
+    long sum = 0;
+    for (size_t i = 0; i < direct.instance.size(); ++i) {
+      if (std::find(skin.begin(), skin.end(), direct.instance[i]) == skin.end()) continue;
+      int m = 0;
+      for (int c = 0; c < 3; ++c) m = std::max(m, std::abs(int(baked.rgb[3 * i + c]) - int(direct.rgb[3 * i + c])));
+      ++n;
+      changed += m > 0;
+      over3 += m > 3;
+      sum += m;
+      max_abs = std::max(max_abs, m);
+      bright += direct.rgb[3 * i + 1] > 200;
+    }
+    std::printf("%s: %d skin px (%d bright); baked vs per-pixel: %d differ, mean %.3f DN, > 3 DN %.2f %%, max %d DN\n",
+                name, n, bright, changed, double(sum) / std::max(n, 1), 100.0 * over3 / std::max(n, 1), max_abs);
+    ASSERT_GT(n, 20000);
+    lit_views += bright > 2000;
+    EXPECT_LT(double(sum) / n, 0.3);
+    EXPECT_LT(double(over3) / n, 0.01);
+    EXPECT_LE(max_abs, 48);
+  }
+  EXPECT_GE(lit_views, 2) << "the views must see sunlit skin";
 }
 
 // A zoomed view near the aircraft fits a detail cascade: the ground keeps the per-pixel lookup

@@ -253,6 +253,9 @@ TEST(RasterSkinNoise, FeatureVariantsDrawTheSameImageAsTheWholeSkin) {
   RasterOptions split_options, whole_options;
   whole_options.skin_feature_variants = false;
   split_options.compute_occlusion = whole_options.compute_occlusion = false;
+  // (The skin's baked shadow is read through the feature variants only; its own test is
+  // raster_ground_shadow_test.cc.)
+  split_options.bake_sun_shadows = whole_options.bake_sun_shadows = false;
   auto split = MakeRasterizer(split_options);
   auto whole = MakeRasterizer(whole_options);
   int views = 0;
