@@ -2154,6 +2154,29 @@ class OsmesaRasterizer final : public Rasterizer {
     s->valid = true;
   }
 
+  // A w x h 8-bit bake target, bilinearly filtered (s clamped, t wrapped as `wrap_t`), and its FBO.
+  static void BakeTarget(GLenum internal, GLenum format, int w, int h, GLenum wrap_t, GLuint* tex, GLuint* fbo,
+                         const char* what) {
+    glGenTextures(1, tex);
+    glBindTexture(GL_TEXTURE_2D, *tex);
+    glTexImage2D(GL_TEXTURE_2D, 0, internal, w, h, 0, format, GL_UNSIGNED_BYTE, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap_t);
+    glGenFramebuffers(1, fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, *fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, *tex, 0);
+    CheckFbo(what);
+  }
+  // A shadow bake program for the environment's PCF kernel (programs[0] crisp, [1] soft).
+  Program& BakeProgram(Program* programs, const char* vs, const char* fs) {
+    const bool soft = lighting_.pcf_radius > 2.0f;
+    Program& p = programs[soft];
+    if (!p.id) p = Link(vs, WithHeader(fs, false, "#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n"));
+    return p;
+  }
+
   // The sun's visibility on the ground plane z = 0 per texel of the global map (shaders.cc
   // kGroundShadowBakeFragmentShader), baked with the map: the ground shades from one bilinear
   // fetch of it instead of the PCF taps when the global map is the only cascade (wide views;
@@ -2167,24 +2190,10 @@ class OsmesaRasterizer final : public Rasterizer {
     if (!options_.bake_sun_shadows || lighting_.sun_dir.z() < 0.05f) return;
     const int n = global_shadow_.size;
     if (!ground_shadow_tex_) {
-      glGenTextures(1, &ground_shadow_tex_);
-      glBindTexture(GL_TEXTURE_2D, ground_shadow_tex_);
-      glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, n, n, 0, GL_RED, GL_UNSIGNED_BYTE, nullptr);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-      glGenFramebuffers(1, &ground_shadow_fbo_);
-      glBindFramebuffer(GL_FRAMEBUFFER, ground_shadow_fbo_);
-      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, ground_shadow_tex_, 0);
-      CheckFbo("ground shadow");
+      BakeTarget(GL_R8, GL_RED, n, n, GL_CLAMP_TO_EDGE, &ground_shadow_tex_, &ground_shadow_fbo_, "ground shadow");
     }
-    const bool soft = lighting_.pcf_radius > 2.0f;
-    Program& bake = ground_shadow_bake_[soft];
-    if (!bake.id)
-      bake = Link(raster_internal::kSkyVertexShader,
-                  WithHeader(raster_internal::kGroundShadowBakeFragmentShader, false,
-                             "#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n"));
+    Program& bake = BakeProgram(ground_shadow_bake_, raster_internal::kSkyVertexShader,
+                                raster_internal::kGroundShadowBakeFragmentShader);
     // Map coordinates of the raised ground point (x, y, b): q = L (x, y, b, 1), L affine.
     const Eigen::Matrix4d L = ShadowLookup(global_shadow_).cast<double>();
     const double b = 1.5 * static_cast<double>(global_shadow_.texel_m);
@@ -2293,26 +2302,12 @@ class OsmesaRasterizer final : public Rasterizer {
     skin_shadow_valid_ = false;
     if (!options_.bake_sun_shadows || skin_chart_.empty() || lighting_.sun_e.maxCoeff() <= 0) return;
     if (!skin_shadow_tex_[0]) {
-      for (int i = 0; i < 2; ++i) {
-        glGenTextures(1, &skin_shadow_tex_[i]);
-        glBindTexture(GL_TEXTURE_2D, skin_shadow_tex_[i]);
-        glTexImage2D(GL_TEXTURE_2D, 0, GL_RG8, kSkinShadowW, kSkinShadowH, 0, GL_RG, GL_UNSIGNED_BYTE, nullptr);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
-        glGenFramebuffers(1, &skin_shadow_fbo_[i]);
-        glBindFramebuffer(GL_FRAMEBUFFER, skin_shadow_fbo_[i]);
-        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, skin_shadow_tex_[i], 0);
-        CheckFbo("skin shadow");
-      }
+      for (int i = 0; i < 2; ++i)
+        BakeTarget(GL_RG8, GL_RG, kSkinShadowW, kSkinShadowH, GL_REPEAT, &skin_shadow_tex_[i], &skin_shadow_fbo_[i],
+                   "skin shadow");
     }
-    const bool soft = lighting_.pcf_radius > 2.0f;
-    Program& bake = skin_shadow_bake_[soft];
-    if (!bake.id)
-      bake = Link(raster_internal::kSkinShadowBakeVertexShader,
-                  WithHeader(raster_internal::kSkinShadowBakeFragmentShader, false,
-                             "#define SURF_PCF_SOFT " + std::to_string(int(soft)) + "\n"));
+    Program& bake = BakeProgram(skin_shadow_bake_, raster_internal::kSkinShadowBakeVertexShader,
+                                raster_internal::kSkinShadowBakeFragmentShader);
     if (!skin_shadow_dilate_.id)
       skin_shadow_dilate_ = Link(raster_internal::kSkyVertexShader, raster_internal::kSkinShadowDilateFragmentShader);
     const GLenum buf = GL_COLOR_ATTACHMENT0;
