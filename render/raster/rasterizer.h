@@ -77,10 +77,12 @@ struct RasterOptions {
   /// (tests/render/raster_ground_shadow_test.cc). Costs two bake passes when the sun or the
   /// model changes.
   bool bake_sun_shadows = true;
-  /// Shade each chunk of the fuselage skin with a shader variant holding only the skin features
-  /// that can reach it (doors' weathering, rivet rows at this view's footprint, drain plumes and
-  /// APU soot; shaders.h SkinFeature). The image is the same bytes either way
-  /// (tests/render/raster_skin_noise_test.cc); off, every fuselage pixel runs the whole skin.
+  /// Shade each chunk of the fuselage skin (and of the wings, tails and fin) with a shader
+  /// variant holding only the skin features that can reach it (doors' weathering, rivet rows at
+  /// this view's footprint, drain plumes and APU soot; shaders.h SkinFeature). The image is the
+  /// same bytes either way with bake_sun_shadows off (tests/render/raster_skin_noise_test.cc);
+  /// off, every fuselage pixel runs the whole skin, and the fuselage does not read its baked
+  /// shadow (the chunks tell where the skin's chart is regular).
   bool skin_feature_variants = true;
   /// Render each visible item alone to measure its unoccluded pixel count (occlusion GT).
   bool compute_occlusion = true;
