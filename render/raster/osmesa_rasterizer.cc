@@ -1175,8 +1175,7 @@ class OsmesaRasterizer final : public Rasterizer {
       for (const auto& [code, v] : variants) {
         const Eigen::AlignedBox2d& rect = v.rect;
         if (rect.isEmpty()) continue;
-        glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
-                  static_cast<GLsizei>(rect.max().x() - rect.min().x()), static_cast<GLsizei>(rect.max().y() - rect.min().y()));
+        Scissor(rect);
         Program* surf = &Surface(v.kind, v.skin, kDeferred, v.features);
         surf->Use();
         if (SetFrameUniformsOnce(surf, mvp, X_CA, cam)) {
@@ -1668,6 +1667,12 @@ class OsmesaRasterizer final : public Rasterizer {
     return out.isEmpty() ? Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0)) : out;
   }
 
+  // glScissor to a window rectangle (GL origin, integer bounds).
+  static void Scissor(const Eigen::AlignedBox2d& r) {
+    glScissor(static_cast<GLint>(r.min().x()), static_cast<GLint>(r.min().y()),
+              static_cast<GLsizei>(r.max().x() - r.min().x()), static_cast<GLsizei>(r.max().y() - r.min().y()));
+  }
+
   // Window-pixel rectangle (GL origin, integer bounds, 2 px margin) covering the pixels whose
   // ray (the shaders' u_ray (u, v, 1), frame A) has a z component `below` ? <= tau : >= tau.
   // The ray's z is affine in the window position, so the region is the target clipped by a
@@ -1836,6 +1841,9 @@ class OsmesaRasterizer final : public Rasterizer {
     glUniform3f(p->Loc("u_apu"), s.apu[0], s.apu[1], s.apu[2]);
     const int nd = static_cast<int>(skin_doors_in_view_.size());
     glUniform1i(p->Loc("u_num_doors"), nd);
+    // (Where each slot's door acts; the unused slots match no pixel.)
+    std::array<std::array<float, 4>, raster_internal::kMaxSkinDoors> reach;
+    reach.fill({1e30f, -1e30f, 0.0f, 0.0f});
     for (int k = 0; k < nd; ++k) {
       const int i = skin_doors_in_view_[k];
       const std::string idx = "[" + std::to_string(k) + "]";
@@ -1843,12 +1851,10 @@ class OsmesaRasterizer final : public Rasterizer {
       glUniform4fv(p->Loc("u_door_lo" + idx), 1, s.doors[i].lo);
       glUniform4fv(p->Loc("u_door_hi" + idx), 1, hi);
       const raster_internal::SkinDoor& d = s.doors[i];
-      const float reach[4] = {d.lo[0] - 1.0f, d.hi[0] + 4.5f, d.lo[1] + d.hi[1], d.lo[2]};
-      glUniform4fv(p->Loc("u_door_reach" + idx), 1, reach);
+      const std::array<float, 4> r = {d.lo[0] - 1.0f, d.hi[0] + 4.5f, d.lo[1] + d.hi[1], d.lo[2]};
+      reach[k] = r;
     }
-    const float never[4] = {1e30f, -1e30f, 0.0f, 0.0f};  // the unused slots match no pixel
-    for (int k = nd; k < raster_internal::kMaxSkinDoors; ++k)
-      glUniform4fv(p->Loc("u_door_reach[" + std::to_string(k) + "]"), 1, never);
+    glUniform4fv(p->Loc("u_door_reach"), raster_internal::kMaxSkinDoors, reach[0].data());
     const int ni = std::min(static_cast<int>(s.inlets.size()), raster_internal::kMaxSkinInlets);
     glUniform1i(p->Loc("u_num_inlets"), ni);
     for (int i = 0; i < ni; ++i) glUniform4fv(p->Loc("u_inlet[" + std::to_string(i) + "]"), 1, s.inlets[i].data());
@@ -1897,8 +1903,7 @@ class OsmesaRasterizer final : public Rasterizer {
       rect = RayZRect(X_AC.linear() * Kp.inverse(), W, H, false, -cam.z() / std::min(1500.0, 0.5 * options_.far_m));
     if (rect.isEmpty()) return;
     glEnable(GL_SCISSOR_TEST);
-    glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
-              static_cast<GLsizei>(rect.max().x() - rect.min().x()), static_cast<GLsizei>(rect.max().y() - rect.min().y()));
+    Scissor(rect);
     // The triangle sits on the far plane; the depth test keeps it where nothing was drawn.
     glDepthFunc(reverse_z_ ? GL_GEQUAL : GL_LEQUAL);
     glDepthMask(GL_FALSE);
@@ -2184,7 +2189,7 @@ class OsmesaRasterizer final : public Rasterizer {
   // lookup of the ground point whose biased map coordinates (SunShadow: the point raised by
   // 1.5 texels along its normal +Z) are (u, v); their map depth is affine in (u, v):
   // q_z = dot((u, v, 1), u_bake_depth). Not baked for a sun within 3 degrees of the horizon
-  // (the ground's map coordinates degenerate) or with RasterOptions::bake_ground_shadow off.
+  // (the ground's map coordinates degenerate) or with RasterOptions::bake_sun_shadows off.
   void BakeGroundShadow() {
     ground_shadow_valid_ = false;
     if (!options_.bake_sun_shadows || lighting_.sun_dir.z() < 0.05f) return;
@@ -2779,8 +2784,7 @@ class OsmesaRasterizer final : public Rasterizer {
       for (uint16_t id : *items[j])
         if (!parts_[id - 1].chunks.empty()) rect.extend(WindowRect(parts_[id - 1].box, mvp, X_CA, W, H));
       if (rect.isEmpty()) continue;
-      glScissor(static_cast<GLint>(rect.min().x()), static_cast<GLint>(rect.min().y()),
-                static_cast<GLsizei>(rect.max().x() - rect.min().x()), static_cast<GLsizei>(rect.max().y() - rect.min().y()));
+      Scissor(rect);
       for (uint16_t id : *items[j]) Draw(parts_[id - 1], view, cam_cull);
     }
     glDisable(GL_SCISSOR_TEST);
