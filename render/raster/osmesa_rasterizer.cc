@@ -1416,6 +1416,9 @@ class OsmesaRasterizer final : public Rasterizer {
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+      // The fine tile is read half a level blurrier (shaders.cc GroundFine: a sampler bias
+      // keeps llvmpipe's per-quad level selection).
+      if (layer == 0) glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_LOD_BIAS, 0.5f);
       glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
       const GLenum buf = GL_COLOR_ATTACHMENT0;
       glDrawBuffers(1, &buf);

@@ -343,17 +343,15 @@ float Band(float x, float c, float hw, float fp) {
 #if SURF_KIND == 1 || SURF_KIND == 2
 uniform sampler2D u_ground_fine;    // kGroundFineTileM tile: r tarmac grain, g marking wear, b hangar grain
 uniform sampler2D u_ground_coarse;  // kGroundCoarseTileM tile: r stains, g oil, b big blotches, a hangar cloud
-// (+0.5 LOD: the procedural octaves started fading at a footprint of 0.3 wavelengths)
-// (explicit gradients of the tangent plane, so the deferred pass has no derivative jumps at
-// object edges; x sqrt(2) = the +0.5 LOD bias)
-vec4 GroundFine(vec2 p) {
-  const float s = 1.41421356 / GROUND_FINE_TILE;
-  return textureGrad(u_ground_fine, p * (1.0 / GROUND_FINE_TILE), g_dpdx.xy * s, g_dpdy.xy * s);
-}
-vec4 GroundCoarse(vec2 p) {
-  const float s = 1.0 / GROUND_COARSE_TILE;
-  return textureGrad(u_ground_coarse, p * s, g_dpdx.xy * s, g_dpdy.xy * s);
-}
+// Implicit derivatives, per 2x2 quad: llvmpipe (gallivm lp_bld_sample_soa.c) picks the mip
+// level per pixel, eight levels per vector, for textureGrad or a shader LOD bias, and per quad
+// for texture(): measured 29 -> 23 ms of the bench frame's tarmac shading (image within 2 DN).
+// The fine tile's +0.5 LOD (the procedural octaves started fading at a footprint of 0.3
+// wavelengths) is the texture's GL_TEXTURE_LOD_BIAS (sampler state, added per quad). The
+// deferred ground variant takes p from the ground plane itself (main), so the differences
+// across a quad do not jump where a quad straddles an object's edge.
+vec4 GroundFine(vec2 p) { return texture(u_ground_fine, p * (1.0 / GROUND_FINE_TILE)); }
+vec4 GroundCoarse(vec2 p) { return texture(u_ground_coarse, p * (1.0 / GROUND_COARSE_TILE)); }
 #endif
 
 #if SURF_KIND == 1
@@ -761,13 +759,18 @@ void main() {
   // One full-screen pass per variant (stencil = variant): the G-buffer holds z_C, the
   // two-sided shading normal and the instance id, whose row of u_materials has the material.
   ivec2 px = ivec2(gl_FragCoord.xy);
-  float z = texelFetch(u_g_z, px, 0).r;
+  vec2 uv = vec2(gl_FragCoord.x - 0.5, u_height - gl_FragCoord.y - 0.5);
+  vec3 ray = u_ray * vec3(uv, 1.0);  // p = cam + z_C * ray
 #if SURF_KIND == 1 || SURF_KIND == 2
-  // The ground variant shades only the ground plane (material row 0, normal +Z): two fetches
-  // fewer per pixel.
+  // The ground variant shades only the ground plane z_A = 0 (BuildGround; material row 0,
+  // normal +Z): z_C is where the pixel's ray meets it, three fetches fewer per pixel, and
+  // continuous across the quads that straddle an object's edge (the ground textures' implicit
+  // derivatives). (Pixels above the horizon are only ever stencil-rejected quad neighbours.)
+  float z = ray.z < -1e-6 ? -u_cam.z / ray.z : 1e5;
   vec3 n = vec3(0.0, 0.0, 1.0);
   int row = 0;
 #else
+  float z = texelFetch(u_g_z, px, 0).r;
   vec3 n = DecodeNormal(texelFetch(u_g_normal, px, 0).r);
   uint id = texelFetch(u_g_id, px, 0).r;
   int row = id == 65535u ? 0 : (id >= 60000u ? u_env_row0 + int(id - 60000u) : int(id));
@@ -777,8 +780,6 @@ void main() {
   g_box_max = MaterialTexel(row, 3).xyz;
   vec3 albedo = m0.rgb;
   float rough = m0.a, m_metal = m1.x, m_spec = m1.y;
-  vec2 uv = vec2(gl_FragCoord.x - 0.5, u_height - gl_FragCoord.y - 0.5);
-  vec3 ray = u_ray * vec3(uv, 1.0);  // p = cam + z_C * ray
   vec3 P = u_cam + z * ray;
   // Two-sided (thin panels, open meshes): the G-buffer holds the interpolated vertex normal,
   // turned here towards the camera (V = -z_C ray: one varying less in the geometry pass).
