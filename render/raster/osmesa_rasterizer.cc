@@ -925,6 +925,13 @@ class OsmesaRasterizer final : public Rasterizer {
     sky_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, false));
     sky_gt_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, true));
     glGenVertexArrays(1, &empty_vao_);
+    glGenVertexArrays(1, &rect_vao_);
+    glGenBuffers(1, &rect_vbo_);
+    glBindVertexArray(rect_vao_);
+    glBindBuffer(GL_ARRAY_BUFFER, rect_vbo_);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
+    glBindVertexArray(0);
     // Counter-clockwise seen from outside (IsClosedOutward) stays counter-clockwise in window
     // coordinates: C is right-handed with +y down, and the projection flips y back up.
     // Culling is enabled per draw only.
@@ -950,6 +957,8 @@ class OsmesaRasterizer final : public Rasterizer {
       if (p->id) glDeleteProgram(p->id);
     if (materials_tex_) glDeleteTextures(1, &materials_tex_);
     glDeleteVertexArrays(1, &empty_vao_);
+    glDeleteVertexArrays(1, &rect_vao_);
+    glDeleteBuffers(1, &rect_vbo_);
     OSMesaDestroyContext(ctx_);
   }
 
@@ -1141,7 +1150,7 @@ class OsmesaRasterizer final : public Rasterizer {
             v.kind = VariantKind(*p);
             v.skin = VariantSkin(*p);
             v.features = features;
-            v.rect.extend(WindowRect(ch.box, mvp, X_CA, W, H));
+            v.Add(WindowRect(ch.box, mvp, X_CA, W, H));
           }
           Draw(*p, view, cam_cull, chunk_codes_.data());
           continue;
@@ -1150,9 +1159,10 @@ class OsmesaRasterizer final : public Rasterizer {
         Variant& v = variants[code];
         v.kind = VariantKind(*p);
         v.skin = VariantSkin(*p);
-        v.rect.extend(WindowRect(p->box, mvp, X_CA, W, H));
         // (The ground is seen only by rays going down, below the horizon.)
-        if (p == &ground_ && cam.z() > 0) v.rect = v.rect.intersection(RayZRect(ray_d, W, H, true, 1e-9));
+        v.Add(p == &ground_ && cam.z() > 0
+                  ? WindowRect(p->box, mvp, X_CA, W, H).intersection(RayZRect(ray_d, W, H, true, 1e-9))
+                  : WindowRect(p->box, mvp, X_CA, W, H));
         glStencilFunc(GL_ALWAYS, code, 0xFF);
         Draw(*p, view, cam_cull);
       }
@@ -1167,15 +1177,31 @@ class OsmesaRasterizer final : public Rasterizer {
       glClearBufferfv(GL_COLOR, 0, black);
       glDisable(GL_DEPTH_TEST);
       BindGBuffer();
-      glBindVertexArray(empty_vao_);
       glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
       glStencilMask(0);
-      glEnable(GL_SCISSOR_TEST);
+      // Each variant shades the disjoint rectangles covering its chunks' window rectangles:
+      // llvmpipe pays ~0.9 ns per stencil-rejected pixel (measured: shading the whole target
+      // per variant added 20 ms to the bench frame), and one rectangle around a variant's
+      // scattered parts (the items, the clutter) was most of the target: -4 ms.
+      std::vector<float>& verts = rect_vertices_;
+      verts.clear();
+      std::map<int, std::pair<GLint, GLsizei>> ranges;  // by code: first vertex, count
+      for (const auto& [code, v] : variants) {
+        const GLint first = static_cast<GLint>(verts.size() / 2);
+        for (const auto& r : DisjointCover(v.rects)) {
+          const float x0 = 2.0f * r[0] / W - 1, y0 = 2.0f * r[1] / H - 1, x1 = 2.0f * r[2] / W - 1,
+                      y1 = 2.0f * r[3] / H - 1;
+          verts.insert(verts.end(), {x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1});
+        }
+        ranges[code] = {first, static_cast<GLsizei>(verts.size() / 2) - first};
+      }
+      glBindVertexArray(rect_vao_);
+      glBindBuffer(GL_ARRAY_BUFFER, rect_vbo_);
+      glBufferData(GL_ARRAY_BUFFER, verts.size() * sizeof(float), verts.data(), GL_STREAM_DRAW);
       const Eigen::Matrix3f ray = ray_d.cast<float>();
       for (const auto& [code, v] : variants) {
-        const Eigen::AlignedBox2d& rect = v.rect;
-        if (rect.isEmpty()) continue;
-        Scissor(rect);
+        const auto [first, count] = ranges[code];
+        if (count == 0) continue;
         Program* surf = &Surface(v.kind, v.skin, kDeferred, v.features);
         surf->Use();
         if (SetFrameUniformsOnce(surf, mvp, X_CA, cam)) {
@@ -1188,14 +1214,13 @@ class OsmesaRasterizer final : public Rasterizer {
           glUniform1i(surf->Loc("u_materials"), 7);
         }
         glStencilFunc(GL_EQUAL, code, 0xFF);
-        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glDrawArrays(GL_TRIANGLES, first, count);
         if (prof_.level >= 2) {  // per variant: shade_k<kind>s<skin>
           char label[32];
           std::snprintf(label, sizeof(label), "shade_k%ds%df%d", v.kind, v.skin, v.features);
           prof_.Mark(label);
         }
       }
-      glDisable(GL_SCISSOR_TEST);
       glStencilMask(0xFF);
       glDisable(GL_STENCIL_TEST);
       glEnable(GL_DEPTH_TEST);
@@ -1475,7 +1500,12 @@ class OsmesaRasterizer final : public Rasterizer {
   static int SkinCode(const GpuPart& p, int features) { return 32 + 16 * (p.skin - 1) + features; }
   struct Variant {
     int kind = kSurface, skin = raster_internal::kSkinNone, features = raster_internal::kSkinFeaturesAll;
-    Eigen::AlignedBox2d rect;
+    std::vector<std::array<int, 4>> rects;  // window rectangles {x0, y0, x1, y1} of its chunks
+    void Add(const Eigen::AlignedBox2d& r) {
+      if (r.isEmpty() || r.volume() <= 0) return;
+      rects.push_back({static_cast<int>(r.min().x()), static_cast<int>(r.min().y()), static_cast<int>(r.max().x()),
+                       static_cast<int>(r.max().y())});
+    }
   };
   // Whether the rivet rows can show on a chunk in this view: the footprint of a pixel at depth
   // z is at least z * rivet_fp_per_m_ (the tangent-plane step per pixel, |dp/du| >= z / (fx
@@ -1520,7 +1550,7 @@ class OsmesaRasterizer final : public Rasterizer {
                              "\n#define SKIN_GRIME_EXTRA " + std::to_string(int(grime)) + "\n#define SKIN_RIVET_R " +
                              std::to_string(raster_internal::kSkinRivetRadiusM) + "\n" +
                              (mode == kDeferred ? "#define DEFERRED\n" : "");
-    Program prog = Link(mode == kDeferred ? raster_internal::kSkyVertexShader : raster_internal::kMeshVertexShader,
+    Program prog = Link(mode == kDeferred ? raster_internal::kRectVertexShader : raster_internal::kMeshVertexShader,
                         WithHeader(raster_internal::kSurfaceFragmentShader, mode == kForwardGt, defs));
     return surfaces_.emplace(key, std::move(prog)).first->second;
   }
@@ -3063,6 +3093,8 @@ class OsmesaRasterizer final : public Rasterizer {
   std::vector<IdRun> runs_by_id_;                // the same, bucketed by id (row order kept)
   std::vector<uint32_t> run_begin_, run_cursor_;  // runs of id i: [run_begin_[i], run_begin_[i + 1])
   GLuint empty_vao_ = 0;
+  GLuint rect_vao_ = 0, rect_vbo_ = 0;  // the shading passes' rectangles (kRectVertexShader)
+  std::vector<float> rect_vertices_;
   std::vector<GpuPart> parts_, env_parts_;
   raster_internal::SkinLayout skin_;
   std::vector<int> skin_doors_in_view_;  // this frame's (CullSkinDoors): indices into skin_.doors
@@ -3087,10 +3119,10 @@ class OsmesaRasterizer final : public Rasterizer {
   GLuint skin_shadow_tex_[2] = {0, 0}, skin_shadow_fbo_[2] = {0, 0};
   bool skin_shadow_valid_ = false;
   Program skin_shadow_bake_[2], skin_shadow_dilate_;
-  std::vector<uint8_t> chunk_codes_;
+  std::vector<uint8_t> chunk_codes_;  // scratch: per-chunk stencil codes of a fuselage part
   std::map<std::string, std::vector<uint16_t>> item_parts_;  // ItemParts (cleared by SetModel)
   std::vector<std::string> early_items_;  // DrawEarlyCoverage's items, bit j = early_items_[j]
-  bool early_drawn_ = false;  // scratch: per-chunk stencil codes of a fuselage part
+  bool early_drawn_ = false;
   double rivet_fp_per_m_ = 0;         // RivetsReach: smallest pixel footprint per metre of depth
   Program ground_shadow_bake_[2];  // by PCF kernel (crisp, soft)
   GLuint ground_fine_tex_ = 0, ground_coarse_tex_ = 0;

@@ -1048,6 +1048,11 @@ void main() {
 }
 )";
 
+const char* const kRectVertexShader = R"(#version 330 core
+layout(location = 0) in vec2 a_pos;
+void main() { gl_Position = vec4(a_pos, 1.0, 1.0); }
+)";
+
 const char* const kSkyFragmentShader =
     "layout(location = 0) out vec4 o_color;\n"
     "#ifdef WITH_GT\n"

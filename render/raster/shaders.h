@@ -29,7 +29,7 @@ extern const char* const kMeshVertexShader;
 /// (u_num_doors <= SKIN_DOOR_SLOTS) the fuselage skin tests per pixel, unrolled. Samplers:
 /// u_shadow (one depth atlas holding both cascades, so a pixel does one PCF lookup in the
 /// cascade it picks), u_ground_fine / u_ground_coarse (baked ground noise).
-/// With "#define DEFERRED" it is a full-screen pass (with kSkyVertexShader) that shades from the
+/// With "#define DEFERRED" it is a screen-space pass (with kRectVertexShader) that shades from the
 /// G-buffer (kGBufferFragmentShader) instead of varyings: u_g_normal, u_g_z, u_g_id, the
 /// material table u_materials (4 RGBA32F texels per row: albedo + roughness, metallic +
 /// specular, part box min, part box max; row 0 ground, row id model part, u_env_row0 + k
@@ -71,6 +71,9 @@ extern const char* const kShadowVertexShader;
 extern const char* const kShadowFragmentShader;
 /// Full-screen sky: gradient, sun disc and glow.
 extern const char* const kSkyVertexShader;
+/// Screen rectangles: a_pos (location 0) in normalized device coordinates, at the far plane.
+/// The deferred shading passes draw each variant as the rectangles its chunks may cover.
+extern const char* const kRectVertexShader;
 extern const char* const kSkyFragmentShader;
 
 /// Procedural skin class of a part (uniform u_skin of the surface shader).
