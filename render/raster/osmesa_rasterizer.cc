@@ -637,6 +637,14 @@ struct Program {
   void Use() const { glUseProgram(id); }
 };
 
+bool HasExtension(const char* name) {
+  GLint n = 0;
+  glGetIntegerv(GL_NUM_EXTENSIONS, &n);
+  for (GLint i = 0; i < n; ++i)
+    if (std::strcmp(reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, i)), name) == 0) return true;
+  return false;
+}
+
 Program Link(const std::string& vs, const std::string& fs) {
   Program p;
   p.id = glCreateProgram();
@@ -924,6 +932,13 @@ class OsmesaRasterizer final : public Rasterizer {
     shadow_ = Link(raster_internal::kShadowVertexShader, raster_internal::kShadowFragmentShader);
     sky_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, false));
     sky_gt_ = Link(raster_internal::kSkyVertexShader, WithHeader(raster_internal::kSkyFragmentShader, true));
+    // The deferred path's shading passes test the G-buffer's variant codes copied to a stencil
+    // buffer (CopyStencil). llvmpipe has had the extension for a decade; a GL without it
+    // cannot run this rasterizer.
+    if (!HasExtension("GL_ARB_shader_stencil_export"))
+      throw RuntimeFailure("OSMesa GL lacks GL_ARB_shader_stencil_export (Mesa llvmpipe provides it)");
+    stencil_copy_ = Link(raster_internal::kSkyVertexShader, raster_internal::kStencilCopyFragmentShader);
+    gbuf_code_loc_ = gbuf_.Loc("u_code");
     glGenVertexArrays(1, &empty_vao_);
     glGenVertexArrays(1, &rect_vao_);
     glGenBuffers(1, &rect_vbo_);
@@ -952,7 +967,7 @@ class OsmesaRasterizer final : public Rasterizer {
     FreeTargets();
     for (auto& [key, p] : surfaces_) glDeleteProgram(p.id);
     FreeSkinChart();
-    for (Program* p : {&gt_, &gbuf_, &mask_, &shadow_, &sky_, &sky_gt_, &ground_shadow_bake_[0], &ground_shadow_bake_[1],
+    for (Program* p : {&gt_, &gbuf_, &mask_, &shadow_, &sky_, &sky_gt_, &stencil_copy_, &ground_shadow_bake_[0], &ground_shadow_bake_[1],
                        &skin_shadow_bake_[0], &skin_shadow_bake_[1], &skin_shadow_dilate_})
       if (p->id) glDeleteProgram(p->id);
     if (materials_tex_) glDeleteTextures(1, &materials_tex_);
@@ -1118,13 +1133,13 @@ class OsmesaRasterizer final : public Rasterizer {
       // shading in the geometry pass paid for every partly covered vector of every small
       // triangle; full-screen passes shade dense vectors (and only visible pixels).
       glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
-      const GLenum gbufs[4] = {GL_NONE, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3};
-      glDrawBuffers(4, gbufs);
-      glClearBufferfi(GL_DEPTH_STENCIL, 0, clear_depth, 0);
+      const GLenum gbufs[5] = {GL_NONE, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3,
+                               GL_COLOR_ATTACHMENT4};
+      glDrawBuffers(5, gbufs);
+      glClearBufferfv(GL_DEPTH, 0, &clear_depth);
       ClearGt(/*first_buffer=*/1);
-      glEnable(GL_STENCIL_TEST);
-      glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
-      glStencilMask(0xFF);
+      const GLuint no_code[4] = {0, 0, 0, 0};
+      glClearBufferuiv(GL_COLOR, 4, no_code);
       gbuf_.Use();
       SetViewUniforms(&gbuf_, mvp, X_CA, cam);
       // The variants drawn, by stencil code: VariantCode of the part, or for the fuselage skin
@@ -1163,14 +1178,15 @@ class OsmesaRasterizer final : public Rasterizer {
         v.Add(p == &ground_ && cam.z() > 0
                   ? WindowRect(p->box, mvp, X_CA, W, H).intersection(RayZRect(ray_d, W, H, true, 1e-9))
                   : WindowRect(p->box, mvp, X_CA, W, H));
-        glStencilFunc(GL_ALWAYS, code, 0xFF);
+        glUniform1ui(gbuf_code_loc_, code);
         Draw(*p, view, cam_cull);
       }
       main_indices = drawn_indices_ - indices0;
       end_query("gbuffer");
-      glEnable(GL_STENCIL_TEST);
       RebuildMaterials();
       glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo_);
+      CopyStencil();
+      if (prof_.level >= 2) prof_.Mark("stencil_copy");
       const GLenum cbuf = GL_COLOR_ATTACHMENT0;
       glDrawBuffers(1, &cbuf);
       const float black[4] = {0, 0, 0, 1};
@@ -1226,7 +1242,7 @@ class OsmesaRasterizer final : public Rasterizer {
       glEnable(GL_DEPTH_TEST);
       prof_.Mark("shade");
       // Sky where nothing was drawn (the GT buffers were cleared to id 0, z +inf: the same).
-      if (sky) DrawSky(&sky_, X_AC, k, W, H, cx, cy);
+      if (sky) DrawSky(&sky_, X_AC, k, W, H, cx, cy, /*by_stencil=*/true);
     } else {
       // Forward MSAA RGB pass; the GT comes from a single-sample pass below.
       glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo_);
@@ -1251,7 +1267,7 @@ class OsmesaRasterizer final : public Rasterizer {
       }
       main_indices = drawn_indices_ - indices0;
       end_query("main");
-      if (sky) DrawSky(&sky_, X_AC, k, W, H, cx, cy);
+      if (sky) DrawSky(&sky_, X_AC, k, W, H, cx, cy, /*by_stencil=*/false);
     }
     prof_.Mark("sky");
     if (!single_pass) {
@@ -1631,10 +1647,10 @@ class OsmesaRasterizer final : public Rasterizer {
         flush();
         run_culled = culled;
       }
-      if (codes && codes[ci] != run_code) {
+      if (codes && codes[ci] != run_code) {  // (the G-buffer pass: its variant code)
         flush();
         run_code = codes[ci];
-        glStencilFunc(GL_ALWAYS, run_code, 0xFF);
+        glUniform1ui(gbuf_code_loc_, run_code);
       }
       GLuint first = ch.first;
       GLsizei count = ch.count;
@@ -1916,8 +1932,29 @@ class OsmesaRasterizer final : public Rasterizer {
     return Eigen::Vector4f(float(s.size) / atlas_w_, float(s.size) / atlas_h_, float(s.x0) / atlas_w_, 0.0f);
   }
 
+  // The G-buffer's variant codes (gt_code_) into the bound shading target's stencil, every
+  // pixel. (Leaves the stencil test on.)
+  void CopyStencil() {
+    glDisable(GL_DEPTH_TEST);
+    glDrawBuffer(GL_NONE);
+    glEnable(GL_STENCIL_TEST);
+    glStencilFunc(GL_ALWAYS, 0, 0xFF);
+    glStencilOp(GL_REPLACE, GL_REPLACE, GL_REPLACE);
+    glStencilMask(0xFF);
+    stencil_copy_.Use();
+    glActiveTexture(GL_TEXTURE9);
+    glBindTexture(GL_TEXTURE_2D, gt_code_);
+    glActiveTexture(GL_TEXTURE0);
+    glUniform1i(stencil_copy_.Loc("u_code"), 9);
+    glBindVertexArray(empty_vao_);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glEnable(GL_DEPTH_TEST);
+  }
+
+  // by_stencil: the deferred path, whose shading target holds the G-buffer's stencil codes
+  // (nonzero wherever something was drawn) and no depth; else the depth test.
   void DrawSky(Program* p, const Eigen::Isometry3d& X_AC, const CameraIntrinsics& k, int W, int H, double cx,
-               double cy) {
+               double cy, bool by_stencil) {
     p->Use();
     SetSkyUniforms(p);
     Eigen::Matrix3d Kp;
@@ -1937,10 +1974,23 @@ class OsmesaRasterizer final : public Rasterizer {
     if (rect.isEmpty()) return;
     glEnable(GL_SCISSOR_TEST);
     Scissor(rect);
+    glBindVertexArray(empty_vao_);
+    if (by_stencil) {
+      glDisable(GL_DEPTH_TEST);
+      glEnable(GL_STENCIL_TEST);
+      glStencilFunc(GL_EQUAL, 0, 0xFF);
+      glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+      glStencilMask(0);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+      glStencilMask(0xFF);
+      glDisable(GL_STENCIL_TEST);
+      glEnable(GL_DEPTH_TEST);
+      glDisable(GL_SCISSOR_TEST);
+      return;
+    }
     // The triangle sits on the far plane; the depth test keeps it where nothing was drawn.
     glDepthFunc(reverse_z_ ? GL_GEQUAL : GL_LEQUAL);
     glDepthMask(GL_FALSE);
-    glBindVertexArray(empty_vao_);
     if (reverse_z_) {
       // gl_Position.z = w maps to depth 1 with ZERO_TO_ONE; the far plane is depth 0 here, so
       // draw the sky with a depth range that puts it at 0.
@@ -1959,11 +2009,11 @@ class OsmesaRasterizer final : public Rasterizer {
       if (*f) glDeleteFramebuffers(1, f);
       *f = 0;
     }
-    for (GLuint* r : {&msaa_color_, &msaa_depth_, &gt_depth_}) {
+    for (GLuint* r : {&msaa_color_, &msaa_depth_, &gt_depth_, &shade_stencil_}) {
       if (*r) glDeleteRenderbuffers(1, r);
       *r = 0;
     }
-    for (GLuint* t : {&resolve_color_, &gt_color_, &gt_id_, &gt_z_, &gt_normal_, &mask_tex_}) {
+    for (GLuint* t : {&resolve_color_, &gt_color_, &gt_id_, &gt_z_, &gt_normal_, &gt_code_, &mask_tex_}) {
       if (*t) glDeleteTextures(1, t);
       *t = 0;
     }
@@ -1991,7 +2041,6 @@ class OsmesaRasterizer final : public Rasterizer {
     FreeTargets();
     const GLenum depth_format = reverse_z_ ? GL_DEPTH_COMPONENT32F : GL_DEPTH_COMPONENT24;
     // The single-sample target also has stencil: the deferred path tags each pixel's variant.
-    const GLenum depth_stencil_format = reverse_z_ ? GL_DEPTH32F_STENCIL8 : GL_DEPTH24_STENCIL8;
     // GT (and single-sample RGB) target: colour, id, z_C, depth.
     glGenFramebuffers(1, &gt_fbo_);
     glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
@@ -2003,15 +2052,25 @@ class OsmesaRasterizer final : public Rasterizer {
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_TEXTURE_2D, gt_z_, 0);
     gt_normal_ = Tex(GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, W, H);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT3, GL_TEXTURE_2D, gt_normal_, 0);
+    gt_code_ = Tex(GL_R8UI, GL_RED_INTEGER, GL_UNSIGNED_BYTE, W, H);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT4, GL_TEXTURE_2D, gt_code_, 0);
     glGenRenderbuffers(1, &gt_depth_);
     glBindRenderbuffer(GL_RENDERBUFFER, gt_depth_);
-    glRenderbufferStorage(GL_RENDERBUFFER, depth_stencil_format, W, H);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, gt_depth_);
+    glRenderbufferStorage(GL_RENDERBUFFER, depth_format, W, H);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, gt_depth_);
     CheckFbo("ground truth");
     glGenFramebuffers(1, &shade_fbo_);
     glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo_);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gt_color_, 0);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, gt_depth_);
+    // The shading passes test the variant codes as a stencil-only buffer (CopyStencil). The
+    // G-buffer pass used to write them as the stencil of its depth-stencil target, whose
+    // reversed-Z format (Z32F_S8X24, 64 bits a pixel) llvmpipe tests several times more slowly
+    // than an 8-bit stencil; and reading that stencil back as a texture for the copy cost 6 ms.
+    // Measured on the bench frame: shading and sky -12 ms, G-buffer -1 ms, the copy +2 ms.
+    glGenRenderbuffers(1, &shade_stencil_);
+    glBindRenderbuffer(GL_RENDERBUFFER, shade_stencil_);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_STENCIL_INDEX8, W, H);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_STENCIL_ATTACHMENT, GL_RENDERBUFFER, shade_stencil_);
     CheckFbo("deferred shading");
     // Occlusion GT: 32 items' coverage bits per pass.
     glGenFramebuffers(1, &mask_fbo_);
@@ -3131,8 +3190,12 @@ class OsmesaRasterizer final : public Rasterizer {
   int target_w_ = 0, target_h_ = 0;
   GLuint msaa_fbo_ = 0, resolve_fbo_ = 0, gt_fbo_ = 0, mask_fbo_ = 0, mask_tex_ = 0;
   GLuint msaa_color_ = 0, msaa_depth_ = 0, gt_depth_ = 0;
+  GLuint gt_code_ = 0;        // R8UI: the G-buffer's variant codes (VariantCode / SkinCode, 0 = nothing drawn)
+  GLuint shade_stencil_ = 0;  // S8: gt_code_ copied (CopyStencil), shade_fbo_'s stencil
+  Program stencil_copy_;      // kStencilCopyFragmentShader
+  GLint gbuf_code_loc_ = -1;  // gbuf_'s u_code
   GLuint resolve_color_ = 0, gt_color_ = 0, gt_id_ = 0, gt_z_ = 0, gt_normal_ = 0;
-  GLuint shade_fbo_ = 0;  // gt_color_ + the GT depth-stencil: deferred shading target
+  GLuint shade_fbo_ = 0;  // gt_color_ + the stencil codes: deferred shading target
 };
 
 }  // namespace

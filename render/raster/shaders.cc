@@ -1013,13 +1013,22 @@ in float v_z;
 layout(location = 1) out uint o_id;
 layout(location = 2) out float o_depth;
 layout(location = 3) out uint o_normal;
+layout(location = 4) out uint o_code;
 uniform uint u_id;
+uniform uint u_code;
 )" PREFLIGHT_OCTAHEDRAL_GLSL R"(
 void main() {
   o_id = u_id;
   o_depth = v_z;
   o_normal = EncodeNormal(v_n);
+  o_code = u_code;
 }
+)";
+
+const char* const kStencilCopyFragmentShader = R"(#version 330 core
+#extension GL_ARB_shader_stencil_export : require
+uniform usampler2D u_code;
+void main() { gl_FragStencilRefARB = int(texelFetch(u_code, ivec2(gl_FragCoord.xy), 0).r); }
 )";
 
 const char* const kCoverageMaskFragmentShader = R"(#version 330 core

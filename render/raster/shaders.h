@@ -60,12 +60,16 @@ extern const char* const kSkinShadowDilateFragmentShader;
 /// Ground-truth only: instance id (location 1, uint) and z_C (location 2, float); location 0 unused.
 extern const char* const kGroundTruthFragmentShader;
 /// G-buffer pass of the deferred (single-sample) path: instance id (location 1, uint), z_C
-/// (location 2, float) and the two-sided shading normal in A (location 3, RGBA16F). The surface
-/// shader compiled with "#define DEFERRED" then shades each pixel once from these buffers.
+/// (location 2, float), the shading normal in A (location 3, octahedral R32UI) and the shading
+/// variant u_code (location 4, R8UI). The surface shader compiled with "#define DEFERRED" then
+/// shades each pixel once from these buffers.
 extern const char* const kGBufferFragmentShader;
 /// Coverage bit mask: writes u_bit (location 0, uint) and is drawn with glLogicOp(GL_OR) and no
 /// depth test, so each bit of the R32UI target marks the pixels one item covers when drawn alone.
 extern const char* const kCoverageMaskFragmentShader;
+/// Copies the G-buffer's variant codes (u_code, R8UI) to the bound stencil buffer
+/// (GL_ARB_shader_stencil_export). Paired with kSkyVertexShader (full-screen triangle).
+extern const char* const kStencilCopyFragmentShader;
 /// Depth-only shadow caster pass.
 extern const char* const kShadowVertexShader;
 extern const char* const kShadowFragmentShader;
