@@ -2066,7 +2066,9 @@ class OsmesaRasterizer final : public Rasterizer {
     // G-buffer pass used to write them as the stencil of its depth-stencil target, whose
     // reversed-Z format (Z32F_S8X24, 64 bits a pixel) llvmpipe tests several times more slowly
     // than an 8-bit stencil; and reading that stencil back as a texture for the copy cost 6 ms.
-    // Measured on the bench frame: shading and sky -12 ms, G-buffer -1 ms, the copy +2 ms.
+    // Measured on the bench frame: the whole frame -4 ms wall, -8 ms CPU (interleaved A/B);
+    // per pass (PREFLIGHT_RASTER_PROFILE=2, passes serialized) shading and sky -12 ms, the
+    // copy +4.7 ms.
     glGenRenderbuffers(1, &shade_stencil_);
     glBindRenderbuffer(GL_RENDERBUFFER, shade_stencil_);
     glRenderbufferStorage(GL_RENDERBUFFER, GL_STENCIL_INDEX8, W, H);
