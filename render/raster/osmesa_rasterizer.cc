@@ -119,7 +119,9 @@ double ProcessCpuMs() {
 // all threads: the robust number when other jobs share the cores) and the number of fragments
 // that passed the depth test in the main pass, printed to stderr per frame.
 // PREFLIGHT_RASTER_PROFILE=2 also splits the deferred shading per variant (shade_k<kind>s<skin>,
-// see VariantCode; the extra glFinish calls make the shading total a little longer).
+// see VariantCode; the extra glFinish calls make the shading total a little longer), times the
+// stencil copy, and runs the resampling and the early occlusion coverage one after the other
+// (remap, early_coverage) instead of concurrently.
 // Debug aid only: the glFinish calls serialize the passes (the images do not change).
 
 struct PassProfile {
@@ -1229,6 +1231,11 @@ class OsmesaRasterizer final : public Rasterizer {
           glUniform1i(surf->Loc("u_g_id"), 6);
           glUniform1i(surf->Loc("u_materials"), 7);
         }
+        if (v.kind == kTarmac || v.kind == kHangarFloor) {  // (the ground's material row 0)
+          const Material& m = ground_.material;
+          glUniform4f(surf->Loc("u_ground_m0"), m.albedo[0], m.albedo[1], m.albedo[2], m.roughness);
+          glUniform4f(surf->Loc("u_ground_m1"), m.metallic, m.specular, 0.0f, 0.0f);
+        }
         glStencilFunc(GL_EQUAL, code, 0xFF);
         glDrawArrays(GL_TRIANGLES, first, count);
         if (prof_.level >= 2) {  // per variant: shade_k<kind>s<skin>
@@ -1314,7 +1321,12 @@ class OsmesaRasterizer final : public Rasterizer {
     frame.width = k.width;
     frame.height = k.height;
     frame.triangles = main_indices / 3;
-    {
+    if (prof_.level >= 2) {  // serialized, to time each
+      Resample(k, W, H, rgba, ids, depth, &frame);
+      prof_.Mark("remap", false);
+      DrawEarlyCoverage(view, cam_cull, mvp, X_CA, W, H);
+      prof_.Mark("early_coverage");
+    } else {
       // The frame is resampled on the worker threads while this thread draws the occlusion
       // coverage of the items in view (DrawEarlyCoverage: GL, independent of the image).
       // llvmpipe bins on this thread with its own threads idle, and rasterizes with this one
