@@ -270,8 +270,18 @@ struct CullPlanes {
 
 enum ShadeKind { kSurface = 0, kTarmac = 1, kHangarFloor = 2, kEmissive = 3 };
 
+// Draw's scratch buffers and triangle count (one per GL context drawing concurrently).
+struct LodRule;
+struct DrawScratch {
+  std::vector<GLsizei> counts;
+  std::vector<const void*> offsets;
+  size_t drawn = 0;
+  const LodRule* lod = nullptr;  // the levels of detail to draw with
+};
+
 struct GpuPart {
   GLuint vao = 0, vbo = 0, ibo = 0;
+  GLuint cov_vao = 0;  // the same buffers' vertex array in the coverage context (model parts)
   std::vector<Chunk> chunks;
   bool has_whole = false;  // a compact part: levels of detail of the whole part (ChunkedMesh)
   Chunk whole;
@@ -956,9 +966,24 @@ class OsmesaRasterizer final : public Rasterizer {
     glCullFace(GL_BACK);
     BuildGround();
     CheckGl("context setup");
+    // The coverage context (objects shared with ctx_): the deferred path draws the early
+    // items' occlusion coverage there, on its own thread, while ctx_ draws the frame
+    // (StartEarlyCoverage). Without it, the coverage is drawn in ctx_ after the frame.
+    cov_ctx_ = OSMesaCreateContextAttribs(attribs, ctx_);
+    if (cov_ctx_) {
+      cov_dummy_.assign(16 * 16 * 4, 0);
+      MakeCovCurrent();
+      if (clip_control_) clip_control_(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+      glFrontFace(GL_CCW);
+      glCullFace(GL_BACK);
+      CheckGl("coverage context setup");
+      MakeCurrent();
+    }
   }
 
   ~OsmesaRasterizer() override {
+    FreeCovObjects(true);
+    if (cov_ctx_) OSMesaDestroyContext(cov_ctx_);
     MakeCurrent();
     for (auto* list : {&parts_, &env_parts_})
       for (GpuPart& p : *list) Free(&p);
@@ -983,6 +1008,7 @@ class OsmesaRasterizer final : public Rasterizer {
 
  protected:
   void DoSetModel(const Model& model) override {
+    FreeCovObjects(false);
     MakeCurrent();
     for (GpuPart& p : parts_) Free(&p);
     parts_.clear();
@@ -1004,6 +1030,7 @@ class OsmesaRasterizer final : public Rasterizer {
       part_names_.push_back(part.name);
       part_items_.push_back(part.item_id);
     }
+    CreateCovVaos();
     skin_ = raster_internal::ComputeSkinLayout(model);
     BuildSkinChart(model);
     for (size_t i = 0; i < parts_.size(); ++i) {
@@ -1129,6 +1156,17 @@ class OsmesaRasterizer final : public Rasterizer {
       prof_.Note("overdraw", static_cast<double>(passed) / (double(W) * H));
     };
     size_t main_indices = 0;  // submitted by the main (G-buffer or forward) pass
+    // (Joins the coverage thread however this frame ends; on a failure its result is dropped.)
+    struct JoinEarlyCoverage {
+      std::future<void>& job;
+      ~JoinEarlyCoverage() {
+        if (job.valid()) {
+          job.wait();
+          job = std::future<void>();
+        }
+      }
+    } join_early_coverage{early_job_};
+    if (single_pass && cov_ctx_) StartEarlyCoverage(view, cam_cull, mvp, X_CA, W, H);
     if (single_pass) {
       // Deferred: G-buffer pass (id, z_C, normal; stencil = shader variant), then each variant
       // shades its pixels once in a full-screen pass. llvmpipe shades whole 8-pixel vectors, so
@@ -1321,7 +1359,12 @@ class OsmesaRasterizer final : public Rasterizer {
     frame.width = k.width;
     frame.height = k.height;
     frame.triangles = main_indices / 3;
-    if (prof_.level >= 2) {  // serialized, to time each
+    if (early_job_.valid()) {  // (StartEarlyCoverage's thread draws the early coverage)
+      Resample(k, W, H, rgba, ids, depth, &frame);
+      prof_.Mark("remap", false);
+      FinishEarlyCoverage();
+      prof_.Mark("early_coverage_wait", false);
+    } else if (prof_.level >= 2) {  // serialized, to time each
       Resample(k, W, H, rgba, ids, depth, &frame);
       prof_.Mark("remap", false);
       DrawEarlyCoverage(view, cam_cull, mvp, X_CA, W, H);
@@ -1356,6 +1399,37 @@ class OsmesaRasterizer final : public Rasterizer {
   void MakeCurrent() {
     if (!OSMesaMakeCurrent(ctx_, dummy_.data(), GL_UNSIGNED_BYTE, 16, 16))
       throw RuntimeFailure("OSMesaMakeCurrent failed");
+  }
+  void MakeCovCurrent() {
+    if (!OSMesaMakeCurrent(cov_ctx_, cov_dummy_.data(), GL_UNSIGNED_BYTE, 16, 16))
+      throw RuntimeFailure("OSMesaMakeCurrent (coverage context) failed");
+  }
+  // The model parts' vertex arrays in the coverage context (vertex arrays are not shared).
+  void CreateCovVaos() {
+    if (!cov_ctx_) return;
+    MakeCovCurrent();
+    for (GpuPart& g : parts_) {
+      if (!g.vbo) continue;
+      glGenVertexArrays(1, &g.cov_vao);
+      glBindVertexArray(g.cov_vao);
+      glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
+      glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
+      glEnableVertexAttribArray(0);
+      glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+      glEnableVertexAttribArray(1);
+      glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+      glBindVertexArray(0);
+    }
+    CheckGl("coverage vertex arrays");
+    MakeCurrent();
+  }
+  void FreeCovObjects(bool fbo) {
+    if (!cov_ctx_) return;
+    MakeCovCurrent();
+    for (GpuPart& g : parts_)
+      if (g.cov_vao) glDeleteVertexArrays(1, &g.cov_vao), g.cov_vao = 0;
+    if (fbo && cov_fbo_) glDeleteFramebuffers(1, &cov_fbo_), cov_fbo_ = 0;
+    MakeCurrent();
   }
 
   // `chunked`: the mesh's ChunkMesh when the caller has it already.
@@ -1605,17 +1679,20 @@ class OsmesaRasterizer final : public Rasterizer {
   // cheap next to its setup; so it is not done.)
   // Each chunk is drawn at the level of detail that the pass's rule (lod_rule_, set by the pass:
   // camera or sun) allows; with no rule, at full detail.
-  // codes: per chunk, the stencil reference to draw it with (the G-buffer's variant tags),
-  // or null to keep the current one.
-  void Draw(const GpuPart& p, const Frustum& f, const CullPlanes* cull = nullptr, const uint8_t* codes = nullptr) const {
+  // codes: per chunk, the G-buffer's variant code to draw it with (u_code), or null to keep
+  // the current one. cov: drawing in the coverage context (its vertex arrays and scratch).
+  void Draw(const GpuPart& p, const Frustum& f, const CullPlanes* cull = nullptr, const uint8_t* codes = nullptr,
+            DrawScratch* cov = nullptr) const {
     if (p.chunks.empty()) return;
     const int c = f.Classify(p.box);
     if (c == 0) return;
-    glBindVertexArray(p.vao);
-    if (lod_rule_ && p.has_whole && !codes) {
+    size_t& drawn_indices = cov ? cov->drawn : drawn_indices_;
+    const LodRule* const lod_rule = cov ? cov->lod : lod_rule_;
+    glBindVertexArray(cov ? p.cov_vao : p.vao);
+    if (lod_rule && p.has_whole && !codes) {
       GLuint first;
       GLsizei count;
-      p.whole.Level(lod_rule_->AllowedM(p.whole.box), &first, &count);
+      p.whole.Level(lod_rule->AllowedM(p.whole.box), &first, &count);
       size_t chunked = 0;  // the chunks in view (full detail: a compact part's chunks have no levels)
       for (const Chunk& ch : p.chunks)
         if (c == 2 || f.Classify(ch.box) != 0) chunked += ch.count;
@@ -1626,17 +1703,17 @@ class OsmesaRasterizer final : public Rasterizer {
           glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
                          reinterpret_cast<const void*>(static_cast<uintptr_t>(first) * sizeof(uint32_t)));
         if (culled) glDisable(GL_CULL_FACE);
-        drawn_indices_ += count;
+        drawn_indices += count;
         return;
       }
     }
-    if (c == 2 && !(cull && p.cull_back) && !lod_rule_ && !codes) {
+    if (c == 2 && !(cull && p.cull_back) && !lod_rule && !codes) {
       glDrawElements(GL_TRIANGLES, p.chunks.back().first + p.chunks.back().count, GL_UNSIGNED_INT, nullptr);
-      drawn_indices_ += p.chunks.back().first + p.chunks.back().count;
+      drawn_indices += p.chunks.back().first + p.chunks.back().count;
       return;
     }
-    std::vector<GLsizei>& counts = draw_counts_;
-    std::vector<const void*>& offsets = draw_offsets_;
+    std::vector<GLsizei>& counts = cov ? cov->counts : draw_counts_;
+    std::vector<const void*>& offsets = cov ? cov->offsets : draw_offsets_;
     counts.clear();
     offsets.clear();
     bool run_culled = false;
@@ -1666,7 +1743,7 @@ class OsmesaRasterizer final : public Rasterizer {
       }
       GLuint first = ch.first;
       GLsizei count = ch.count;
-      if (lod_rule_) ch.Level(lod_rule_->AllowedM(ch.box), &first, &count);
+      if (lod_rule) ch.Level(lod_rule->AllowedM(ch.box), &first, &count);
       if (count == 0) continue;
       if (!counts.empty() && run_end == first) {
         counts.back() += count;
@@ -1675,7 +1752,7 @@ class OsmesaRasterizer final : public Rasterizer {
         offsets.push_back(reinterpret_cast<const void*>(static_cast<uintptr_t>(first) * sizeof(uint32_t)));
       }
       run_end = first + count;
-      drawn_indices_ += count;
+      drawn_indices += count;
     }
     flush();
   }
@@ -2051,9 +2128,10 @@ class OsmesaRasterizer final : public Rasterizer {
   void EnsureTargets(int W, int H) {
     if (W == target_w_ && H == target_h_) return;
     FreeTargets();
+    ++targets_generation_;
     const GLenum depth_format = reverse_z_ ? GL_DEPTH_COMPONENT32F : GL_DEPTH_COMPONENT24;
-    // The single-sample target also has stencil: the deferred path tags each pixel's variant.
-    // GT (and single-sample RGB) target: colour, id, z_C, depth.
+    // GT (and single-sample RGB) target: colour, id, z_C, depth; and the deferred path's variant
+    // codes.
     glGenFramebuffers(1, &gt_fbo_);
     glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
     gt_color_ = Tex(GL_RGBA8, GL_RGBA, GL_UNSIGNED_BYTE, W, H);
@@ -2865,9 +2943,11 @@ class OsmesaRasterizer final : public Rasterizer {
   // Occlusion coverage of up to 32 items, each drawn alone: coverage does not depend on the
   // depth test, so they are drawn without one, items[j] OR-ing bit 1 << j into the R32UI mask
   // target (logic op).
+  // cov: in the coverage context (DrawEarlyCoverage's thread), into cov_fbo_.
   void DrawCoverage(const std::vector<const std::vector<uint16_t>*>& items, const Frustum& view,
-                    const CullPlanes* cam_cull, const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA, int W, int H) {
-    glBindFramebuffer(GL_FRAMEBUFFER, mask_fbo_);
+                    const CullPlanes* cam_cull, const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA, int W, int H,
+                    DrawScratch* cov = nullptr) {
+    glBindFramebuffer(GL_FRAMEBUFFER, cov ? cov_fbo_ : mask_fbo_);
     glViewport(0, 0, W, H);
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_STENCIL_TEST);
@@ -2891,23 +2971,22 @@ class OsmesaRasterizer final : public Rasterizer {
         if (!parts_[id - 1].chunks.empty()) rect.extend(WindowRect(parts_[id - 1].box, mvp, X_CA, W, H));
       if (rect.isEmpty()) continue;
       Scissor(rect);
-      for (uint16_t id : *items[j]) Draw(parts_[id - 1], view, cam_cull);
+      for (uint16_t id : *items[j]) Draw(parts_[id - 1], view, cam_cull, nullptr, cov);
     }
     glDisable(GL_SCISSOR_TEST);
     glDisable(GL_COLOR_LOGIC_OP);
     glEnable(GL_DEPTH_TEST);
   }
 
-  // The first 32 catalog items with a part in view, drawn by DrawCoverage while the frame is
-  // resampled (DoRender), before the ground-truth statistics know which items are visible: the
-  // visible ones among them need no coverage pass after the statistics. An item's coverage is
-  // the same whichever batch draws it.
-  void DrawEarlyCoverage(const Frustum& view, const CullPlanes* cam_cull, const Eigen::Matrix4d& mvp,
-                         const Eigen::Isometry3d& X_CA, int W, int H) {
+  // The first 32 catalog items with a part in view (early_items_; item j gets bit j), whose
+  // occlusion coverage is drawn before the ground-truth statistics know which items are visible:
+  // the visible ones among them need no coverage pass after the statistics. An item's coverage
+  // is the same whichever pass draws it.
+  std::vector<const std::vector<uint16_t>*> SelectEarlyItems(const Frustum& view) {
     early_items_.clear();
     early_drawn_ = false;
-    if (!options_.compute_occlusion) return;
     std::vector<const std::vector<uint16_t>*> items;
+    if (!options_.compute_occlusion) return items;
     for (const auto& [item, ids] : ItemParts()) {
       if (items.size() == 32) break;
       const bool in_view = std::any_of(ids.begin(), ids.end(), [&](uint16_t id) {
@@ -2918,8 +2997,59 @@ class OsmesaRasterizer final : public Rasterizer {
       early_items_.push_back(item);
       items.push_back(&ids);
     }
+    return items;
+  }
+
+  // The early items' coverage drawn in ctx_ (the forward path, or without a coverage context),
+  // while the frame is resampled.
+  void DrawEarlyCoverage(const Frustum& view, const CullPlanes* cam_cull, const Eigen::Matrix4d& mvp,
+                         const Eigen::Isometry3d& X_CA, int W, int H) {
+    const std::vector<const std::vector<uint16_t>*> items = SelectEarlyItems(view);
     if (items.empty()) return;
     DrawCoverage(items, view, cam_cull, mvp, X_CA, W, H);
+    early_drawn_ = true;
+  }
+
+  // The early items' coverage drawn in the coverage context on its own thread, concurrently with
+  // the frame in ctx_ (llvmpipe bins each context's draws on the thread that makes them, with
+  // its rasterizer threads idle: the G-buffer pass alone left a core idle for 12 ms). Measured
+  // on the bench frame (PREFLIGHT_RASTER_PROFILE=1): G-buffer 39 -> 45 ms, resampling with the
+  // coverage 17.5 -> 9.4 ms; interleaved runs 153-183 -> 148-170 ms on a loaded host. Everything
+  // the thread reads (the parts, the view, the culling planes, the camera's levels of detail)
+  // stays unchanged until FinishEarlyCoverage; it writes mask_tex_, cov_fbo_ and cov_scratch_
+  // only. The coverage is exact either way: the same triangles, the same bits.
+  void StartEarlyCoverage(const Frustum& view, const CullPlanes* cam_cull, const Eigen::Matrix4d& mvp,
+                          const Eigen::Isometry3d& X_CA, int W, int H) {
+    std::vector<const std::vector<uint16_t>*> items = SelectEarlyItems(view);
+    if (items.empty()) return;
+    glFlush();  // (mask_tex_ and the parts' buffers exist for the other context)
+    cov_scratch_.lod = lod_rule_;
+    early_job_ = std::async(std::launch::async, [this, items = std::move(items), &view, cam_cull, mvp, X_CA, W, H] {
+      MakeCovCurrent();
+      try {
+        if (cov_fbo_generation_ != targets_generation_) {
+          if (cov_fbo_) glDeleteFramebuffers(1, &cov_fbo_);
+          glGenFramebuffers(1, &cov_fbo_);
+          glBindFramebuffer(GL_FRAMEBUFFER, cov_fbo_);
+          glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, mask_tex_, 0);
+          CheckFbo("coverage mask (coverage context)");
+          cov_fbo_generation_ = targets_generation_;
+        }
+        DrawCoverage(items, view, cam_cull, mvp, X_CA, W, H, &cov_scratch_);
+        glFinish();
+        CheckGl("early coverage");
+      } catch (...) {
+        OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+        throw;
+      }
+      OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+    });
+  }
+
+  // Waits for StartEarlyCoverage's thread (rethrowing its failure); a no-op when none runs.
+  void FinishEarlyCoverage() {
+    if (!early_job_.valid()) return;
+    early_job_.get();
     early_drawn_ = true;
   }
 
@@ -3142,6 +3272,13 @@ class OsmesaRasterizer final : public Rasterizer {
   const LodRule* lod_rule_ = nullptr;
   LodRule camera_lod_, shadow_lod_;
   mutable std::vector<GLsizei> draw_counts_;  // Draw's scratch (kept: no allocation per draw)
+  DrawScratch cov_scratch_;  // Draw's scratch in the coverage context
+  std::future<void> early_job_;  // StartEarlyCoverage's thread
+  OSMesaContext cov_ctx_ = nullptr;  // the coverage context (null: coverage drawn in ctx_)
+  std::vector<uint8_t> cov_dummy_;   // its (unused) default framebuffer
+  GLuint cov_fbo_ = 0;               // mask_tex_ in the coverage context
+  int cov_fbo_generation_ = -1;      // targets_generation_ of cov_fbo_'s mask_tex_
+  int targets_generation_ = 0;       // EnsureTargets' count of target (re)creations
   mutable std::vector<const void*> draw_offsets_;
   OSMesaContext ctx_ = nullptr;
   std::vector<uint8_t> dummy_;
