@@ -143,7 +143,9 @@ constexpr uint16_t kGroundInstanceId = 65535;
 constexpr uint16_t kClutterInstanceIdBase = 60000;
 
 /// A rasterizer. Usage: SetModel once (meshes are uploaded once), SetEnvironment, then Render
-/// many views. Not thread-safe; one GL context per instance, used from the creating thread.
+/// many views. Not thread-safe; used from the creating thread. The OSMesa implementation holds
+/// two GL contexts sharing their objects: the second draws the occlusion coverage on a worker
+/// thread during Render (joined before Render returns).
 class Rasterizer {
  public:
   virtual ~Rasterizer();

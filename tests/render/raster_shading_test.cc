@@ -458,5 +458,39 @@ TEST(RasterShading, HangarAndTarmacScenesRender) {
   }
 }
 
+// The deferred shading passes draw each shader variant over the screen rectangles of its parts'
+// chunks only (and the sky where nothing was drawn): a rectangle that misses some of a part's
+// pixels would leave them at the clear colour, black. No lit surface of the A320 or its
+// surroundings is pure black by day (the darkest, tyre rubber in shade, keeps the sky's
+// ambient), so every drawn pixel must differ from (0, 0, 0): in every catalog view and the wide
+// views, on the tarmac and in the hangar, at the PTZ's intrinsics.
+TEST(RasterShading, EveryDrawnPixelIsShaded) {
+  const Aircraft ac = BuildA320();
+  RasterOptions options;
+  options.compute_occlusion = false;
+  auto r = MakeRasterizer(options);
+  r->SetModel(ac.model);
+  RasterEnvironment tarmac, hangar;
+  hangar.site = RasterSite::kHangar;
+  bool in_hangar = false;
+  r->SetEnvironment(tarmac);
+  int views = 0;
+  for (const raster_test::View& v : raster_test::CatalogViews(ac, 1.0 / 3.0)) {
+    if (v.hangar != in_hangar) r->SetEnvironment((in_hangar = v.hangar) ? hangar : tarmac);
+    SCOPED_TRACE(v.name);
+    const RasterFrame f = r->Render(v.K, v.X_AC);
+    size_t drawn = 0, black = 0;
+    for (size_t i = 0; i < f.instance.size(); ++i) {
+      if (!f.instance[i]) continue;
+      ++drawn;
+      black += f.rgb[3 * i] == 0 && f.rgb[3 * i + 1] == 0 && f.rgb[3 * i + 2] == 0;
+    }
+    EXPECT_GT(drawn, f.instance.size() / 20);
+    EXPECT_EQ(black, 0u);
+    ++views;
+  }
+  EXPECT_GT(views, 40);
+}
+
 }  // namespace
 }  // namespace preflight
