@@ -28,12 +28,20 @@ int SkinClassOfPart(const std::string& n) {
 // hubs, ducts, the radome joint), seen only from outside by the robot, the sun and the
 // coverage pass, and wound counter-clockwise seen from outside (face and vertex normals agree
 // on every triangle). Their back faces show only through sub-pixel seams where two parts meet
-// (RasterCulling test: at most 7 of 230400 pixels per catalog view). Not listed (owner's
-// rule): things seen from both sides (fan blades, door / hatch / cargo panels, flags, covers,
-// decals).
+// (RasterCulling test: at most 7 of 230400 pixels per catalog view). The window panes and
+// their reveals (the walls of the skin's window holes, facing into the hole: assets/a320_fuselage.cc
+// CavityMesh) close the skin's window openings: from outside, a pane's back or a reveal facing
+// away is behind the skin (in the bench view the far side's panes and half of every reveal:
+// 13k of 133k triangles). Not listed (owner's rule): things seen from both sides (fan blades,
+// door / hatch / cargo panels, flags, covers, decals), the door cavities (open at the back).
 bool IsOuterSkin(const std::string& name) {
-  static const char* const kSkins[] = {"fuselage/skin", "fuselage/belly", "radome/skin", "wing_left", "wing_right",
-                                       "htail_left", "htail_right", "fin"};
+  static const char* const kSkins[] = {"fuselage/skin",          "fuselage/belly",     "radome/skin",
+                                       "wing_left",              "wing_right",         "htail_left",
+                                       "htail_right",            "fin",                "cabin/window_reveals",
+                                       "cockpit/window_reveals", "cabin/windows_left", "cabin/windows_right"};
+  if (name.rfind("cockpit/windshield_", 0) == 0 || name.rfind("cockpit/side_window_", 0) == 0 ||
+      name.rfind("cockpit/rear_window_", 0) == 0)
+    return true;
   static const char* const kSkinTails[] = {"/nacelle", "/pylon", "/tyre", "/inlet_lip", "/spinner"};
   for (const char* n : kSkins)
     if (name == n) return true;
