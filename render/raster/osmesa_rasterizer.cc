@@ -1112,6 +1112,20 @@ class OsmesaRasterizer final : public Rasterizer {
       rivet_fp_per_m_ = 1.0 / (k.fx * std::sqrt(1.0 + xn * xn));
     }
 
+    // The deferred path's early occlusion coverage starts now, on its own thread, in parallel
+    // with the shadow, G-buffer and shading passes (it needs the camera's levels of detail only).
+    // (Joins the coverage thread however this frame ends; on a failure its result is dropped.)
+    struct JoinEarlyCoverage {
+      std::future<void>& job;
+      ~JoinEarlyCoverage() {
+        if (job.valid()) {
+          job.wait();
+          job = std::future<void>();
+        }
+      }
+    } join_early_coverage{early_job_};
+    if (samples_ <= 1 && cov_ctx_) StartEarlyCoverage(view, cam_cull, mvp, X_CA, W, H);
+
     prof_.Mark("setup");
     drawn_indices_ = 0;
     UpdateShadows(k, X_AC, view, W, H, cx, cy);
@@ -1156,17 +1170,6 @@ class OsmesaRasterizer final : public Rasterizer {
       prof_.Note("overdraw", static_cast<double>(passed) / (double(W) * H));
     };
     size_t main_indices = 0;  // submitted by the main (G-buffer or forward) pass
-    // (Joins the coverage thread however this frame ends; on a failure its result is dropped.)
-    struct JoinEarlyCoverage {
-      std::future<void>& job;
-      ~JoinEarlyCoverage() {
-        if (job.valid()) {
-          job.wait();
-          job = std::future<void>();
-        }
-      }
-    } join_early_coverage{early_job_};
-    if (single_pass && cov_ctx_) StartEarlyCoverage(view, cam_cull, mvp, X_CA, W, H);
     if (single_pass) {
       // Deferred: G-buffer pass (id, z_C, normal; stencil = shader variant), then each variant
       // shades its pixels once in a full-screen pass. llvmpipe shades whole 8-pixel vectors, so
