@@ -7,13 +7,15 @@
 //     cavities at high zoom;
 //  2. single-sample (msaa_samples == 1), deferred: a G-buffer pass, front-to-back, writes the
 //     ground truth — instance id (R16UI) and z_C (R32F) as attributes (exact, not linearized
-//     from the depth buffer) — plus the interpolated vertex normal (RGBA16F; the shading pass
-//     normalizes it and turns it towards the camera: two-sided) and tags each pixel's
-//     shader variant in the stencil; then every variant shades its pixels once in a scissored
-//     full-screen pass (stencil test equal to its code), reading the material of the pixel's instance id from a
-//     table. llvmpipe shades whole 8-pixel vectors, so forward shading of the small triangles
-//     paid for every partly covered vector (and branches are not skipped: the stencil does the
-//     branching);
+//     from the depth buffer) — plus the interpolated vertex normal (octahedral R32UI; the
+//     shading pass normalizes it and turns it towards the camera: two-sided) and each pixel's
+//     shader variant code (R8UI), copied to an 8-bit stencil; then every variant shades its
+//     pixels once over the rectangles of its chunks (stencil test equal to its code), reading
+//     the material of the pixel's instance id from a table. llvmpipe shades whole 8-pixel
+//     vectors, so forward shading of the small triangles paid for every partly covered vector
+//     (and branches are not skipped: the stencil does the branching). Meanwhile a second GL
+//     context draws the occlusion coverage of the first 32 items in view (step 5) on its own
+//     thread;
 //  3. MSAA (msaa_samples > 1): forward RGB pass, then a single-sample ground-truth pass;
 //     sky last where nothing was drawn;
 //  4. read back, flip GL's bottom-left origin, crop or remap with the lens distortion
@@ -1171,10 +1173,10 @@ class OsmesaRasterizer final : public Rasterizer {
     };
     size_t main_indices = 0;  // submitted by the main (G-buffer or forward) pass
     if (single_pass) {
-      // Deferred: G-buffer pass (id, z_C, normal; stencil = shader variant), then each variant
-      // shades its pixels once in a full-screen pass. llvmpipe shades whole 8-pixel vectors, so
+      // Deferred: G-buffer pass (id, z_C, normal, shader variant code), then each variant
+      // shades its pixels once in a screen-space pass. llvmpipe shades whole 8-pixel vectors, so
       // shading in the geometry pass paid for every partly covered vector of every small
-      // triangle; full-screen passes shade dense vectors (and only visible pixels).
+      // triangle; screen-space passes shade dense vectors (and only visible pixels).
       glBindFramebuffer(GL_FRAMEBUFFER, gt_fbo_);
       const GLenum gbufs[5] = {GL_NONE, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3,
                                GL_COLOR_ATTACHMENT4};
@@ -1571,7 +1573,7 @@ class OsmesaRasterizer final : public Rasterizer {
   // Surface shader variant of a part for the current lighting and shadow state. The variant's
   // compile-time constants select the material code (ground kind, skin class), the PCF kernel
   // and the shadow cascades; the output is the same as one shader branching on uniforms.
-  // mode: kForward (RGB only, MSAA pass), kForwardGt (RGB + GT by MRT) or kDeferred (full-screen
+  // mode: kForward (RGB only, MSAA pass), kForwardGt (RGB + GT by MRT) or kDeferred (screen-space
   // shading of one variant from the G-buffer).
   enum SurfaceMode { kForward = 0, kForwardGt = 1, kDeferred = 2 };
   static int VariantKind(const GpuPart& p) { return p.kind; }

@@ -768,7 +768,7 @@ vec4 MaterialTexel(int row, int k) {
 
 void main() {
 #ifdef DEFERRED
-  // One full-screen pass per variant (stencil = variant): the G-buffer holds z_C, the
+  // One screen-space pass per variant (stencil = variant): the G-buffer holds z_C, the
   // two-sided shading normal and the instance id, whose row of u_materials has the material.
   ivec2 px = ivec2(gl_FragCoord.xy);
   vec2 uv = vec2(gl_FragCoord.x - 0.5, u_height - gl_FragCoord.y - 0.5);
