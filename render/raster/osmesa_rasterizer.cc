@@ -1419,10 +1419,7 @@ class OsmesaRasterizer final : public Rasterizer {
       glBindVertexArray(g.cov_vao);
       glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
       glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
-      glEnableVertexAttribArray(0);
-      glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
-      glEnableVertexAttribArray(1);
-      glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+      PartVertexLayout();
       glBindVertexArray(0);
     }
     CheckGl("coverage vertex arrays");
@@ -1472,12 +1469,17 @@ class OsmesaRasterizer final : public Rasterizer {
     glGenBuffers(1, &g.ibo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, indices.size() * sizeof(uint32_t), indices.data(), GL_STATIC_DRAW);
+    PartVertexLayout();
+    glBindVertexArray(0);
+    return g;
+  }
+  // The bound vertex array reads position (0) and normal (1) interleaved from the bound
+  // GL_ARRAY_BUFFER (Upload's layout).
+  static void PartVertexLayout() {
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
     glEnableVertexAttribArray(1);
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
-    glBindVertexArray(0);
-    return g;
   }
 
   void Free(GpuPart* p) {
@@ -1984,23 +1986,25 @@ class OsmesaRasterizer final : public Rasterizer {
     glUniform3f(p->Loc("u_apu"), s.apu[0], s.apu[1], s.apu[2]);
     const int nd = static_cast<int>(skin_doors_in_view_.size());
     glUniform1i(p->Loc("u_num_doors"), nd);
-    // (Where each slot's door acts; the unused slots match no pixel.)
-    std::array<std::array<float, 4>, raster_internal::kMaxSkinDoors> reach;
+    // Each slot's box and where its door acts (the unused slots match no pixel), one array each.
+    using Slots = std::array<std::array<float, 4>, raster_internal::kMaxSkinDoors>;
+    Slots lo{}, hi{}, reach;
     reach.fill({1e30f, -1e30f, 0.0f, 0.0f});
     for (int k = 0; k < nd; ++k) {
       const int i = skin_doors_in_view_[k];
-      const std::string idx = "[" + std::to_string(k) + "]";
-      const float hi[4] = {s.doors[i].hi[0], s.doors[i].hi[1], s.doors[i].hi[2], static_cast<float>(i)};
-      glUniform4fv(p->Loc("u_door_lo" + idx), 1, s.doors[i].lo);
-      glUniform4fv(p->Loc("u_door_hi" + idx), 1, hi);
       const raster_internal::SkinDoor& d = s.doors[i];
-      const std::array<float, 4> r = {d.lo[0] - 1.0f, d.hi[0] + 4.5f, d.lo[1] + d.hi[1], d.lo[2]};
-      reach[k] = r;
+      lo[k] = {d.lo[0], d.lo[1], d.lo[2], d.lo[3]};
+      hi[k] = {d.hi[0], d.hi[1], d.hi[2], static_cast<float>(i)};
+      reach[k] = {d.lo[0] - 1.0f, d.hi[0] + 4.5f, d.lo[1] + d.hi[1], d.lo[2]};
+    }
+    if (nd > 0) {
+      glUniform4fv(p->Loc("u_door_lo"), nd, lo[0].data());
+      glUniform4fv(p->Loc("u_door_hi"), nd, hi[0].data());
     }
     glUniform4fv(p->Loc("u_door_reach"), raster_internal::kMaxSkinDoors, reach[0].data());
     const int ni = std::min(static_cast<int>(s.inlets.size()), raster_internal::kMaxSkinInlets);
     glUniform1i(p->Loc("u_num_inlets"), ni);
-    for (int i = 0; i < ni; ++i) glUniform4fv(p->Loc("u_inlet[" + std::to_string(i) + "]"), 1, s.inlets[i].data());
+    if (ni > 0) glUniform4fv(p->Loc("u_inlet"), ni, s.inlets[0].data());
   }
 
   void SetMaterial(Program* p, const GpuPart& g, bool with_id) {
@@ -2948,7 +2952,7 @@ class OsmesaRasterizer final : public Rasterizer {
   // Occlusion coverage of up to 32 items, each drawn alone: coverage does not depend on the
   // depth test, so they are drawn without one, items[j] OR-ing bit 1 << j into the R32UI mask
   // target (logic op).
-  // cov: in the coverage context (DrawEarlyCoverage's thread), into cov_fbo_.
+  // cov: in the coverage context (StartEarlyCoverage's thread), into cov_fbo_.
   void DrawCoverage(const std::vector<const std::vector<uint16_t>*>& items, const Frustum& view,
                     const CullPlanes* cam_cull, const Eigen::Matrix4d& mvp, const Eigen::Isometry3d& X_CA, int W, int H,
                     DrawScratch* cov = nullptr) {
@@ -3191,12 +3195,9 @@ class OsmesaRasterizer final : public Rasterizer {
       }
     });
     // Items: union of their parts.
-    std::map<std::string, std::vector<uint16_t>> item_parts;
-    for (size_t i = 0; i < part_items_.size(); ++i)
-      if (!part_items_[i].empty()) item_parts[part_items_[i]].push_back(static_cast<uint16_t>(i + 1));
     std::vector<const std::vector<uint16_t>*> visible_ids;  // parallel to fr->items
     std::vector<Stats> item_stats;
-    for (const auto& [item, ids] : item_parts) {
+    for (const auto& [item, ids] : ItemParts()) {
       Stats s;
       for (uint16_t id : ids) {
         auto it = per_id.find(id);
@@ -3224,8 +3225,8 @@ class OsmesaRasterizer final : public Rasterizer {
     prof_.Mark("gt_stats", false);
     if (options_.compute_occlusion) {
       // Occlusion GT: each visible item drawn alone (DrawCoverage). The first batch of items in
-      // view was drawn while the frame was shading (DrawEarlyCoverage); the visible items not in
-      // it are drawn now, 32 per batch.
+      // view was drawn during the frame (StartEarlyCoverage, or DrawEarlyCoverage); the visible
+      // items not in it are drawn now, 32 per batch.
       std::vector<size_t> late;  // visible items (indices in fr->items) without early coverage
       std::vector<size_t> early;
       std::vector<int> early_bits;
@@ -3277,6 +3278,7 @@ class OsmesaRasterizer final : public Rasterizer {
   const LodRule* lod_rule_ = nullptr;
   LodRule camera_lod_, shadow_lod_;
   mutable std::vector<GLsizei> draw_counts_;  // Draw's scratch (kept: no allocation per draw)
+  mutable std::vector<const void*> draw_offsets_;
   DrawScratch cov_scratch_;  // Draw's scratch in the coverage context
   std::future<void> early_job_;  // StartEarlyCoverage's thread
   OSMesaContext cov_ctx_ = nullptr;  // the coverage context (null: coverage drawn in ctx_)
@@ -3284,7 +3286,6 @@ class OsmesaRasterizer final : public Rasterizer {
   GLuint cov_fbo_ = 0;               // mask_tex_ in the coverage context
   int cov_fbo_generation_ = -1;      // targets_generation_ of cov_fbo_'s mask_tex_
   int targets_generation_ = 0;       // EnsureTargets' count of target (re)creations
-  mutable std::vector<const void*> draw_offsets_;
   OSMesaContext ctx_ = nullptr;
   std::vector<uint8_t> dummy_;
   bool reverse_z_ = false;
@@ -3336,7 +3337,7 @@ class OsmesaRasterizer final : public Rasterizer {
   Program skin_shadow_bake_[2], skin_shadow_dilate_;
   std::vector<uint8_t> chunk_codes_;  // scratch: per-chunk stencil codes of a fuselage part
   std::map<std::string, std::vector<uint16_t>> item_parts_;  // ItemParts (cleared by SetModel)
-  std::vector<std::string> early_items_;  // DrawEarlyCoverage's items, bit j = early_items_[j]
+  std::vector<std::string> early_items_;  // SelectEarlyItems' items, bit j = early_items_[j]
   bool early_drawn_ = false;
   double rivet_fp_per_m_ = 0;         // RivetsReach: smallest pixel footprint per metre of depth
   Program ground_shadow_bake_[2];  // by PCF kernel (crisp, soft)
