@@ -29,12 +29,14 @@ int SkinClassOfPart(const std::string& n) {
 // coverage pass, and wound counter-clockwise seen from outside (face and vertex normals agree
 // on every triangle). Their back faces show only through sub-pixel seams where two parts meet
 // (RasterCulling test: at most 7 of 230400 pixels per catalog view). The window panes and
-// their reveals (the walls of the skin's window holes, facing into the hole: assets/a320_fuselage.cc
-// CavityMesh) close the skin's window openings: from outside, a pane's back or a reveal facing
-// away is behind the skin (in the bench view the far side's panes and about half of the
-// reveals: some 13k of the 133k triangles sent, estimated from the parts' counts; the frame's
-// CPU time -10 ms in interleaved runs). Not listed (owner's rule): things seen from both sides (fan blades,
-// door / hatch / cargo panels, flags, covers, decals), the door cavities (open at the back).
+// their reveals (the walls of the skin's window holes, facing into the hole:
+// assets/a320_fuselage.cc CavityMesh) close the skin's window openings: from outside, a pane's
+// back or a reveal facing away is behind the skin (in the bench view the far side's panes and
+// about half of the reveals: some 13k of the 133k triangles sent, estimated from the parts'
+// counts; the frame's CPU time -10 ms in interleaved runs). Not listed (owner's rule): things
+// seen from both sides (fan blades, door / hatch / cargo panels, flags, covers, decals), the
+// door cavities (open at the back), the tyre grooves (culled, they changed 356 px of the nose
+// tyre views: the flattened contact patch).
 bool IsOuterSkin(const std::string& name) {
   static const char* const kSkins[] = {"fuselage/skin",          "fuselage/belly",     "radome/skin",
                                        "wing_left",              "wing_right",         "htail_left",

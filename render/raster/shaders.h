@@ -68,7 +68,8 @@ extern const char* const kGBufferFragmentShader;
 /// depth test, so each bit of the R32UI target marks the pixels one item covers when drawn alone.
 extern const char* const kCoverageMaskFragmentShader;
 /// Copies the G-buffer's variant codes (u_code, R8UI) to the bound stencil buffer
-/// (GL_ARB_shader_stencil_export). Paired with kSkyVertexShader (full-screen triangle).
+/// (GL_ARB_shader_stencil_export). Paired with kSkyVertexShader (full-screen triangle): every
+/// pixel, 0 where nothing was drawn.
 extern const char* const kStencilCopyFragmentShader;
 /// Depth-only shadow caster pass.
 extern const char* const kShadowVertexShader;
