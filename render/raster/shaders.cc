@@ -35,8 +35,8 @@ int SkinClassOfPart(const std::string& n) {
 // about half of the reveals: some 13k of the 133k triangles sent, estimated from the parts'
 // counts; the frame's CPU time -10 ms in interleaved runs). Not listed (owner's rule): things
 // seen from both sides (fan blades, door / hatch / cargo panels, flags, covers, decals), the
-// door cavities (open at the back), the tyre grooves (culled, they changed 356 px of the nose
-// tyre views: the flattened contact patch).
+// door cavities (open at the back), the tyre grooves (culling them changed 356 px of a nose
+// tyre view: RasterCulling failed; the cause was not traced).
 bool IsOuterSkin(const std::string& name) {
   static const char* const kSkins[] = {"fuselage/skin",          "fuselage/belly",     "radome/skin",
                                        "wing_left",              "wing_right",         "htail_left",
