@@ -1,7 +1,6 @@
 # render: raster/ (OSMesa) and ray/ (Embree) backends behind small interfaces, camera effects.
 # Backends' headers stay in .cc files (pImpl).
-file(GLOB RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
-     ${CMAKE_CURRENT_SOURCE_DIR}/raster/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/ray/*.cc)
+file(GLOB_RECURSE RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 if(RENDER_SOURCES)
   preflight_library(preflight_render SOURCES ${RENDER_SOURCES}
     PUBLIC preflight_assets preflight_sim

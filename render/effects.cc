@@ -36,11 +36,6 @@ namespace preflight {
 // Parameters
 // ---------------------------------------------------------------------------------------------
 
-bool Image8::IsWellFormed() const {
-  return width > 0 && height > 0 && (channels == 1 || channels == 3) &&
-         data.size() == static_cast<size_t>(width) * height * channels;
-}
-
 namespace {
 
 std::string Num(double v) {

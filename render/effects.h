@@ -32,20 +32,9 @@
 #include <string>
 #include <vector>
 
+#include "sim/image.h"
+
 namespace preflight {
-
-/// 8-bit image, row-major, channels interleaved (RGB order for 3 channels), no row padding:
-/// pixel (u, v) channel c is data[(v * width + u) * channels + c]. Pixel (0, 0) is top-left.
-/// Values are sRGB-encoded (see the file comment).
-struct Image8 {
-  int width = 0;
-  int height = 0;
-  int channels = 0;  ///< 1 (grey) or 3 (RGB)
-  std::vector<uint8_t> data;
-
-  /// True when width, height > 0, channels is 1 or 3 and data.size() == width*height*channels.
-  bool IsWellFormed() const;
-};
 
 /// Float image in linear light (same layout as Image8); 1.0 = sensor saturation.
 struct LinearImage {

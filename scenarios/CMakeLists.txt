@@ -1,6 +1,6 @@
 # scenarios: scenario and sweep files, seeded sampling, case records, the closed-loop runner,
 # metrics and reports.
-file(GLOB SCENARIOS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+file(GLOB_RECURSE SCENARIOS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 if(SCENARIOS_SOURCES)
   set(_scen_public preflight_assets preflight_sim)
   # The closed-loop runner drives the systems under test (inspect/) with the harness's data;
