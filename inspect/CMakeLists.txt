@@ -6,5 +6,8 @@ if(INSPECT_SOURCES)
   preflight_library(preflight_inspect SOURCES ${INSPECT_SOURCES}
     PUBLIC preflight_assets preflight_sim
     PRIVATE ${OpenCV_LIBS} ${PCL_LIBRARIES})
-  target_include_directories(preflight_inspect SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+  target_include_directories(preflight_inspect SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  # OpenCV's headers are visible to the targets that link inspect (its tests include the
+  # internal inspect/image/image_internal.h). No public header of inspect/ includes OpenCV.
+  target_include_directories(preflight_inspect SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 endif()

@@ -112,6 +112,16 @@ struct AcquisitionOptions {
   /// thesis, which had no such step. 0 disables it.
   int refocus_retries = 1;
   double min_sharpness = 0;      ///< variance of the Laplacian below which an image counts as blurred; 0 = method default
+  /// The navigation error the robot assumes (thesis §3.6.1.9: 1 m, ±20°): sets how far from its
+  /// projection the item may be (δ of Eq. 3.8) on images projected from the believed pose.
+  double pose_error_m = 1.0;
+  double heading_error_rad = 20.0 * 0.017453292519943295;
+  /// Re-acquisition when the item is not found on the wide image (after any refocus): the blind
+  /// pointing repeated from heading hypotheses ±`reacquire_pan_rad` (the item may be out of the
+  /// wide view), at the widest calibrated zoom; at most `max_reacquisitions` images (and within
+  /// max_images). 0 = one full wide field of view's half.
+  double reacquire_pan_rad = 0;
+  int max_reacquisitions = 2;
   bool IsValid(std::string* error) const;
 };
 

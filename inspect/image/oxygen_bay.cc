@@ -1,0 +1,324 @@
+// The oxygen bay inspector (thesis §3.6.1): CAD-guided watershed detection (§3.6.1.4), contour
+// refinement (§3.6.1.5), 9-point PnP (§3.6.1.6), CLOSED/OPEN by the sliding window along the
+// contour (§3.6.1.7), LATCHED/UNLATCHED on the zoomed image (§3.6.1.8).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+#include "inspect/image/cad_projection.h"
+#include "inspect/image/image_internal.h"
+#include "inspect/image/item_inspector.h"
+#include "sim/pointing.h"
+
+namespace preflight {
+namespace {
+
+using image::ToCvPoints;
+using image::ToEigen;
+
+/// Parameters: the thesis's where it gives them, else ours with the reason.
+struct OxygenBayParams {
+  int binarize_threshold = 40;      ///< §3.6.1.4
+  double max_area_ratio = 3.0;      ///< §3.6.1.4 "regions too large compared to the projection"
+  double min_area_ratio = 0.25;     ///< smaller regions cannot be the door at any plausible range
+  /// Accepted area of the detection relative to the projection: the range to the door is known to
+  /// about ±30 % at the checkpoints (1 m of 3–4 m), area ∝ 1/range².
+  double min_area_fraction = 0.4, max_area_fraction = 2.5;
+  /// Eq. 3.9 score above which the best region is "not found" (§3.6.1.9: when segmentation fails
+  /// every region scores very high). A clean door scores ≲ 0.3 (measured on renders).
+  double max_shape_score = 1.0;
+  double refine_depth_frac = 0.04;  ///< §3.6.1.5 significant defect depth, × sqrt(area)
+  double pnp_max_rms_frac = 0.02;   ///< PnP accepted when rms ≤ this × sqrt(area) (≥ 2 px)
+  /// §3.6.1.6 as published (6-DOF PnP). Off (default): the robot's 4-DOF pose fit, see
+  /// image_internal.h SolveRobotPose — on renders the 6-DOF PnP made a 0.6 m error 1.0 m.
+  bool six_dof_pnp = false;
+  double max_pose_correction_m = 3.0, max_pose_correction_rad = 45 * M_PI / 180;  ///< 3× the navigation bound
+  double window_frac = 0.12;        ///< §3.6.1.7 "small" window side, × the door's smaller extent
+  double closed_open_threshold = 0.2;   ///< §3.6.1.7 mean |inner − outer| (normalized grey); closed ≤ 0.12 on renders
+  double band_ratio_threshold = 1.6;    ///< dark-band widest run / median (ours); closed ≤ 1.3 on renders
+  double band_depth_frac = 0.08;        ///< band measured up to this × the door's smaller extent inward
+  double latch_threshold = 0.48;        ///< §3.6.1.8 black-area ratio of the handle ROI (latched ≈ 0.42 on renders)
+  double handle_margin_frac = 0.06;     ///< erosion of the door region before the handle edges, × smaller extent
+};
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double RotationAngle(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle(); }
+
+class OxygenBayInspector : public ItemInspector {
+ public:
+  ItemType type() const override { return ItemType::kOxygenBay; }
+  ViewAnalysis Analyze(const ItemContext& ctx, const ViewInput& view) const override;
+  std::vector<Verdict> Decide(const ItemContext& ctx, const std::vector<ViewAnalysis>& analyses) const override;
+
+ private:
+  OxygenBayParams p_;
+};
+
+ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput& view) const {
+  using Clock = std::chrono::steady_clock;
+  const auto t_all = Clock::now();
+  ViewAnalysis a;
+  const PtzCameraConfig& cam = *ctx.prior->camera;
+  const CatalogItem& item = *ctx.item;
+  const CameraIntrinsics& K = cam.IntrinsicsAt(view.commanded.zoom);
+  Detection& det = a.detection;
+  if (!view.image || !view.image->IsWellFormed() || view.image->width != K.width || view.image->height != K.height) {
+    det.reason = "image missing or not of the calibrated size";
+    return a;
+  }
+
+  auto t = Clock::now();
+  const cv::Mat gray = image::ToGray(*view.image);
+  a.sharpness = image::Sharpness(gray);
+  a.timings_s["grey"] = Seconds(t);
+
+  // §2.6 / §3.6.1.4: the query shape, the CAD door + handle projected from the prior pose.
+  t = Clock::now();
+  const ProjectedItem proj = ProjectItem(cam, *ctx.prior->cad, item, view.X_AR_prior, view.commanded);
+  a.projected_outline_px = proj.outline_px;
+  a.timings_s["project"] = Seconds(t);
+  if (!proj.in_view || proj.outline_px.size() < 3 || proj.area_px < 50) {
+    det.reason = "the CAD projection is not in the image";
+    a.timings_s["total"] = Seconds(t_all);
+    return a;
+  }
+  const std::vector<cv::Point> query = ToCvPoints(proj.outline_px);
+
+  // §3.6.1.4: segmentation and Eq. 3.9 scores.
+  t = Clock::now();
+  image::WatershedOptions wo;
+  wo.binarize_threshold = p_.binarize_threshold;
+  wo.max_area_ratio = p_.max_area_ratio;
+  wo.min_area_ratio = p_.min_area_ratio;
+  wo.delta_px = view.position_uncertainty_px;
+  const std::vector<image::RegionCandidate> cands = image::SegmentCandidates(gray, query, proj.area_px, wo);
+  a.timings_s["segment"] = Seconds(t);
+  const image::RegionCandidate* best = nullptr;
+  int rejected_area = 0;
+  for (const auto& c : cands) {
+    if (!std::isfinite(c.score)) continue;
+    const double f = c.area / proj.area_px;
+    if (f < p_.min_area_fraction || f > p_.max_area_fraction) {
+      ++rejected_area;
+      continue;
+    }
+    best = &c;
+    break;
+  }
+  if (!best || best->score > p_.max_shape_score) {
+    char buf[160];
+    if (!best)
+      std::snprintf(buf, sizeof buf, "no region like the projection (%zu candidates, %d of implausible area)",
+                    cands.size(), rejected_area);
+    else
+      std::snprintf(buf, sizeof buf, "best region scores %.3g (Eq. 3.9) above %.3g: segmentation failed",
+                    best->score, p_.max_shape_score);
+    det.reason = buf;
+    det.score = best ? best->score : std::numeric_limits<double>::infinity();
+    a.timings_s["total"] = Seconds(t_all);
+    return a;
+  }
+
+  // §3.6.1.5: convexity-defect refinement (markers across the seam).
+  t = Clock::now();
+  const std::vector<cv::Point> contour =
+      image::RefineConvexContour(best->contour, p_.refine_depth_frac * std::sqrt(best->area));
+  const cv::Point2d centroid = image::ContourCentroid(contour);
+  const cv::RotatedRect rr = cv::minAreaRect(contour);
+  const double minor = std::max(4.0, static_cast<double>(std::min(rr.size.width, rr.size.height)));
+  det.found = true;
+  det.contour_px = ToEigen(contour);
+  det.centre_px = Eigen::Vector2d(centroid.x, centroid.y);
+  det.score = best->score;
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "Eq. 3.9 score %.3f, area %.2f x projection, %.0f px from it", best->score,
+                best->area / proj.area_px,
+                cv::norm(centroid - image::ContourCentroid(query)));
+  det.reason = buf;
+  a.timings_s["refine"] = Seconds(t);
+
+  // §3.6.1.6: 9 points — the centroid, and where the rays toward the projected side mid-points
+  // and corners leave the detected contour (the thesis's bounding-box mid-points and diagonal
+  // intersections, taken along the projected directions so that perspective shear is followed).
+  t = Clock::now();
+  {
+    std::vector<Eigen::Vector3d> p3;
+    std::vector<cv::Point2d> dirs;
+    const ProjectedKeyPoint* centre = nullptr;
+    for (const auto& kp : proj.key_points)
+      if (kp.name == "centre" && kp.in_front) centre = &kp;
+    PoseEstimate& pe = a.pose;
+    pe.image_index = view.image_index;
+    if (!centre) {
+      pe.reason = "no 'centre' key point in the catalog";
+    } else {
+      p3.push_back(centre->p_A);
+      for (const auto& kp : proj.key_points) {
+        if (&kp == centre || !kp.in_front) continue;
+        const Eigen::Vector2d d = kp.px - centre->px;
+        if (d.norm() < 1) continue;
+        dirs.emplace_back(d.x(), d.y());
+        p3.push_back(kp.p_A);
+      }
+      std::vector<cv::Point2d> pts;
+      if (dirs.size() >= 3 && image::ContourRayPoints(contour, centroid, dirs, &pts)) {
+        std::vector<Eigen::Vector2d> px{Eigen::Vector2d(centroid.x, centroid.y)};
+        for (const auto& q : pts) px.emplace_back(q.x, q.y);
+        const double max_rms = std::max(2.0, p_.pnp_max_rms_frac * std::sqrt(best->area));
+        bool ok = false;
+        Eigen::Isometry3d X_AC_est, X_AR;
+        double rms = 0;
+        std::string why;
+        if (p_.six_dof_pnp) {
+          // The thesis as published: 6-DOF PnP (LM) with the prior camera pose as the guess.
+          const image::PnpResult pnp =
+              image::SolvePnp(p3, px, K, X_AC(cam, view.X_AR_prior, view.commanded), max_rms);
+          ok = pnp.ok;
+          X_AC_est = pnp.X_AC;
+          X_AR = RobotPoseFromCamera(cam, pnp.X_AC, view.commanded);
+          rms = pnp.rms_px;
+          why = pnp.reason;
+        } else {
+          // Ours: the same LM fit over the robot's 4 DOF on the ground (image_internal.h).
+          const image::RobotPoseResult rp =
+              image::SolveRobotPose(p3, px, cam, view.commanded, view.X_AR_prior, max_rms);
+          ok = rp.ok;
+          X_AC_est = rp.X_AC;
+          X_AR = rp.X_AR;
+          rms = rp.rms_px;
+          why = rp.reason;
+        }
+        pe.points = static_cast<int>(p3.size());
+        pe.reprojection_rms_px = rms;
+        if (!ok) {
+          pe.reason = why;
+        } else {
+          const double dt = (X_AR.translation() - view.X_AR_prior.translation()).norm();
+          const double dr = RotationAngle(X_AR.linear() * view.X_AR_prior.linear().transpose());
+          if (dt > p_.max_pose_correction_m || dr > p_.max_pose_correction_rad) {
+            std::snprintf(buf, sizeof buf, "pose implausible: robot moved %.2f m / %.1f deg from the prior", dt,
+                          dr / kDegToRad);
+            pe.reason = buf;
+          } else {
+            pe.ok = true;
+            pe.X_AC = X_AC_est;
+            pe.X_AR = X_AR;
+            std::snprintf(buf, sizeof buf, "9-point %s, rms %.2f px; robot corrected by %.2f m / %.1f deg",
+                          p_.six_dof_pnp ? "6-DOF PnP" : "4-DOF robot pose fit", rms, dt, dr / kDegToRad);
+            pe.reason = buf;
+          }
+        }
+      } else {
+        pe.reason = "key-point rays do not cross the detected contour";
+      }
+    }
+    if (pe.ok) {
+      const ProjectedItem re = ProjectItem(cam, *ctx.prior->cad, item, pe.X_AR, view.commanded);
+      a.reprojected_outline_px = re.outline_px;
+    }
+  }
+  a.timings_s["pnp"] = Seconds(t);
+
+  // §3.6.1.7 CLOSED/OPEN: histogram equalization, sliding window along the contour, mean
+  // |inner − outer| against the threshold (the thesis's statistic, kept: it catches a door whose
+  // whole outline shows the cavity). Our addition for barely open doors: the dark band inside
+  // the contour, widest run vs its median (image_internal.h DarkBandAlongContour). On renders
+  // at the inspection zoom the thesis statistic reads 0.08–0.09 for closed doors and only 0.107
+  // for a door open 3° (the opening is one edge of the contour, diluted by the average); the
+  // band ratio reads ≤ 1.3 closed and ≥ 2 at 3°. OPEN when either exceeds its threshold; the
+  // verdict's score is the larger of the two statistics over its threshold (threshold 1).
+  t = Clock::now();
+  {
+    cv::Mat eq;
+    cv::equalizeHist(gray, eq);
+    const int window = std::max(7, static_cast<int>(std::lround(p_.window_frac * minor)) | 1);
+    const image::SlidingWindowResult sw = image::SlidingWindowContrast(eq, contour, window, 0.5 * window);
+    const image::DarkBandResult band =
+        image::DarkBandAlongContour(gray, contour, std::max(2.0, 0.01 * minor), p_.band_depth_frac * minor);
+    Verdict v;
+    v.item_id = item.id;
+    v.type = Verification::kClosedOpen;
+    v.image_index = view.image_index;
+    v.roi = det.contour_px;
+    v.threshold = 1.0;
+    const double s_mean = sw.mean_difference / p_.closed_open_threshold;
+    const double s_band = band.widths_px.empty() ? 0.0 : band.ratio / p_.band_ratio_threshold;
+    v.score = std::max(s_mean, s_band);
+    if (sw.differences.empty()) {
+      v.outcome = Outcome::kNotFound;
+      v.reason = "no sliding-window position along the contour";
+    } else {
+      v.outcome = v.score > v.threshold ? Outcome::kIrregular : Outcome::kRegular;
+      std::snprintf(buf, sizeof buf,
+                    "%s: window mean |inner-outer| %.3f (thesis, threshold %.3f; %zu windows of %d px); dark band "
+                    "widest run %.1f px vs median %.1f px = %.2f (threshold %.2f)",
+                    v.outcome == Outcome::kIrregular ? "OPEN" : "CLOSED", sw.mean_difference,
+                    p_.closed_open_threshold, sw.differences.size(), window, band.max_run_px, band.median_px,
+                    band.ratio, p_.band_ratio_threshold);
+      v.reason = buf;
+    }
+    a.evidence.push_back(v);
+  }
+  a.timings_s["closed_open"] = Seconds(t);
+
+  // §3.6.1.8 LATCHED/UNLATCHED, on the zoomed image only: handle ROI = convex hull of the edges
+  // in the upper half of the door, Otsu, black-area ratio.
+  if (view.zoomed) {
+    t = Clock::now();
+    const int margin = std::max(2, static_cast<int>(std::lround(p_.handle_margin_frac * minor)));
+    const std::vector<cv::Point> roi = image::HandleRoiFromEdges(gray, contour, margin);
+    Verdict v;
+    v.item_id = item.id;
+    v.type = Verification::kLatchedUnlatched;
+    v.image_index = view.image_index;
+    v.threshold = p_.latch_threshold;
+    if (roi.size() < 3) {
+      v.outcome = Outcome::kNotFound;
+      v.reason = "no handle edges in the upper half of the door";
+    } else {
+      double otsu = 0;
+      v.score = image::BlackAreaRatio(gray, roi, &otsu);
+      v.roi = ToEigen(roi);
+      v.outcome = v.score > v.threshold ? Outcome::kIrregular : Outcome::kRegular;
+      std::snprintf(buf, sizeof buf, "%s: black-area ratio of the handle ROI %.3f %s %.3f (Otsu %.0f)",
+                    v.outcome == Outcome::kIrregular ? "UNLATCHED" : "LATCHED", v.score,
+                    v.outcome == Outcome::kIrregular ? ">" : "<=", v.threshold, otsu);
+      v.reason = buf;
+    }
+    a.evidence.push_back(v);
+    a.timings_s["latch"] = Seconds(t);
+  }
+  a.timings_s["total"] = Seconds(t_all);
+  return a;
+}
+
+std::vector<Verdict> OxygenBayInspector::Decide(const ItemContext& ctx, const std::vector<ViewAnalysis>& analyses) const {
+  std::vector<Verdict> v = ItemInspector::Decide(ctx, analyses);
+  // §3.6.1: CLOSED/OPEN first; an open door is not latched (irregular on both).
+  const Verdict* co = nullptr;
+  for (const Verdict& x : v)
+    if (x.type == Verification::kClosedOpen) co = &x;
+  if (co && co->outcome == Outcome::kIrregular) {
+    const Verdict open = *co;
+    for (Verdict& x : v)
+      if (x.type == Verification::kLatchedUnlatched) {
+        x.outcome = Outcome::kIrregular;
+        x.image_index = open.image_index;
+        x.roi = open.roi;
+        x.reason = "door OPEN, hence not latched (" + open.reason + ")";
+      }
+  }
+  return v;
+}
+
+}  // namespace
+
+std::unique_ptr<ItemInspector> MakeOxygenBayInspector() { return std::make_unique<OxygenBayInspector>(); }
+
+}  // namespace preflight
