@@ -1,8 +1,7 @@
 # Tests: tests/<module>/<name>_test.cc, one executable per file, ctest names "module/Suite.Test".
 include(GoogleTest)
 
-# Layering check at configure time: the link closure of preflight_inspect must not contain
-# render or scenarios (SPEC invariant 1).
+# Layering check at configure time (link closures of every library).
 function(_preflight_link_closure target out)
   set(_seen "")
   set(_todo ${target})
@@ -23,16 +22,31 @@ function(_preflight_link_closure target out)
   endwhile()
   set(${out} ${_seen} PARENT_SCOPE)
 endfunction()
-if(TARGET preflight_inspect)
-  _preflight_link_closure(preflight_inspect _closure)
-  foreach(forbidden preflight_render preflight_scenarios)
-    if(forbidden IN_LIST _closure)
-      message(FATAL_ERROR "preflight_inspect links ${forbidden}: inspect/ must never see ground truth (SPEC invariant 1)")
-    endif()
-  endforeach()
-endif()
+# The whole layer table (README "Layers"): each library's link closure holds only the layers below it.
+set(_layer_forbidden_preflight_sim preflight_assets preflight_render preflight_inspect preflight_scenarios preflight_cli_lib)
+set(_layer_forbidden_preflight_assets preflight_render preflight_inspect preflight_scenarios preflight_cli_lib)
+set(_layer_forbidden_preflight_render preflight_inspect preflight_scenarios preflight_cli_lib)
+set(_layer_forbidden_preflight_inspect preflight_render preflight_scenarios preflight_cli_lib)
+set(_layer_forbidden_preflight_scenarios preflight_cli_lib)
+foreach(lib preflight_sim preflight_assets preflight_render preflight_inspect preflight_scenarios)
+  if(TARGET ${lib})
+    _preflight_link_closure(${lib} _closure)
+    foreach(forbidden ${_layer_forbidden_${lib}})
+      if(forbidden IN_LIST _closure)
+        message(FATAL_ERROR "${lib} links ${forbidden}: the layers are sim -> assets -> render -> scenarios -> tools, "
+                            "and inspect (sim, assets only) must never see ground truth (SPEC invariant 1)")
+      endif()
+    endforeach()
+  endif()
+endforeach()
 add_test(NAME layering/inspect_isolated
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+if(TARGET preflight_inspect)
+  add_test(NAME layering/inspect_symbols
+           COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DINSPECT=$<TARGET_FILE:preflight_inspect>
+                   "-DALLOWED=$<TARGET_FILE:preflight_sim>$<SEMICOLON>$<TARGET_FILE:preflight_assets>"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/layering_symbols.cmake)
+endif()
 
 set(_module_libs_sim preflight_sim)
 set(_module_libs_assets preflight_assets)

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <ctime>
 #include <cstdio>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <set>
@@ -422,25 +421,6 @@ TEST(SkinItems, StateGeometry) {
   EXPECT_TRUE(Build(A320Params{}, s).model.FindPart("oxygen_indicator/disc")->mesh.Empty());
 }
 
-TEST(SkinItems, DebugExportObj) {
-  // Not an assertion on looks: writes /tmp/fuselage_debug.obj for a human to open.
-  const Built& b = Nominal();
-  std::ofstream out("/tmp/fuselage_debug.obj");
-  size_t base = 1;
-  for (const auto& part : b.model.parts) {
-    out << "o " << part.name << "\n";
-    for (const auto& v : part.mesh.positions) out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
-    for (const auto& n : part.mesh.normals) out << "vn " << n.x() << " " << n.y() << " " << n.z() << "\n";
-    for (const auto& t : part.mesh.triangles)
-      out << "f " << t[0] + base << "//" << t[0] + base << " " << t[1] + base << "//" << t[1] + base << " "
-          << t[2] + base << "//" << t[2] + base << "\n";
-    base += part.mesh.positions.size();
-  }
-  EXPECT_TRUE(out.good());
-  const auto box = b.model.Bounds();
-  std::printf("bounds min (%.3f %.3f %.3f) max (%.3f %.3f %.3f)\n", box.min().x(), box.min().y(), box.min().z(),
-              box.max().x(), box.max().y(), box.max().z());
-}
 
 }  // namespace
 }  // namespace preflight

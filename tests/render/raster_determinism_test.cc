@@ -10,7 +10,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "assets/a320.h"
 #include "render/raster/rasterizer.h"
+#include "sim/pointing.h"
+#include "sim/ptz_camera.h"
 #include "sim/rng.h"
 #include "tests/render/raster_test_scenes.h"
 
@@ -45,6 +48,28 @@ RasterFrame RenderScene() {
   return r->Render(k, LookAt({2.5, -1.8, 1.5}, {6, 0, 1.4}));
 }
 
+// The full A320 on the tarmac at 1920×1080 with shadows, clutter and distortion, as the walk-around
+// renders it: the oxygen bay at its catalog zoom from P3 (issue 25: the full frame across threads).
+RasterFrame RenderA320() {
+  const Aircraft ac = BuildA320();
+  const PtzCameraConfig cam = BuiltinPtzCamera();
+  const CatalogItem& it = ac.catalog.Item("oxygen_bay");
+  const Checkpoint& cp = ac.catalog.GetCheckpoint("P3");
+  const Eigen::Isometry3d X_AR = PlanarPose(cp.x, cp.y, cp.heading);
+  const PtzState s = Command(cam, BlindPoint(cam, X_AR, it.p_AI, 1.0), nullptr).state;
+  RasterEnvironment env;
+  env.seed = 5;
+  auto r = MakeRasterizer();
+  r->SetModel(ac.model);
+  r->SetEnvironment(env);
+  return r->Render(cam.IntrinsicsAt(s.zoom), X_AC(cam, X_AR, s));
+}
+
+RasterFrame RenderSelected() {
+  const char* scene = std::getenv("PREFLIGHT_RASTER_SCENE");
+  return scene && std::string(scene) == "a320" ? RenderA320() : RenderScene();
+}
+
 TEST(RasterDeterminism, IdenticalBytesTwiceInOneProcess) {
   const RasterFrame a = RenderScene(), b = RenderScene();
   EXPECT_TRUE(a.rgb == b.rgb);
@@ -57,13 +82,15 @@ TEST(RasterDeterminism, IdenticalBytesTwiceInOneProcess) {
 TEST(RasterDeterminism, ChildWritesHash) {
   const char* out = std::getenv("PREFLIGHT_RASTER_HASH_OUT");
   if (!out) GTEST_SKIP() << "child mode only";
-  std::ofstream(out) << Hex64(HashFrame(RenderScene()));
+  std::ofstream(out) << Hex64(HashFrame(RenderSelected()));
 }
 
-std::string RunChild(int threads) {
-  const std::string out = "/tmp/preflight_raster_hash_" + std::to_string(threads) + "_" + std::to_string(getpid());
+std::string RunChild(int threads, const std::string& scene = "small") {
+  const std::string out = std::string(PREFLIGHT_BINARY_DIR) + "/raster_hash_" + scene + "_" + std::to_string(threads) +
+                          "_" + std::to_string(getpid());
   std::remove(out.c_str());
-  const std::string cmd = "LP_NUM_THREADS=" + std::to_string(threads) + " PREFLIGHT_RASTER_HASH_OUT=" + out +
+  const std::string cmd = "PREFLIGHT_RASTER_SCENE=" + scene + " LP_NUM_THREADS=" + std::to_string(threads) +
+                          " PREFLIGHT_RASTER_HASH_OUT=" + out +
                           " /proc/" + std::to_string(getpid()) + "/exe --gtest_filter=RasterDeterminism.ChildWritesHash > /dev/null 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(out);
@@ -79,6 +106,12 @@ TEST(RasterDeterminism, IdenticalBytesAcrossThreadCounts) {
   ASSERT_EQ(one.size(), 16u);
   EXPECT_EQ(one, two);
   EXPECT_EQ(one, Hex64(HashFrame(RenderScene())));  // and equal to this process (default threads)
+}
+TEST(RasterDeterminism, FullA320FrameIdenticalAcrossThreadCounts) {
+  if (std::getenv("PREFLIGHT_RASTER_HASH_OUT")) GTEST_SKIP() << "already a child";
+  const std::string one = RunChild(1, "a320"), two = RunChild(2, "a320");
+  ASSERT_EQ(one.size(), 16u);
+  EXPECT_EQ(one, two);
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 // Shading of the rasterizer: shadows, visible state changes, materials, lighting conditions,
-// environment clutter. Every test writes its frames to /tmp/raster_*.png for inspection.
+// environment clutter. A failing test writes its frames to build/test_pictures/raster_*.png.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,7 +1,7 @@
 // The airframe skin's weathering (render/raster/shaders.cc FuselageSkin): the grime its value
 // noise draws on a rendered fuselage keeps its statistics (a guard for any change of the noise,
 // e.g. baking it into textures), and a door's weathering does not depend on which other doors
-// the rasterizer passed the shader for the view. Frames are written to /tmp/raster_skin_*.png
+// the rasterizer passed the shader for the view. Frames are written to build/test_pictures/raster_skin_*.png when a test fails
 // for inspection.
 #include <gtest/gtest.h>
 

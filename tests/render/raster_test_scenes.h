@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -180,17 +182,53 @@ inline const VisibleObject* FindObject(const std::vector<VisibleObject>& v, cons
   return nullptr;
 }
 
-/// Writes RGB and a false-colour instance PNG for eyeballing.
-inline void Dump(const RasterFrame& f, const std::string& stem) {
-  WriteRasterPng("/tmp/" + stem + ".png", f.width, f.height, f.rgb.data(), 3);
-  std::vector<uint8_t> ids(f.rgb.size());
-  for (size_t i = 0; i < f.instance.size(); ++i) {
-    const uint32_t h = f.instance[i] * 2654435761u;
-    ids[3 * i] = f.instance[i] ? 60 + (h >> 24) % 196 : 0;
-    ids[3 * i + 1] = f.instance[i] ? 60 + (h >> 16) % 196 : 0;
-    ids[3 * i + 2] = f.instance[i] ? 60 + (h >> 8) % 196 : 0;
+/// Pictures of a test's frames for eyeballing, written only when the test fails (issue 21: tests
+/// write pictures on failure only, into the build tree): build/test_pictures/<stem>.png and
+/// <stem>_ids.png (false-colour instance ids). Frames are kept until the test ends.
+struct PendingDump {
+  std::string stem;
+  RasterFrame frame;
+};
+inline std::vector<PendingDump>& PendingDumps() {
+  static std::vector<PendingDump> v;
+  return v;
+}
+class DumpOnFailure : public ::testing::EmptyTestEventListener {
+  void OnTestEnd(const ::testing::TestInfo& info) override {
+    if (info.result() && info.result()->Failed()) {
+      const std::string dir = std::string(PREFLIGHT_BINARY_DIR) + "/test_pictures/";
+      std::filesystem::create_directories(dir);
+      for (const PendingDump& d : PendingDumps()) {
+        const RasterFrame& f = d.frame;
+        WriteRasterPng(dir + d.stem + ".png", f.width, f.height, f.rgb.data(), 3);
+        std::vector<uint8_t> ids(f.rgb.size());
+        for (size_t i = 0; i < f.instance.size(); ++i) {
+          const uint32_t h = f.instance[i] * 2654435761u;
+          ids[3 * i] = f.instance[i] ? 60 + (h >> 24) % 196 : 0;
+          ids[3 * i + 1] = f.instance[i] ? 60 + (h >> 16) % 196 : 0;
+          ids[3 * i + 2] = f.instance[i] ? 60 + (h >> 8) % 196 : 0;
+        }
+        WriteRasterPng(dir + d.stem + "_ids.png", f.width, f.height, ids.data(), 3);
+        std::fprintf(stderr, "picture: %s%s.png\n", dir.c_str(), d.stem.c_str());
+      }
+    }
+    PendingDumps().clear();
   }
-  WriteRasterPng("/tmp/" + stem + "_ids.png", f.width, f.height, ids.data(), 3);
+};
+inline const bool kDumpListenerRegistered = [] {
+  ::testing::UnitTest::GetInstance()->listeners().Append(new DumpOnFailure);
+  return true;
+}();
+
+/// Keeps the frame's RGB and instance ids to write if the test fails (see PendingDump).
+inline void Dump(const RasterFrame& f, const std::string& stem) {
+  PendingDump d;
+  d.stem = stem;
+  d.frame.width = f.width;
+  d.frame.height = f.height;
+  d.frame.rgb = f.rgb;
+  d.frame.instance = f.instance;
+  PendingDumps().push_back(std::move(d));
 }
 
 }  // namespace preflight::raster_test

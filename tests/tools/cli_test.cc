@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "assets/a320.h"
@@ -34,9 +35,25 @@ TEST(Cli, VersionNamesPreflightAndDependencies) {
     EXPECT_NE(r.out.find(std::string("  ") + dep + " "), std::string::npos) << dep << " missing in " << r.out;
 }
 
+// Every sub-command `preflight --help` lists (so a new one is covered without editing this test),
+// and the nested ones of `model`.
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* sub : {"demo", "model info", "model export", "catalog", "point"}) {
-    const CliRun r = Preflight(std::string(sub) + " --help");
+  const CliRun top = Preflight("--help");
+  ASSERT_EQ(top.code, 0);
+  const size_t at = top.out.find("Subcommands:");
+  ASSERT_NE(at, std::string::npos) << top.out;
+  std::vector<std::string> subs = {"model info", "model export"};
+  std::istringstream lines(top.out.substr(at));
+  std::string line;
+  std::getline(lines, line);
+  while (std::getline(lines, line)) {
+    std::istringstream w(line);
+    std::string name;
+    if (line.size() > 2 && line[0] == ' ' && (w >> name)) subs.push_back(name);
+  }
+  EXPECT_GE(subs.size(), 14u) << top.out;  // 12 listed + 2 nested
+  for (const std::string& sub : subs) {
+    const CliRun r = Preflight(sub + " --help");
     EXPECT_EQ(r.code, 0) << sub;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << sub;
   }
