@@ -133,6 +133,20 @@ std::string ToString(Verification v) {
   return "?";
 }
 
+std::string VerificationSlug(Verification v) {
+  switch (v) {
+    case Verification::kClosedOpen: return "closed_open";
+    case Verification::kLatchedUnlatched: return "latched_unlatched";
+    case Verification::kClearUnclear: return "clear_unclear";
+    case Verification::kIntactBroken: return "intact_broken";
+    case Verification::kRemovedInPlace: return "removed_in_place";
+    case Verification::kUncoveredCovered: return "uncovered_covered";
+    case Verification::kUsableUsed: return "usable_used";
+    case Verification::kCondition: return "condition";
+  }
+  return "?";
+}
+
 std::string ToString(Strategy s) {
   switch (s) {
     case Strategy::kImage: return "image";

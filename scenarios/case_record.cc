@@ -2,12 +2,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <set>
 
 #include "scenarios/schema_traits.h"
 #include "sim/error.h"
 #include "sim/files.h"
 #include "sim/rng.h"
+#include "sim/version.h"
 
 namespace preflight {
 namespace {
@@ -157,11 +159,24 @@ struct In {
         }
         a.emplace();
         in.Value(*it, Join(path, key), *a);
+      } else if (j.find(key) == j.end() && AddedLater(Join(path, key))) {
+        return;  // a record written before the key existed: the default, as it ran
       } else {
         in.Value(in.Key(j, path, key), Join(path, key), a);
       }
     }
   };
+  /// Keys added to the case format after records were first written (and frozen). A record
+  /// without one reads it as the field's default, which is what that record ran with; every
+  /// other key stays required.
+  static bool AddedLater(const std::string& key_path) {
+    static const char* const kAdded[] = {
+        "world.camera.defocus_settles_after",  // issue 16: the auto-focus settles; default 0 = never
+    };
+    for (const char* k : kAdded)
+      if (key_path == k) return true;
+    return false;
+  }
 
   std::vector<SampledValue> Sampled(const json& j, const std::string& path) const {
     Obj(j, path);
@@ -301,5 +316,36 @@ CaseRecord CaseFromJson(const std::string& text, const std::string& file_name) {
 }
 
 CaseRecord LoadCase(const std::string& path) { return CaseFromJson(ReadFile(path), path); }
+
+
+std::string CaseHash(const CaseRecord& c) { return Hex64(HashBytes(CaseToJson(c))); }
+
+CaseRecord CaseFromSpec(const ScenarioSpec& spec, uint64_t seed) {
+  CaseRecord c;
+  c.preflight_version = VersionString();
+  c.dependencies = DependencyVersions();
+  c.sources = spec.sources;
+  c.source_hash = CombinedSourceHash(spec.sources);
+  c.sweep_seed = c.seed = seed;
+  c.sample_index = 0;
+  c.world = Resolve(spec, c.seed, &c.sampled);
+  return c;
+}
+
+CaseRecord LoadCaseOrScenario(const std::string& path, std::optional<uint64_t> seed) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw InputError("cannot read '" + path +
+                     "': no such file or not a regular file (valid: a scenario .yaml or a case .json)");
+  if (fs::path(path).extension() == ".json") {
+    if (seed)
+      throw InputError("--seed " + std::to_string(*seed) + " applies to scenario files only; the case '" + path +
+                       "' is used with its own seed");
+    return LoadCase(path);
+  }
+  const ScenarioSpec spec = LoadScenario(path);
+  return CaseFromSpec(spec, seed ? *seed : spec.seed);
+}
 
 }  // namespace preflight

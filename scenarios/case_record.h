@@ -9,6 +9,7 @@
 /// CaseFromJson(CaseToJson(c)) == c exactly.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -49,5 +50,17 @@ CaseRecord LoadCase(const std::string& path);
 
 /// Combined hash of source files: Hex64(HashBytes(hash1 + hash2 + ...)).
 std::string CombinedSourceHash(const std::vector<SourceFile>& sources);
+
+/// Hex64 hash of the case JSON: the identity of the world recorded in every output.
+std::string CaseHash(const CaseRecord& c);
+
+/// A case record for a loaded scenario resolved with `seed` (sample 0), with provenance
+/// (version, dependencies, sources).
+CaseRecord CaseFromSpec(const ScenarioSpec& spec, uint64_t seed);
+
+/// The CASE_OR_SCENARIO argument of `render`, `scan`, `run` and `reproduce`: a case JSON
+/// (`.json`, used as is) or a scenario YAML resolved with `seed` (default: the scenario's own).
+/// @throws InputError for a missing file, a malformed scenario/case, or a seed given with a case file.
+CaseRecord LoadCaseOrScenario(const std::string& path, std::optional<uint64_t> seed = std::nullopt);
 
 }  // namespace preflight

@@ -15,6 +15,7 @@
 #include "scenarios/skin_patches.h"
 #include "scenarios/sweep.h"
 #include "sim/error.h"
+#include "sim/parallel.h"
 #include "sim/files.h"
 #include "sim/frames.h"
 #include "sim/rng.h"
@@ -84,37 +85,20 @@ SampleReport SampleToDir(const SampleOptions& o) {
   StagedDir staged(o.out_dir);
   std::vector<std::string> hashes(ks.size());
   std::vector<uint64_t> seeds(ks.size());
-  std::atomic<size_t> next{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;
   // Each worker materializes whole cases; the bytes of case k depend only on k (its seed is
   // DeriveSeed(sweep seed, k)), so the thread count cannot change them. Files go straight into
   // the staging folder (not yet visible); StagedDir::Commit moves them into place at the end.
-  auto work = [&]() {
-    try {
-      for (size_t i = next++; i < ks.size(); i = next++) {
-        const CaseRecord c = SampleCase(sw, ks[i]);
-        const std::string text = CaseToJson(c);
-        hashes[i] = Hex64(HashBytes(text));
-        seeds[i] = c.seed;
-        const auto p = staged.Path(CaseFileName(ks[i]));
-        std::ofstream out(p, std::ios::binary | std::ios::trunc);
-        out.write(text.data(), static_cast<std::streamsize>(text.size()));
-        out.close();
-        if (!out) throw InputError("cannot write '" + p.string() + "'");
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-      next = ks.size();
-    }
-  };
-  const int threads = std::min<int64_t>(o.jobs, std::max<int64_t>(1, static_cast<int64_t>(ks.size())));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  ParallelChunks(ks.size(), static_cast<int>(o.jobs), [&](size_t i) {
+    const CaseRecord c = SampleCase(sw, ks[i]);
+    const std::string text = CaseToJson(c);
+    hashes[i] = Hex64(HashBytes(text));
+    seeds[i] = c.seed;
+    const auto p = staged.Path(CaseFileName(ks[i]));
+    std::ofstream out(p, std::ios::binary | std::ios::trunc);
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.close();
+    if (!out) throw InputError("cannot write '" + p.string() + "'");
+  });
 
   nlohmann::ordered_json index = nlohmann::ordered_json::object();
   index["format"] = "preflight-index/1";
@@ -243,7 +227,12 @@ std::string ExplainCase(const CaseRecord& c) {
 
   const auto& cam = w.camera;
   std::vector<std::string> active;
-  if (cam.defocus_blur_px > 0) active.push_back("defocus blur " + Fmt("%.1f", cam.defocus_blur_px) + " px");
+  if (cam.defocus_blur_px > 0)
+    active.push_back("defocus blur " + Fmt("%.1f", cam.defocus_blur_px) + " px" +
+                     (cam.defocus_settles_after > 0
+                          ? " (the auto-focus settles after " + std::to_string(cam.defocus_settles_after) +
+                                " capture(s) at the same PTZ state)"
+                          : ""));
   if (cam.motion_blur_px > 0)
     active.push_back("motion blur " + Fmt("%.1f", cam.motion_blur_px) + " px at " + Fmt("%.0f", cam.motion_blur_angle_deg) + " deg");
   if (cam.exposure_ev != 0) active.push_back("exposure " + Fmt("%+.2f", cam.exposure_ev) + " EV");

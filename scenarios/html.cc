@@ -1,11 +1,11 @@
-#include "tools/html.h"
+#include "scenarios/html.h"
 
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
 
-namespace preflight::cli {
+namespace preflight {
 namespace {
 
 std::string F(double v) {
@@ -143,4 +143,4 @@ std::string HtmlPage(const std::string& title, const std::string& body) {
          HtmlEscape(title) + "</h1>\n" + body + "</body></html>\n";
 }
 
-}  // namespace preflight::cli
+}  // namespace preflight

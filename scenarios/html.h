@@ -6,7 +6,7 @@
 
 #include "assets/a320.h"
 
-namespace preflight::cli {
+namespace preflight {
 
 std::string HtmlEscape(const std::string& s);
 
@@ -21,4 +21,4 @@ std::string SvgView(const Aircraft& ac, bool plan, int width_px);
 /// A complete HTML page around `body`.
 std::string HtmlPage(const std::string& title, const std::string& body);
 
-}  // namespace preflight::cli
+}  // namespace preflight

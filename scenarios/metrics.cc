@@ -10,6 +10,7 @@
 #include <set>
 #include <utility>
 
+#include "assets/a320.h"
 #include "sim/error.h"
 
 namespace preflight {
@@ -259,6 +260,55 @@ double MetricValue(const RunMetrics& metrics, const std::string& name) {
   throw InputError("unknown metric '" + name + "' (valid: " + Join(GateMetricNames()) + ")");
 }
 
+const std::vector<std::string>& SectionMetricNames() {
+  static const std::vector<std::string> names = {
+      "items", "detection", "false_detection", "not_found", "tp", "fp", "tn", "fn", "fpr", "fnr",
+      "pose_translation_err_max_mm", "pose_rotation_err_max_deg", "images_mean"};
+  return names;
+}
+
+bool IsSectionMetricName(const std::string& name, std::string* why) {
+  static const std::map<std::string, std::vector<std::string>> verifs = [] {
+    std::map<std::string, std::vector<std::string>> m;
+    m["walkaround"] = {};
+    for (const CatalogItem& it : BuildA320Catalog().items) {
+      auto& v = m[ToString(it.type)];
+      for (Verification x : it.verifications) {
+        const std::string slug = VerificationSlug(x);
+        if (std::find(v.begin(), v.end(), slug) == v.end()) v.push_back(slug);
+        auto& all = m["walkaround"];
+        if (std::find(all.begin(), all.end(), slug) == all.end()) all.push_back(slug);
+      }
+    }
+    return m;
+  }();
+  auto fail = [why](const std::string& w) {
+    if (why) *why = w;
+    return false;
+  };
+  const size_t dot = name.find('.');
+  if (dot == std::string::npos) return fail("not a section name");
+  const std::string section = name.substr(0, dot), rest = name.substr(dot + 1);
+  std::vector<std::string> sections;
+  for (const auto& [k, v] : verifs) sections.push_back(k);
+  const auto it = verifs.find(section);
+  if (it == verifs.end()) return fail("unknown section '" + section + "' (valid: " + Join(sections) + ")");
+  const auto& metrics = SectionMetricNames();
+  const size_t dot2 = rest.find('.');
+  if (dot2 == std::string::npos) {
+    if (std::find(metrics.begin(), metrics.end(), rest) != metrics.end()) return true;
+    return fail("unknown metric '" + rest + "' of section '" + section + "' (valid: " + Join(metrics) + ", or " +
+                "<verification>.<tp|fp|tn|fn|fpr|fnr> with verification one of " + Join(it->second) + ")");
+  }
+  const std::string verif = rest.substr(0, dot2), m = rest.substr(dot2 + 1);
+  if (std::find(it->second.begin(), it->second.end(), verif) == it->second.end())
+    return fail("'" + section + "' has no verification '" + verif + "' (valid: " + Join(it->second) + ")");
+  static const std::vector<std::string> vm = {"tp", "fp", "tn", "fn", "fpr", "fnr"};
+  if (std::find(vm.begin(), vm.end(), m) == vm.end())
+    return fail("unknown metric '" + m + "' of '" + section + "." + verif + "' (valid: " + Join(vm) + ")");
+  return true;
+}
+
 std::vector<GateTerm> ParseGate(const std::string& text) {
   std::vector<GateTerm> terms;
   if (Trim(text).empty()) return terms;  // no gate
@@ -285,8 +335,13 @@ std::vector<GateTerm> ParseGate(const std::string& text) {
     }
     if (t.metric.empty()) throw InputError(where + "missing metric name" + form);
     const auto& names = GateMetricNames();
-    if (std::find(names.begin(), names.end(), t.metric) == names.end())
-      throw InputError(where + "unknown metric '" + t.metric + "' (valid: " + Join(names) + ")");
+    if (t.metric.find('.') != std::string::npos) {
+      std::string why;
+      if (!IsSectionMetricName(t.metric, &why)) throw InputError(where + why);
+    } else if (std::find(names.begin(), names.end(), t.metric) == names.end()) {
+      throw InputError(where + "unknown metric '" + t.metric + "' (valid: " + Join(names) +
+                       ", or a walk-around section metric such as oxygen_bay.fnr)");
+    }
     const std::string number = Trim(term.substr(op_pos + t.op.size()));
     if (number.empty()) throw InputError(where + "missing threshold after '" + t.op + "' (expected a finite number)");
     errno = 0;
@@ -304,12 +359,18 @@ std::vector<GateTerm> ParseGate(const std::string& text) {
   return terms;
 }
 
-std::vector<GateResult> EvaluateGate(const RunMetrics& metrics, const std::vector<GateTerm>& terms) {
+std::vector<GateResult> EvaluateGate(const RunMetrics& metrics, const std::vector<GateTerm>& terms,
+                                     const std::map<std::string, double>& sections) {
   std::vector<GateResult> results;
   for (const auto& t : terms) {
     GateResult r;
     r.term = t;
-    r.value = MetricValue(metrics, t.metric);
+    if (t.metric.find('.') != std::string::npos) {
+      const auto it = sections.find(t.metric);
+      r.value = it == sections.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+    } else {
+      r.value = MetricValue(metrics, t.metric);
+    }
     r.passed = !std::isnan(r.value) && Compare(r.value, t.op, t.threshold);
     results.push_back(std::move(r));
   }
@@ -318,7 +379,7 @@ std::vector<GateResult> EvaluateGate(const RunMetrics& metrics, const std::vecto
 
 std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& metrics,
                         const std::vector<CloudScore>& clouds, const std::vector<DefectScore>& defects,
-                        const std::vector<GateResult>& gate) {
+                        const std::vector<GateResult>& gate, const std::string& walkaround_json) {
   Json j;
   j["provenance"] = {{"preflight_version", provenance.preflight_version},
                      {"input", provenance.input},
@@ -407,13 +468,14 @@ std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& m
                   {"survey_depth_error_pct", Num(d.survey_depth_error_pct)}});
   }
   j["defects"] = std::move(ds);
+  if (!walkaround_json.empty()) j["walkaround"] = Json::parse(walkaround_json);
   // Invalid UTF-8 in ids (file names) is replaced rather than thrown on.
   return j.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
 }
 
 std::string JUnitXml(const RunMetrics& metrics, const std::vector<CloudScore>& clouds,
                      const std::vector<DefectScore>& defects, const std::vector<GateResult>& gate,
-                     double depth_err_limit_pct) {
+                     double depth_err_limit_pct, const std::vector<JUnitCase>& extra) {
   // Defect scores per (case, scan), in input order.
   std::map<std::pair<std::string, std::string>, std::vector<const DefectScore*>> by_cloud;
   for (const auto& d : defects) by_cloud[{d.case_id, d.scan_id}].push_back(&d);
@@ -471,6 +533,22 @@ std::string JUnitXml(const RunMetrics& metrics, const std::vector<CloudScore>& c
                  "</system-out>\n";
     cases_xml += "  </testcase>\n";
   }
+  for (const JUnitCase& c : extra) {
+    total_time += c.time_s;
+    cases_xml += "  <testcase classname=\"" + XmlEscape(c.classname) + "\" name=\"" + XmlEscape(c.name) +
+                 "\" time=\"" + Fmt(c.time_s, "%.6f") + "\">\n";
+    if (!c.failures.empty()) {
+      ++failures;
+      std::string body;
+      for (const auto& p : c.failures) body += p + "\n";
+      const std::string summary = std::to_string(c.failures.size()) + " problem" + (c.failures.size() > 1 ? "s" : "") +
+                                  ": " + c.failures.front() + (c.failures.size() > 1 ? "; ..." : "");
+      cases_xml += "    <failure message=\"" + XmlEscape(summary) + "\" type=\"inspection\">" + XmlEscape(body) +
+                   "</failure>\n";
+    }
+    if (!c.system_out.empty()) cases_xml += "    <system-out>" + XmlEscape(c.system_out) + "</system-out>\n";
+    cases_xml += "  </testcase>\n";
+  }
   for (const auto& r : gate) {
     cases_xml += "  <testcase classname=\"gate\" name=\"" + XmlEscape(r.term.text) + "\" time=\"0\">\n";
     if (!r.passed) {
@@ -482,7 +560,7 @@ std::string JUnitXml(const RunMetrics& metrics, const std::vector<CloudScore>& c
   }
 
   std::string xml = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
-  xml += "<testsuite name=\"preflight\" tests=\"" + std::to_string(clouds.size() + gate.size()) + "\" failures=\"" +
+  xml += "<testsuite name=\"preflight\" tests=\"" + std::to_string(clouds.size() + extra.size() + gate.size()) + "\" failures=\"" +
          std::to_string(failures) + "\" errors=\"0\" skipped=\"0\" time=\"" + Fmt(total_time, "%.6f") + "\">\n";
   xml += "  <properties>\n";
   for (const auto& f : Fields()) {

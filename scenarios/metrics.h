@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -134,6 +135,15 @@ struct GateTerm {
 /// Metric names a gate may use (the numeric RunMetrics fields, in declaration order).
 const std::vector<std::string>& GateMetricNames();
 
+/// Named values of the walk-around section (issue 16): "<section>.<metric>" and
+/// "<section>.<verification>.<metric>", section "walkaround" (all items) or an item type
+/// ("oxygen_bay"), verification a slug of that type's verifications ("closed_open").
+/// Metrics: SectionMetricNames(); per verification: tp, fp, tn, fn, fpr, fnr.
+const std::vector<std::string>& SectionMetricNames();
+/// True when `name` is a valid section metric name (the section an item type or "walkaround",
+/// the verification one that type has).
+bool IsSectionMetricName(const std::string& name, std::string* why = nullptr);
+
 /// Parses "fnr<=0,depth_err_max_pct<=10" (terms separated by commas, spaces allowed).
 /// @throws InputError naming the bad term, its position and what is valid (metric names,
 /// operators, a finite number).
@@ -145,8 +155,10 @@ struct GateResult {
   bool passed = false; ///< a NaN value fails ("undefined" is not a pass)
 };
 
-/// Evaluates every term.
-std::vector<GateResult> EvaluateGate(const RunMetrics& metrics, const std::vector<GateTerm>& terms);
+/// Evaluates every term. Section names ("oxygen_bay.fnr") are looked up in `sections`; a name
+/// absent there (no such item in the run) is undefined, and fails.
+std::vector<GateResult> EvaluateGate(const RunMetrics& metrics, const std::vector<GateTerm>& terms,
+                                     const std::map<std::string, double>& sections = {});
 
 /// The value of a metric by name. @throws InputError for an unknown name.
 double MetricValue(const RunMetrics& metrics, const std::string& name);
@@ -163,9 +175,18 @@ struct MetricsProvenance {
 /// Deterministic JSON (2-space indent, trailing newline): provenance, totals, gate results (if
 /// any), then every cloud and defect score. No timestamps; timings are the only run-dependent
 /// numbers and are written under "timings" keys only.
+/// `walkaround_json` (a JSON object, or empty for none) is written as the "walkaround" section.
 std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& metrics,
                         const std::vector<CloudScore>& clouds, const std::vector<DefectScore>& defects,
-                        const std::vector<GateResult>& gate);
+                        const std::vector<GateResult>& gate, const std::string& walkaround_json = "");
+
+/// A JUnit testcase of another modality (a walk-around item): failing when `failures` is not empty.
+struct JUnitCase {
+  std::string classname, name;
+  double time_s = 0;
+  std::vector<std::string> failures;
+  std::string system_out;
+};
 
 /// JUnit XML: one <testsuite name="preflight"> with one <testcase> per cloud
 /// (classname = case_id, name = scan_id) failing with a message per missed defect, false defect,
@@ -173,6 +194,6 @@ std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& m
 /// gate term. XML-escaped.
 std::string JUnitXml(const RunMetrics& metrics, const std::vector<CloudScore>& clouds,
                      const std::vector<DefectScore>& defects, const std::vector<GateResult>& gate,
-                     double depth_err_limit_pct);
+                     double depth_err_limit_pct, const std::vector<JUnitCase>& extra = {});
 
 }  // namespace preflight

@@ -1,4 +1,4 @@
-#include "tools/run_report.h"
+#include "scenarios/run_report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,9 +11,10 @@
 #include "sim/error.h"
 #include "sim/frames.h"
 #include "sim/rng.h"
-#include "tools/html.h"
+#include "scenarios/html.h"
+#include "scenarios/walkaround_report.h"
 
-namespace preflight::cli {
+namespace preflight {
 namespace {
 using nlohmann::ordered_json;
 
@@ -149,6 +150,17 @@ std::string RunOptionsJson(const RunOptions& o) {
                   {"standoff_m", o.closeup.standoff},
                   {"max_size_m", o.closeup.max_size},
                   {"match_radius_m", o.closeup.match_radius}};
+  const AcquisitionOptions& w = o.walkaround_options.acquisition;
+  j["walkaround"] = {{"enabled", o.walkaround},
+                     {"wide_zoom", w.wide_zoom},
+                     {"recentre", w.recentre},
+                     {"max_images", w.max_images},
+                     {"refocus_retries", w.refocus_retries},
+                     {"min_sharpness", w.min_sharpness},
+                     {"pose_error_m", w.pose_error_m},
+                     {"heading_error_deg", w.heading_error_rad / kDegToRad},
+                     {"reacquire_pan_deg", w.reacquire_pan_rad / kDegToRad},
+                     {"max_reacquisitions", w.max_reacquisitions}};
   return j.dump();
 }
 
@@ -163,10 +175,40 @@ RunOptions RunOptionsFromJson(const std::string& text, const std::string& source
   const std::vector<std::string> keys = {"mode", "reference", "angle_threshold_deg", "depth_err_limit_pct",
                                          "alpha_study_deg"};
   for (auto it = j.begin(); it != j.end(); ++it)
-    if (std::find(keys.begin(), keys.end(), it.key()) == keys.end() && it.key() != "closeup")
+    if (std::find(keys.begin(), keys.end(), it.key()) == keys.end() && it.key() != "closeup" &&
+        it.key() != "walkaround")
       throw InputError(source + ": run_options." + it.key() +
                        ": unknown key (valid: mode, reference, angle_threshold_deg, depth_err_limit_pct, "
-                       "alpha_study_deg, closeup)");
+                       "alpha_study_deg, closeup, walkaround)");
+  // "walkaround" is optional: a record written before the walk-around replays with its defaults.
+  if (j.contains("walkaround")) {
+    const ordered_json& w = j["walkaround"];
+    const std::vector<std::string> wk = {"enabled",         "wide_zoom",    "recentre",          "max_images",
+                                         "refocus_retries", "min_sharpness", "pose_error_m",     "heading_error_deg",
+                                         "reacquire_pan_deg", "max_reacquisitions"};
+    if (!w.is_object()) throw InputError(source + ": run_options.walkaround: not an object");
+    for (auto it = w.begin(); it != w.end(); ++it)
+      if (std::find(wk.begin(), wk.end(), it.key()) == wk.end())
+        throw InputError(source + ": run_options.walkaround." + it.key() +
+                         ": unknown key (valid: enabled, wide_zoom, recentre, max_images, refocus_retries, "
+                         "min_sharpness, pose_error_m, heading_error_deg, reacquire_pan_deg, max_reacquisitions)");
+    // Keys absent from a record take their defaults (keys were added to the block over time).
+    try {
+      AcquisitionOptions& a = o.walkaround_options.acquisition;
+      if (w.contains("enabled")) o.walkaround = w["enabled"].get<bool>();
+      if (w.contains("wide_zoom")) a.wide_zoom = w["wide_zoom"].get<double>();
+      if (w.contains("recentre")) a.recentre = w["recentre"].get<bool>();
+      if (w.contains("max_images")) a.max_images = w["max_images"].get<int>();
+      if (w.contains("refocus_retries")) a.refocus_retries = w["refocus_retries"].get<int>();
+      if (w.contains("min_sharpness")) a.min_sharpness = w["min_sharpness"].get<double>();
+      if (w.contains("pose_error_m")) a.pose_error_m = w["pose_error_m"].get<double>();
+      if (w.contains("heading_error_deg")) a.heading_error_rad = w["heading_error_deg"].get<double>() * kDegToRad;
+      if (w.contains("reacquire_pan_deg")) a.reacquire_pan_rad = w["reacquire_pan_deg"].get<double>() * kDegToRad;
+      if (w.contains("max_reacquisitions")) a.max_reacquisitions = w["max_reacquisitions"].get<int>();
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(source + ": run_options.walkaround: wrong type: " + e.what());
+    }
+  }
   // "closeup" is optional: a record written before E9 has none, and replays without close-ups,
   // as it ran.
   o.closeup.enabled = false;
@@ -225,6 +267,13 @@ struct RunCollector::CaseRow {
   std::string aim_reason;
 };
 
+struct RunCollector::ItemRow {
+  std::string case_id;
+  ItemOutcome item;                   // photos dropped once written
+  std::vector<std::string> pictures;  // overlay paths, relative
+  std::string failure_record;
+};
+
 RunCollector::RunCollector(StagedDir* dir, RunOutputOptions options, RunOptions run_options)
     : dir_(dir), options_(std::move(options)), run_options_(std::move(run_options)) {}
 
@@ -276,6 +325,7 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
       const ScanHashes h = HashesOf(s);
       ordered_json f;
       f["format"] = "preflight-failure/1";
+      f["kind"] = "scan";
       f["case_id"] = c.case_id;
       f["scan_id"] = r.scan_id;
       f["failures"] = s.failures;
@@ -287,8 +337,41 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
     }
     rows.push_back(std::move(r));
   }
+  std::vector<ItemRow> items;
+  for (const ItemOutcome& it : c.items) {
+    ItemRow r;
+    r.case_id = c.case_id;
+    r.item = it;
+    const bool failed = !it.failures.empty();
+    const std::string& px = options_.prefix;
+    const bool have_photos = !it.images.empty() && !it.images.front().photo.data.empty();
+    if ((options_.all_scans || failed) && have_photos) {
+      const std::string rel = WriteItemFolder(dir_, px, c.case_id, it);
+      for (size_t k = 0; k < it.images.size(); ++k) r.pictures.push_back(rel + "/overlay_" + std::to_string(k) + ".jpg");
+    }
+    if (failed) {
+      const ViewHashes h = HashesOf(it);
+      ordered_json f;
+      f["format"] = "preflight-failure/1";
+      f["kind"] = "view";
+      f["case_id"] = c.case_id;
+      f["checkpoint"] = it.checkpoint_id;
+      f["item_id"] = it.item_id;
+      f["failures"] = it.failures;
+      f["run_options"] = ordered_json::parse(RunOptionsJson(run_options_));
+      f["expected"] = {{"image_hashes", h.images}, {"verdict_hash", h.verdict}};
+      f["case"] = ordered_json::parse(CaseToJson(c.record));
+      r.failure_record =
+          "failures/" + SafeName(c.case_id) + "__" + SafeName(it.checkpoint_id) + "__" + SafeName(it.item_id) + ".json";
+      dir_->Write(px + r.failure_record, f.dump(2) + "\n");
+    }
+    for (WalkImage& w : r.item.images) w.photo = Image8{};
+    items.push_back(std::move(r));
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   rows_[order] = std::move(rows);
+  if (!items.empty()) items_[order] = std::move(items);
+  if (!c.not_inspected.empty()) not_inspected_[order] = c.not_inspected;
 }
 
 RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const std::vector<GateTerm>& gate) {
@@ -307,13 +390,43 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
   Summary sum;
   sum.metrics = Aggregate(clouds, defects);
   sum.metrics.cases = cases;
-  sum.gate = EvaluateGate(sum.metrics, gate);
+  // Walk-around items, in case order.
+  std::vector<const ItemOutcome*> items;
+  std::vector<std::pair<std::string, const ItemOutcome*>> named_items;
+  std::vector<std::vector<std::string>> item_pictures;
+  std::vector<std::string> item_records;
+  for (const auto& [order, rows] : items_)
+    for (const ItemRow& r : rows) {
+      items.push_back(&r.item);
+      named_items.emplace_back(r.case_id, &r.item);
+      item_records.push_back(r.failure_record);
+      const bool show = !r.item.failures.empty() || static_cast<int>(item_pictures.size()) < options_.max_pictures;
+      item_pictures.push_back(show ? r.pictures : std::vector<std::string>{});
+      sum.failing_items += !r.item.failures.empty();
+    }
+  for (const auto& [order, v] : not_inspected_) sum.not_inspected.insert(sum.not_inspected.end(), v.begin(), v.end());
+  std::sort(sum.not_inspected.begin(), sum.not_inspected.end());
+  sum.not_inspected.erase(std::unique(sum.not_inspected.begin(), sum.not_inspected.end()), sum.not_inspected.end());
+  sum.items = static_cast<int>(items.size());
+  for (const ItemOutcome* it : items) {
+    sum.item_render_mean_s += it->render_s / items.size();
+    sum.item_inspect_mean_s += it->inspect_s / items.size();
+    sum.item_images_mean += static_cast<double>(it->images.size()) / items.size();
+    for (const ImageRecord& r : it->result.images)
+      for (const auto& [k, v] : r.timings_s) sum.item_stage_mean_s[k] += v / items.size();
+  }
+  if (!items.empty()) {
+    sum.walkaround = WalkaroundValues(items);
+  }
+  sum.gate = EvaluateGate(sum.metrics, gate, sum.walkaround);
   for (const GateResult& g : sum.gate) sum.gate_passed &= g.passed;
   sum.scans = static_cast<int>(all.size());
   for (const CaseRow* r : all) sum.failing_scans += !r->failures.empty();
 
-  dir_->Write(options_.prefix + "metrics.json", MetricsJson(prov, sum.metrics, clouds, defects, sum.gate));
-  dir_->Write(options_.prefix + "junit.xml", JUnitXml(sum.metrics, clouds, defects, sum.gate, run_options_.depth_err_limit_pct));
+  const std::string walk_json = items.empty() ? "" : WalkaroundJson(sum.walkaround, items, sum.not_inspected);
+  dir_->Write(options_.prefix + "metrics.json", MetricsJson(prov, sum.metrics, clouds, defects, sum.gate, walk_json));
+  dir_->Write(options_.prefix + "junit.xml", JUnitXml(sum.metrics, clouds, defects, sum.gate,
+                                                      run_options_.depth_err_limit_pct, WalkaroundJUnit(named_items)));
 
   // ---- report.html ----
   const RunMetrics& m = sum.metrics;
@@ -323,6 +436,8 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
     << "</code> · source hash <code>" << HtmlEscape(prov.source_hash) << "</code> · seed " << prov.seed << " · shard "
     << HtmlEscape(prov.shard) << "</p>";
   if (!options_.command.empty()) b << "<p>Command: <code>" << HtmlEscape(options_.command) << "</code></p>";
+  const bool cloud_sections = !clouds.empty() || items.empty();
+  if (cloud_sections) {
   b << "<p>The fuselage inspector (thesis §4.5) sees only the cloud in the scanner frame, the robot's "
        "<em>believed</em> scanner pose and the scanner datasheet"
     << (run_options_.reference == ReferencePolicy::kNever ? "" : " (and the CAD skin as reference surface, policy '" +
@@ -351,6 +466,7 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
     << " + C2 " << F(m.c2_mean_s * 1e3, 1) << " + C3 " << F(m.c3_mean_s * 1e3, 1) << " + C4 " << F(m.c4_mean_s * 1e3, 1)
     << " ms. (Thesis: 8–9 s detection + 2–3 s per defect.)</p>";
 
+  }
   if (!sum.gate.empty()) {
     b << "<h2>Gate: " << (sum.gate_passed ? "<span style='color:#080'>passed</span>" : "<span style='color:#c00'>FAILED</span>")
       << "</h2>";
@@ -360,6 +476,8 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
     b << HtmlTable({"term", "value", "result"}, rows);
   }
 
+  if (!items.empty()) b << WalkaroundHtml(sum.walkaround, named_items, item_pictures, item_records, sum.not_inspected);
+  if (cloud_sections) {
   // Table 4.1 analogue.
   b << "<h2>Defects: measured vs truth vs dial gauge (cf. thesis Table 4.1)</h2>";
   b << "<p>E9: small dents and protrusions (≤ " << F(run_options_.closeup.max_size * 1e3, 0)
@@ -480,8 +598,9 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
           << HtmlEscape(r->failure_record) << "</code></li>";
     b << "</ul>";
   }
+  }  // cloud_sections
   dir_->Write(options_.prefix + "report.html", HtmlPage(options_.title, b.str()));
   return sum;
 }
 
-}  // namespace preflight::cli
+}  // namespace preflight

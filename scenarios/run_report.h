@@ -8,6 +8,8 @@
 ///   scans/<case>/<scan>/{cloud.pcd, labels.bin, scan.json, verdict.json, height.png}
 ///   failures/<case>__<scan>.json   (format "preflight-failure/1": what failed, the run options,
 ///                                   the expected cloud/verdict hashes and the whole case)
+///   views/<case>/<checkpoint>/<item>/{image_<k>.png, overlay_<k>.jpg, item.json}  (walk-around)
+///   failures/<case>__<checkpoint>__<item>.json  (kind "view": expected image and verdict hashes)
 
 #include <cstdint>
 #include <map>
@@ -19,7 +21,7 @@
 #include "scenarios/runner.h"
 #include "sim/files.h"
 
-namespace preflight::cli {
+namespace preflight {
 
 struct RunOutputOptions {
   /// Write scans/<case>/<scan>/ for every scan (run, reproduce) or only for failing ones (sweep).
@@ -56,21 +58,32 @@ class RunCollector {
 
   struct Summary {
     RunMetrics metrics;
+    std::map<std::string, double> walkaround;  ///< WalkaroundValues (empty without walk-around items)
     std::vector<GateResult> gate;
     bool gate_passed = true;
     int failing_scans = 0;
     int scans = 0;
+    int failing_items = 0;
+    int items = 0;
+    std::vector<std::string> not_inspected;
+    /// Walk-around wall times per item (s): rendering, the robot's side, and its stages summed
+    /// over the item's images (ImageRecord::timings_s).
+    double item_render_mean_s = 0, item_inspect_mean_s = 0, item_images_mean = 0;
+    std::map<std::string, double> item_stage_mean_s;
   };
   /// Writes metrics.json, junit.xml and report.html. Call once, after every Add.
   Summary Finish(const MetricsProvenance& provenance, const std::vector<GateTerm>& gate);
 
  private:
   struct CaseRow;
+  struct ItemRow;
   StagedDir* dir_;
   RunOutputOptions options_;
   RunOptions run_options_;
   std::mutex mutex_;
   std::map<int64_t, std::vector<CaseRow>> rows_;
+  std::map<int64_t, std::vector<ItemRow>> items_;
+  std::map<int64_t, std::vector<std::string>> not_inspected_;
 };
 
-}  // namespace preflight::cli
+}  // namespace preflight

@@ -216,11 +216,14 @@ ReferencePolicy ParseReferencePolicy(const std::string& text) {
   throw InputError("reference policy '" + text + "' is not valid (valid: never, radome, always)");
 }
 
-RunOptions::RunOptions() : inspector(OptionsForScanner(BuiltinScannerRig())) {}
+RunOptions::RunOptions() : inspector(OptionsForScanner(BuiltinScannerRig())) {
+  walkaround_options.keep_images = true;  // the collector writes the views it needs, then drops them
+}
 
 bool RunOptions::IsValid(std::string* error) const {
   if (!inspector.IsValid(error)) return false;
   if (!closeup.IsValid(error)) return false;
+  if (!walkaround_options.IsValid(error)) return false;
   if (!(depth_err_limit_pct > 0 && std::isfinite(depth_err_limit_pct))) {
     if (error) *error = "depth error limit " + std::to_string(depth_err_limit_pct) + " % must be > 0";
     return false;
@@ -446,6 +449,7 @@ std::string VerdictJson(const CloudInspectionResult& v) {
 // ---------------------------------------------------------------------------------------------
 
 struct Runner::Cache {
+  std::unique_ptr<ViewRenderer> views;  // created on the first walk-around (one GL context)
   A320Params params;
   ItemStates items;
   bool valid = false;
@@ -459,14 +463,45 @@ Runner::Runner(RunOptions options) : options_(std::move(options)), cache_(std::m
 }
 Runner::~Runner() = default;
 
-CaseOutcome Runner::Run(const CaseRecord& record, const std::string& case_id, const std::string& only_target) {
+CaseOutcome Runner::Run(const CaseRecord& record, const std::string& case_id, const std::string& only) {
   CaseOutcome out;
   out.case_id = case_id;
   out.record = record;
+  const bool only_item = only.find('/') != std::string::npos;
+  if (!only_item) RunScans(record, case_id, only, &out);
+  if (options_.walkaround && (only.empty() || only_item)) RunWalkaround(record, case_id, only, &out);
+  return out;
+}
+
+void Runner::RunWalkaround(const CaseRecord& record, const std::string& case_id, const std::string& only,
+                           CaseOutcome* out) {
+  if (record.world.robot.checkpoints.empty() && only.empty()) return;
+  const RobotPrior prior = MakeRobotPrior(record);
+  std::vector<std::pair<std::string, std::string>> plan = WalkaroundPlan(record, prior.catalog, &out->not_inspected);
+  if (!only.empty()) {
+    const std::string cp = only.substr(0, only.find('/')), item = only.substr(only.find('/') + 1);
+    FindStation(record.world, cp);  // throws for an unknown checkpoint
+    prior.catalog.Item(item);       // throws for an unknown item
+    plan = {{cp, item}};
+    out->not_inspected.clear();
+  }
+  if (plan.empty()) return;
+  Cache& c = *cache_;
+  if (!c.views) c.views = std::make_unique<ViewRenderer>();
+  c.views->SetCase(record);
+  const PtzCameraConfig camera = WorldPtzCamera(record.world);
+  for (const auto& [cp, item] : plan)
+    out->items.push_back(
+        RunItem(*c.views, record, case_id, prior.View(), camera, cp, item, options_.walkaround_options));
+}
+
+void Runner::RunScans(const CaseRecord& record, const std::string& case_id, const std::string& only_target,
+                      CaseOutcome* out_case) {
+  CaseOutcome& out = *out_case;
   const ResolvedWorld& world = record.world;
   std::vector<WorldScanTarget> targets = WorldScanTargets(world);
   if (!only_target.empty()) targets = {FindScanTarget(world, only_target)};
-  if (targets.empty()) return out;
+  if (targets.empty()) return;
 
   const A320Params params = WorldA320Params(world);
   Cache& c = *cache_;
@@ -567,7 +602,6 @@ CaseOutcome Runner::Run(const CaseRecord& record, const std::string& case_id, co
     }
     out.scans.push_back(std::move(so));
   }
-  return out;
 }
 
 }  // namespace preflight

@@ -22,6 +22,7 @@
 #include "scenarios/case_record.h"
 #include "scenarios/metrics.h"
 #include "scenarios/scan_world.h"
+#include "scenarios/walkaround.h"
 
 namespace preflight {
 
@@ -51,6 +52,10 @@ struct RunOptions {
   /// "depth error / detection vs αth" study. Empty: none.
   std::vector<double> alpha_study_deg;
   int scan_threads = 0;               ///< 0 = all hardware threads
+  /// The walk-around (thesis ch. 3): every item with an image inspector at every catalog checkpoint
+  /// of the case (robot.checkpoints). Off: scans only.
+  bool walkaround = true;
+  WalkaroundOptions walkaround_options;
   RunOptions();
   /// @return false and a message naming the field when invalid.
   bool IsValid(std::string* error) const;
@@ -90,6 +95,8 @@ struct CaseOutcome {
   std::string case_id;
   CaseRecord record;
   std::vector<ScanOutcome> scans;
+  std::vector<ItemOutcome> items;          ///< walk-around: one per (checkpoint, item) inspected
+  std::vector<std::string> not_inspected;  ///< "P6/engine_left": items with no image inspector yet
 };
 
 /// Builds the aircraft of each case (reusing the previous one when the airframe and item
@@ -98,14 +105,17 @@ class Runner {
  public:
   explicit Runner(RunOptions options);
   ~Runner();
-  /// Runs every scan target of the case (a case with no scanner.targets gives no scans).
-  /// `only_target`: run just this target id.
+  /// Runs every scan target of the case (a case with no scanner.targets gives no scans), then
+  /// the walk-around of its checkpoints (RunOptions::walkaround). `only`: run just this scan
+  /// target id, or just this walk-around item "CHECKPOINT/ITEM".
   /// @throws InputError for a world the harness cannot scan (names the key).
   CaseOutcome Run(const CaseRecord& record, const std::string& case_id,
-                  const std::string& only_target = "");
+                  const std::string& only = "");
   const RunOptions& options() const { return options_; }
 
  private:
+  void RunScans(const CaseRecord& record, const std::string& case_id, const std::string& only_target, CaseOutcome* out);
+  void RunWalkaround(const CaseRecord& record, const std::string& case_id, const std::string& only, CaseOutcome* out);
   struct Cache;
   RunOptions options_;
   std::unique_ptr<Cache> cache_;

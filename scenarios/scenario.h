@@ -381,6 +381,10 @@ struct CameraT {
   P<S, bool> distortion = true;
   P<S, double> max_zoom = 20.0;         ///< highest zoom the PTZ reaches (1 = zoom not applied)
   P<S, double> defocus_blur_px = 0.0;   ///< blur radius (auto-focus not settled)
+  /// Captures at an unchanged PTZ state after which the auto-focus has settled and
+  /// defocus_blur_px no longer applies (a robot that waits / takes the image again gets a sharp
+  /// one). 0 = it never settles: every image has the blur (what `preflight render` shows).
+  P<S, int64_t> defocus_settles_after = 0;
   P<S, double> motion_blur_px = 0.0;    ///< blur length
   P<S, double> motion_blur_angle_deg = 0.0;
   P<S, bool> auto_exposure = true;
@@ -396,6 +400,7 @@ struct CameraT {
     PREFLIGHT_FIELD(distortion, FieldAny());
     PREFLIGHT_FIELD(max_zoom, FieldRange(1, 20));
     PREFLIGHT_FIELD(defocus_blur_px, FieldRange(0, 50));
+    PREFLIGHT_FIELD(defocus_settles_after, FieldRange(0, 10));
     PREFLIGHT_FIELD(motion_blur_px, FieldRange(0, 100));
     PREFLIGHT_FIELD(motion_blur_angle_deg, FieldRange(-180, 180));
     PREFLIGHT_FIELD(auto_exposure, FieldAny());

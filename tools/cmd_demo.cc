@@ -3,6 +3,7 @@
 // the catalog, checkpoints, measured dimensions vs the published figures, and the blind
 // pointing table for every item and checkpoint. Later issues add renders, scans and verdicts.
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <nlohmann/json.hpp>
@@ -19,13 +20,13 @@
 #include "sim/files.h"
 #include "sim/frames.h"
 #include "sim/ptz_camera.h"
+#include "sim/rng.h"
 #include "sim/version.h"
 #include "tools/cli_util.h"
 #include "tools/command.h"
-#include "tools/html.h"
+#include "scenarios/html.h"
 #include "tools/model_report.h"
-#include "tools/case_input.h"
-#include "tools/run_report.h"
+#include "scenarios/run_report.h"
 #include "preflight_demo_scenarios.h"
 #include "scenarios/case_record.h"
 #include "scenarios/runner.h"
@@ -149,6 +150,43 @@ int RunDemo(const std::string& out_dir, bool timings) {
   }
   lap("hangar closed loop");
 
+  // Walk-around (issue 16): the oxygen bay at P3 in each of its states, in closed loop — the
+  // robot's acquisition (blind pointing from the believed pose, detect, re-centre, zoom,
+  // inspect), every image rendered from the true pose — into walkaround/.
+  RunCollector::Summary walk;
+  std::vector<std::string> walk_pictures;
+  {
+    const ScenarioSpec spec = LoadScenarioText(kDemoWalkYaml, "demo_oxygen_bay.yaml");
+    const std::vector<std::string> states = {"closed_latched", "closed_unlatched", "open:open_angle_deg=2",
+                                             "open:open_angle_deg=30"};
+    RunOptions ro;
+    RunOutputOptions oo;
+    oo.prefix = "walkaround/";
+    oo.title = "preflight demo: oxygen bay walk-around (closed loop)";
+    oo.command = "preflight run scenarios/examples/demo_oxygen_bay.yaml --out DIR (once per door state)";
+    RunCollector col(&out, oo, ro);
+    Runner runner(ro);
+    CaseRecord first;
+    for (size_t k = 0; k < states.size(); ++k) {
+      CaseRecord rec = CaseFromSpec(spec, DeriveSeed(spec.seed, k));
+      rec.world.items["oxygen_bay"] = ParseItemState(ItemType::kOxygenBay, states[k]);
+      if (k == 0) first = rec;
+      const std::string id = "oxygen_bay_" + states[k].substr(0, states[k].find(':')) + (k == 2 ? "_barely" : "");
+      const CaseOutcome outcome = runner.Run(rec, id);
+      for (const ItemOutcome& it : outcome.items)
+        walk_pictures.push_back("walkaround/views/" + id + "/" + it.checkpoint_id + "/" + it.item_id + "/overlay_" +
+                                std::to_string(it.images.empty() ? 0 : it.images.size() - 1) + ".jpg");
+      col.Add(static_cast<int64_t>(k), outcome);
+    }
+    MetricsProvenance prov;
+    prov.preflight_version = VersionString();
+    prov.input = "scenarios/examples/demo_oxygen_bay.yaml (built in), door states " + std::to_string(states.size());
+    prov.source_hash = first.source_hash;
+    prov.seed = spec.seed;
+    walk = col.Finish(prov, {});
+  }
+  lap("walk-around closed loop");
+
   // --- report ---
   std::ostringstream b;
   b << "<p>preflight <code>" << HtmlEscape(VersionString()) << "</code>; built with";
@@ -196,6 +234,27 @@ int RunDemo(const std::string& out_dir, bool timings) {
   }
   b << "</table>\n";
 
+  {
+    auto v = [&walk](const std::string& k) {
+      const auto it = walk.walkaround.find(k);
+      return it == walk.walkaround.end() ? std::nan("") : it->second;
+    };
+    b << "<h2>Walk-around: the oxygen bay in closed loop (thesis §3.1, §3.6.1)</h2>\n<p>The robot stands at P3 "
+         "believing it is up to 0.5 m / 5° from where it is. Its acquisition loop points the PTZ camera blind from "
+         "the believed pose, detects the door guided by the projected CAD, re-centres, zooms to the catalog's "
+         "inspection zoom and decides CLOSED/OPEN and LATCHED/UNLATCHED; the harness renders every image it asks "
+         "for from the true pose and scores each verdict against the truth. Overlays: yellow = CAD projected from "
+         "the believed pose, cyan = re-projected from the PnP re-estimated pose, green = detected door. Full "
+         "report: <a href='walkaround/report.html'>walkaround/report.html</a>.</p>\n"
+      << HtmlTable({"items", "detection", "TP", "FP", "TN", "FN", "worst re-estimated camera error"},
+                   {{std::to_string(walk.items), Fx(100 * v("walkaround.detection"), 0) + " %",
+                     Fx(v("walkaround.tp"), 0), Fx(v("walkaround.fp"), 0), Fx(v("walkaround.tn"), 0),
+                     Fx(v("walkaround.fn"), 0),
+                     Fx(v("walkaround.pose_translation_err_max_mm"), 0) + " mm / " +
+                         Fx(v("walkaround.pose_rotation_err_max_deg"), 2) + "°"}});
+    for (const auto& p : walk_pictures) b << "<img width='480' src='" << HtmlEscape(p) << "'> ";
+    b << "\n";
+  }
   {
     const RunMetrics& m = hangar.metrics;
     b << "<h2>Hangar: 3D skin inspection in closed loop</h2>\n<p>The shipped hangar scenario: dents, a "

@@ -1,31 +1,30 @@
 // `preflight run | sweep | reproduce` (issue 6): the closed loop — scan simulation, the fuselage
 // inspector as the robot runs it, scores against the truth — with metrics.json, junit.xml,
-// report.html and one failure record per failing scan (tools/run_report.h).
+// report.html and one failure record per failing scan (scenarios/run_report.h).
 //
 // Exit codes: 0 done (and the gate, if any, passed); 1 the gate failed (failing numbers printed);
 // 2 bad input; 3 environment failure. `reproduce` exits 1 when the replay differs from the record.
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <thread>
 
+#include "scenarios/campaign.h"
 #include "scenarios/commands.h"
 #include "scenarios/runner.h"
 #include "scenarios/sweep.h"
+#include "scenarios/walkaround_report.h"
 #include "sim/error.h"
 #include "sim/files.h"
 #include "sim/frames.h"
 #include "sim/version.h"
-#include "tools/case_input.h"
+#include "scenarios/case_record.h"
 #include "tools/cli_util.h"
 #include "tools/command.h"
-#include "tools/run_report.h"
+#include "scenarios/run_report.h"
 
 namespace preflight::cli {
 namespace {
@@ -63,6 +62,8 @@ struct LoopArgs {
   bool all_scans = false;
   bool no_closeup = false;
   double closeup_standoff = CloseupPolicy{}.standoff;
+  bool no_walkaround = false, no_refocus = false, no_recentre = false;
+  bool refreeze = false;  // reproduce
 
   void AddCommon(CLI::App* cmd) {
     cmd->add_option("--out", out, "Output folder")->required();
@@ -80,6 +81,11 @@ struct LoopArgs {
                   "re-scanned from close up, E9)");
     cmd->add_option("--closeup-standoff", closeup_standoff,
                     "Scanner standoff of the close-up re-scans, metres (default 0.45; valid 0.4–1.0)");
+    cmd->add_flag("--no-walkaround", no_walkaround, "Skip the walk-around of robot.checkpoints (scans only)");
+    cmd->add_flag("--no-refocus", no_refocus,
+                  "Walk-around: do not take a blurred image again (the thesis's loop; default: once)");
+    cmd->add_flag("--no-recentre", no_recentre,
+                  "Walk-around: zoom on the blind pointing without re-centring on the detection first");
   }
 
   RunOptions Options() const {
@@ -95,6 +101,9 @@ struct LoopArgs {
       throw InputError("--depth-limit-pct " + F(depth_limit_pct, 3) + " must be > 0");
     o.depth_err_limit_pct = depth_limit_pct;
     o.closeup.enabled = !no_closeup;
+    o.walkaround = !no_walkaround;
+    if (no_refocus) o.walkaround_options.acquisition.refocus_retries = 0;
+    if (no_recentre) o.walkaround_options.acquisition.recentre = false;
     o.closeup.standoff = closeup_standoff;
     std::string err;
     if (!o.closeup.IsValid(&err)) throw InputError("--closeup-standoff: " + err);
@@ -106,18 +115,41 @@ std::string CaseIdOf(const std::string& path) { return fs::path(path).stem().str
 
 int Report(const RunCollector::Summary& s, const std::string& out, bool timings) {
   const RunMetrics& m = s.metrics;
-  std::string msg = "wrote " + out + ": " + std::to_string(m.clouds) + " clouds, " + std::to_string(m.detected) + "/" +
-                    std::to_string(m.defects) + " defects found, " + std::to_string(m.false_defects) +
-                    " false defects, " + std::to_string(m.features_as_defects) + " features as defects, depth error " +
-                    F(m.depth_err_mean_pct, 2) + " % mean / " + F(m.depth_err_max_pct, 2) + " % max, " +
-                    std::to_string(s.failing_scans) + " failing scan(s)";
-  if (timings)
+  std::string msg = "wrote " + out + ":";
+  const bool clouds = m.clouds > 0 || s.items == 0;
+  if (clouds)
+    msg += " " + std::to_string(m.clouds) + " clouds, " + std::to_string(m.detected) + "/" + std::to_string(m.defects) +
+           " defects found, " + std::to_string(m.false_defects) + " false defects, " +
+           std::to_string(m.features_as_defects) + " features as defects, depth error " + F(m.depth_err_mean_pct, 2) +
+           " % mean / " + F(m.depth_err_max_pct, 2) + " % max, " + std::to_string(s.failing_scans) + " failing scan(s)";
+  if (s.items > 0) {
+    auto v = [&s](const std::string& k) {
+      const auto it = s.walkaround.find(k);
+      return it == s.walkaround.end() ? std::nan("") : it->second;
+    };
+    msg += std::string(clouds ? "\n" : " ") + "walk-around: " + std::to_string(s.items) + " items, detection " + F(100 * v("walkaround.detection"), 1) +
+           " %, TP " + F(v("walkaround.tp"), 0) + " FP " + F(v("walkaround.fp"), 0) + " TN " + F(v("walkaround.tn"), 0) +
+           " FN " + F(v("walkaround.fn"), 0) + ", " + std::to_string(s.failing_items) + " failing item(s)";
+    if (!s.not_inspected.empty())
+      msg += "; " + std::to_string(s.not_inspected.size()) + " item(s) without an image inspector yet";
+  }
+  if (timings && clouds)
     msg += "\ntimings per cloud: scan " + F(m.scan_mean_s * 1e3, 1) + " ms, inspect " + F(m.inspect_mean_s * 1e3, 1) +
            " ms (D1 " + F(m.d1_mean_s * 1e3, 1) + ", D2 " + F(m.d2_mean_s * 1e3, 1) + ", D3 " + F(m.d3_mean_s * 1e3, 1) +
            ", D4 " + F(m.d4_mean_s * 1e3, 1) + ", C1 " + F(m.c1_mean_s * 1e3, 1) + ", C2 " + F(m.c2_mean_s * 1e3, 1) +
            ", C3 " + F(m.c3_mean_s * 1e3, 1) + ", C4 " + F(m.c4_mean_s * 1e3, 1) + "), close-ups " +
            F(m.closeup_mean_s * 1e3, 1) + " ms (" + std::to_string(m.closeups) + " in all: " +
            std::to_string(m.closeups_merged) + " merged, " + std::to_string(m.closeups_refuted) + " refuted)";
+  if (timings && s.items > 0) {
+    msg += "\ntimings per walk-around item (" + F(s.item_images_mean, 1) + " images): render " +
+           F(s.item_render_mean_s * 1e3, 1) + " ms, robot " + F(s.item_inspect_mean_s * 1e3, 1) + " ms (";
+    bool first = true;
+    for (const auto& [k, v] : s.item_stage_mean_s) {
+      msg += std::string(first ? "" : ", ") + k + " " + F(v * 1e3, 1);
+      first = false;
+    }
+    msg += ")";
+  }
   PrintOut(msg);
   if (!s.gate_passed) {
     std::string g = "gate FAILED:";
@@ -137,8 +169,10 @@ int RunRun(const LoopArgs& a) {
   const CaseRecord rec = LoadCaseOrScenario(a.file, a.has_seed ? std::optional<uint64_t>(a.seed) : std::nullopt);
   Runner runner(o);
   const CaseOutcome outcome = runner.Run(rec, CaseIdOf(a.file), a.station);
-  if (outcome.scans.empty())
-    throw InputError("'" + a.file + "' has no scanner.targets: nothing to scan (valid: a hangar scenario)");
+  if (outcome.scans.empty() && outcome.items.empty())
+    throw InputError("'" + a.file + "' has no scanner.targets and no walk-around item with an image inspector at its "
+                     "robot.checkpoints: nothing to run (valid: a hangar scenario, or robot.checkpoints with the oxygen "
+                     "bay's P3)");
   StagedDir dir(a.out);
   RunOutputOptions ro;
   ro.title = "preflight run: " + CaseIdOf(a.file);
@@ -169,33 +203,12 @@ int RunSweep(const LoopArgs& a) {
   ro.title = "preflight sweep: " + CaseIdOf(a.file) + " (shard " + a.shard + ")";
   ro.command = "preflight sweep " + a.file + " --out " + a.out + " --shard " + a.shard;
   RunCollector col(&dir, ro, o);
-  std::atomic<size_t> next{0};
-  std::mutex err_mutex;
-  std::exception_ptr error;
-  const int threads = static_cast<int>(std::min<size_t>(a.jobs, std::max<size_t>(1, ks.size())));
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  auto work = [&]() {
-    try {
-      RunOptions mine = o;
-      mine.scan_threads = static_cast<int>(std::max(1u, hw / static_cast<unsigned>(threads)));
-      mine.inspector.num_threads = mine.scan_threads;
-      Runner runner(mine);
-      for (size_t i = next++; i < ks.size(); i = next++) {
-        const CaseRecord c = SampleCase(sw, ks[i]);
-        const std::string id = fs::path(CaseFileName(ks[i])).stem().string();
-        col.Add(ks[i], runner.Run(c, id));
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(err_mutex);
-      if (!error) error = std::current_exception();
-      next = ks.size();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  RunCampaign(
+      ks.size(),
+      [&](size_t i) {
+        return CampaignCase{ks[i], fs::path(CaseFileName(ks[i])).stem().string(), SampleCase(sw, ks[i])};
+      },
+      o, a.jobs, [&](int64_t order, const CaseOutcome& outcome) { col.Add(order, outcome); });
   MetricsProvenance prov;
   prov.preflight_version = VersionString();
   prov.input = a.file;
@@ -222,7 +235,21 @@ int RunReproduce(const LoopArgs& a) {
   RunOptions o = a.Options();
   std::string case_id = CaseIdOf(a.file), scan_id;
   std::optional<ScanHashes> expected;
-  if (j.is_object() && j.value("format", "") == "preflight-failure/1") {
+  std::optional<ViewHashes> expected_view;
+  if (j.is_object() && j.value("format", "") == "preflight-failure/1" && j.value("kind", "scan") == "view") {
+    for (const char* k : {"case_id", "checkpoint", "item_id", "run_options", "expected", "case"})
+      if (!j.contains(k)) throw InputError(a.file + ": " + k + ": missing (a preflight-failure/1 view record)");
+    rec = CaseFromJson(j["case"].dump(), a.file + ": case");
+    o = RunOptionsFromJson(j["run_options"].dump(), a.file);
+    try {
+      case_id = j["case_id"].get<std::string>();
+      scan_id = j["checkpoint"].get<std::string>() + "/" + j["item_id"].get<std::string>();
+      expected_view = ViewHashes{j["expected"].at("image_hashes").get<std::vector<std::string>>(),
+                                 j["expected"].at("verdict_hash").get<std::string>()};
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(a.file + ": wrong type or missing key in a view record: " + e.what());
+    }
+  } else if (j.is_object() && j.value("format", "") == "preflight-failure/1") {
     for (const char* k : {"case_id", "scan_id", "run_options", "expected", "case"})
       if (!j.contains(k)) throw InputError(a.file + ": " + k + ": missing (a preflight-failure/1 record)");
     rec = CaseFromJson(j["case"].dump(), a.file + ": case");
@@ -257,16 +284,54 @@ int RunReproduce(const LoopArgs& a) {
                         " (recorded " + expected->verdict + ")");
     if (!same) code = 1;
   }
+  if (a.refreeze) {
+    if (!expected && !expected_view)
+      throw InputError("--refreeze: '" + a.file + "' is not a failure record (valid: a failures/*.json record)");
+    nlohmann::ordered_json f = j;
+    f["run_options"] = nlohmann::ordered_json::parse(RunOptionsJson(o));
+    if (expected && !outcome.scans.empty()) {
+      const ScanHashes got = HashesOf(outcome.scans.front());
+      f["expected"] = {{"cloud_pcd_hash", got.cloud}, {"verdict_hash", got.verdict}};
+      f["failures"] = outcome.scans.front().failures;
+      if (!f.contains("kind")) f["kind"] = "scan";
+    }
+    if (expected_view && !outcome.items.empty()) {
+      const ViewHashes got = HashesOf(outcome.items.front());
+      f["expected"] = {{"image_hashes", got.images}, {"verdict_hash", got.verdict}};
+      f["failures"] = outcome.items.front().failures;
+    }
+    // Key order of a freshly written record: format, kind, then the rest as they were.
+    nlohmann::ordered_json g;
+    g["format"] = f["format"];
+    g["kind"] = f["kind"];
+    for (auto it = f.begin(); it != f.end(); ++it)
+      if (it.key() != "format" && it.key() != "kind") g[it.key()] = it.value();
+    WriteFileAtomic(a.file, g.dump(2) + "\n");
+    PrintOut("re-frozen: " + a.file);
+    return 0;
+  }
+  if (expected_view && !outcome.items.empty()) {
+    const ViewHashes got = HashesOf(outcome.items.front());
+    const bool same = got.images == expected_view->images && got.verdict == expected_view->verdict;
+    std::string imgs;
+    for (const auto& h : got.images) imgs += (imgs.empty() ? "" : ",") + h;
+    PrintOut(same ? "reproduced: " + std::to_string(got.images.size()) + " images and verdict " + got.verdict +
+                        " are identical to the record"
+                  : "NOT reproduced: images " + imgs + ", verdict " + got.verdict + " (recorded " +
+                        expected_view->verdict + ")");
+    if (!same) code = 1;
+  }
   return code;
 }
 
 void SetupRun(CLI::App& root, int* exit_code) {
   auto a = std::make_shared<LoopArgs>();
   CLI::App* cmd = root.add_subcommand(
-      "run", "Closed loop on one case or scenario: scan every target, inspect, score; DIR/metrics.json, junit.xml, "
-             "report.html, scans/, failures/");
+      "run", "Closed loop on one case or scenario: scan every target and walk around every checkpoint (PTZ "
+             "acquisition and item inspectors), score; DIR/metrics.json, junit.xml, report.html, scans/, views/, "
+             "failures/");
   cmd->add_option("CASE_OR_SCENARIO", a->file, "Case JSON or scenario YAML")->required();
-  cmd->add_option("--station", a->station, "Run only this scan target id");
+  cmd->add_option("--station", a->station, "Run only this scan target id, or only this walk-around item CHECKPOINT/ITEM");
   auto* seed = cmd->add_option("--seed", a->seed, "Seed for resolving a scenario (default: the scenario's seed)");
   a->AddCommon(cmd);
   auto* alpha = cmd->get_option("--alpha-deg");
@@ -300,10 +365,14 @@ void SetupSweep(CLI::App& root, int* exit_code) {
 void SetupReproduce(CLI::App& root, int* exit_code) {
   auto a = std::make_shared<LoopArgs>();
   CLI::App* cmd = root.add_subcommand(
-      "reproduce", "Replay a failure record (failures/*.json) or a case bit-for-bit: same cloud, same verdict");
+      "reproduce", "Replay a failure record (failures/*.json: a scan or a walk-around view) or a case bit-for-bit: "
+                   "same cloud or images, same verdict");
   cmd->add_option("CASE", a->file, "Failure record or case JSON")->required();
   cmd->add_option("--out", a->out, "Output folder")->required();
   cmd->add_flag("--timings", a->timings, "Print the per-stage timings");
+  cmd->add_flag("--refreeze", a->refreeze,
+                "Rewrite the failure record's expected hashes (and its run options) with this replay's, atomically: "
+                "the documented way to re-freeze a record when an inspector change legitimately alters a verdict");
   cmd->callback([a, exit_code] { *exit_code = RunReproduce(*a); });
 }
 

@@ -28,7 +28,7 @@
 #include "sim/error.h"
 #include "sim/files.h"
 #include "sim/version.h"
-#include "tools/case_input.h"
+#include "scenarios/case_record.h"
 #include "tools/cli_util.h"
 #include "tools/command.h"
 

@@ -3,5 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/install_deps.sh
-bash tools/build.sh
+bash tools/build.sh preflight   # only what the demo needs (the tests build with command 2)
 ./build/tools/preflight demo --out out/demo --timings

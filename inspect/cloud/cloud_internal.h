@@ -7,33 +7,18 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <thread>
 #include <vector>
 
 #include "inspect/cloud/fuselage_inspector.h"
+#include "sim/parallel.h"
 
 namespace preflight {
 namespace cloud_internal {
 
-/// Runs f(i) for i in [0, n) on `threads` threads (at most one per `grain` indices), contiguous
-/// static chunks. f must only write to per-index outputs, so the result is independent of the
-/// thread count.
+/// The project's static-range parallel loop (sim/parallel.h).
 template <typename F>
 void ParallelFor(int n, int threads, F&& f, int grain = 2000) {
-  threads = std::max(1, std::min(threads, n / std::max(grain, 1) + 1));
-  if (threads == 1) {
-    for (int i = 0; i < n; ++i) f(i);
-    return;
-  }
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) {
-    const int lo = static_cast<int>(static_cast<int64_t>(n) * t / threads);
-    const int hi = static_cast<int>(static_cast<int64_t>(n) * (t + 1) / threads);
-    pool.emplace_back([lo, hi, &f] {
-      for (int i = lo; i < hi; ++i) f(i);
-    });
-  }
-  for (auto& th : pool) th.join();
+  ParallelForStatic(n, threads, std::forward<F>(f), grain);
 }
 
 /// Regular grid over (x, y) of points in a projection frame, points bucketed per cell (CSR,

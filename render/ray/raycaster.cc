@@ -9,7 +9,7 @@
 #include <mutex>
 
 #include "assets/materials.h"
-#include "render/ray/parallel.h"
+#include "sim/parallel.h"
 #include "sim/error.h"
 
 namespace preflight {
@@ -22,7 +22,7 @@ constexpr size_t kBatchChunk = 1024;  // rays per work item (a multiple of every
 template <class Fn>
 void ForEachBatchChunk(size_t total, int threads, const Fn& fn) {
   const size_t chunks = (total + kBatchChunk - 1) / kBatchChunk;
-  ray_internal::ParallelChunks(chunks, threads, [&](size_t c) {
+  ParallelChunks(chunks, threads, [&](size_t c) {
     const size_t b = c * kBatchChunk;
     fn(b, std::min(kBatchChunk, total - b));
   });
@@ -358,7 +358,7 @@ RayCaster::RayCaster(const Model& model, const RayCasterOptions& options, std::v
     : impl_(std::make_unique<Impl>()) {
   impl_->mesh = std::make_shared<Mesh>();
   Mesh& m = *impl_->mesh;
-  m.threads = ray_internal::ResolveThreads(options.num_threads);
+  m.threads = ResolveThreads(options.num_threads);
   const std::string config = "threads=" + std::to_string(m.threads);
   m.device = rtcNewDevice(config.c_str());
   if (!m.device)
@@ -524,7 +524,7 @@ DepthInstanceImage RayCaster::RenderDepthInstance(const CameraIntrinsics& K, con
   const Impl& m = *impl_;
   const Eigen::Matrix3d R = X_AC.linear();
   const Eigen::Vector3d o = X_AC.translation();
-  ray_internal::ParallelChunks(chunks, m.mesh->threads, [&](size_t c) {
+  ParallelChunks(chunks, m.mesh->threads, [&](size_t c) {
     const int v0 = static_cast<int>(c) * kRowsPerChunk, v1 = std::min(K.height, v0 + kRowsPerChunk);
     std::vector<Ray> rays;
     std::vector<double> dz;  // z_C of each unit ray

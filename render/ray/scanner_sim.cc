@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "render/ray/parallel.h"
+#include "sim/parallel.h"
 #include "sim/error.h"
 #include "sim/rng.h"
 #include "sim/scanner_rig.h"
@@ -141,7 +141,7 @@ FrameResult ScanFrame(const RayCaster& caster, const ScannerModel& m, const Eige
   const Eigen::Isometry3d X_SA = X_AS.inverse();
   const int rows_per_chunk = std::max(1, static_cast<int>(4096 / nu));
   const size_t chunks = (nv + rows_per_chunk - 1) / rows_per_chunk;
-  ray_internal::ParallelChunks(chunks, threads, [&](size_t c) {
+  ParallelChunks(chunks, threads, [&](size_t c) {
     const int j0 = static_cast<int>(c) * rows_per_chunk, j1 = std::min(nv, j0 + rows_per_chunk);
     std::vector<Eigen::Vector3d> dirs;
     dirs.reserve(static_cast<size_t>(j1 - j0) * nu);
@@ -313,7 +313,7 @@ ScanCloud ScanSweep(const RayCaster& caster, const ScannerModel& model, const Ei
   std::vector<Eigen::Isometry3d> believed(nf);
   const uint64_t frames_seed = DeriveSeed(seed, "sweep_frames");
   const uint64_t reg_seed = DeriveSeed(seed, "registration");
-  ray_internal::ParallelChunks(nf, threads, [&](size_t f) {
+  ParallelChunks(nf, threads, [&](size_t f) {
     Rng frng(DeriveSeed(frames_seed, static_cast<uint64_t>(f)));
     const Eigen::Vector2d phase(frng.Uniform(), frng.Uniform());
     results[f] = ScanFrame(caster, model, X_AS_frames[f], per_frame, DeriveSeed(frames_seed, ~uint64_t(f)), phase, 1);

@@ -11,4 +11,8 @@ items:
   oxygen_bay: closed_latched
 camera:
   defocus_blur_px: {uniform: [4, 9]}
+  # The auto-focus settles if the robot waits: a second capture at the same PTZ state is sharp.
+  # The thesis's loop took one image and gave up (not found); preflight's loop takes it again
+  # (`preflight run --no-refocus` runs the thesis's loop for comparison).
+  defocus_settles_after: 1
 environment: {site: tarmac, time: day, sky: overcast}

@@ -270,7 +270,7 @@ TEST(Metrics, ParseGateErrorsNameTheTermAndWhatIsValid) {
   const std::vector<Case> cases = {
       {"fnr<=0,fnrr<=0",
        {"--gate: term 2 'fnrr<=0': unknown metric 'fnrr' (valid: cases, clouds, inconclusive_clouds,", "fnr,",
-        "dial_gauge_err_mean_pct", "c4_mean_s)"}},
+        "dial_gauge_err_mean_pct", "c4_mean_s, or a walk-around section metric such as oxygen_bay.fnr)"}},
       {"fnr<=0,,recall>=1", {"--gate: term 2 '': empty term", "e.g. fnr<=0"}},
       {"fnr<=0,", {"--gate: term 2 '': empty term"}},
       {"fnr", {"--gate: term 1 'fnr': missing operator (valid: <=, <, >=, >, ==)"}},

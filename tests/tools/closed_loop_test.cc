@@ -93,12 +93,16 @@ TEST(ClosedLoop, RadomeExampleMeetsTheDepthBoundsWithCloseups) {
 // there, see the gate above). The record predates E9, so it replays without close-ups (its
 // run_options have no "closeup"): it measures the survey-only characterization, which the
 // close-up test above works around rather than fixes. This test asserts the failure is STILL
-// there; when it fails, the survey fit has been fixed — move the record to a passing test.
+// there, bit-for-bit (issue 25: a frozen record must replay, exit 0); when the depth assertion
+// fails, the survey fit has been fixed — move the record to a passing test. When an inspector
+// change legitimately alters the verdict, re-freeze it in the same commit with
+//   build/tools/preflight reproduce tests/data/frozen/small_nose_dent_depth.json --out /tmp/r --refreeze
 TEST(FrozenFailures, SmallNoseDentDepthIsStillOverRead) {
   const fs::path out = TempDir("frozen_nose");
   const CliRun r = Preflight("reproduce " + Src("tests/data/frozen/small_nose_dent_depth.json") + " --out " + out.string(),
                              "frozen");
-  ASSERT_EQ(r.code == 0 || r.code == 1, true) << r.err;  // 1: bytes differ from the record (code changed)
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("reproduced: cloud"), std::string::npos) << r.out;
   const auto m = nlohmann::json::parse(ReadFile(out / "metrics.json"));
   bool found = false;
   for (const auto& d : m["defects"]) {

@@ -324,7 +324,7 @@ TEST_F(LoopCli, BadInputIsOneLineExitTwoNothingWritten) {
       {"scan " + kHangar + " --mode bogus", {"'bogus'", "one-shot, scanning"}},
       {"scan " + nominal, {"nominal_transit.yaml", "no scanner.targets", "--target"}},
       {"scan /nonexistent/loop_scan.yaml", {"/nonexistent/loop_scan.yaml"}},
-      {"run " + nominal + " --no-alpha-study", {"nominal_transit.yaml", "no scanner.targets"}},
+      {"run " + nominal + " --no-alpha-study --no-walkaround", {"nominal_transit.yaml", "no scanner.targets"}},
       {"run " + kHangar + " --station S9", {"'S9'", "valid: S1, S2"}},
       {"run " + kHangar + " --gate 'fnrr<=0'", {"'fnrr'", "valid: ", "fnr", "recall", "depth_err_max_pct"}},
       {"sweep " + *sweep_ + " --shard 2/2", {"'2/2'", "0 <= i < n"}},

@@ -1,0 +1,88 @@
+// The walk-around loop (issue 16 "Performance"):
+//   BM_WalkaroundItemEndToEnd: one item at its checkpoint, everything the harness and the robot do
+//     for it — every image the robot asks for rendered (1920×1080, shadows, effects), its
+//     acquisition, detection, pose re-estimation and inspection, the scores. Target ≤ 0.5 s.
+//     The aircraft and the rasterizer are built once (SetCase), as in a sweep.
+//   BM_WalkaroundRobotSide: the robot's side alone on the same images, rendered once in set-up
+//     (the acquisition replayed from the recorded images). Its counters give the per-image
+//     inspector time (target ≤ 50 ms per 1920×1080 image) and the per-stage split.
+//
+//   build/bench/preflight_walkaround_bench
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "scenarios/case_record.h"
+#include "scenarios/scenario.h"
+#include "scenarios/view.h"
+#include "scenarios/walkaround.h"
+#include "scenarios/world.h"
+#include "sim/rng.h"
+
+namespace preflight {
+namespace {
+
+CaseRecord OxygenBayCase(const std::string& state) {
+  const std::string yaml = std::string("version: 1\nseed: 3\nrobot:\n  checkpoints: [P3]\n"
+                                       "  pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}\n"
+                                       "items:\n  oxygen_bay: ") +
+                           state + "\nenvironment: {site: tarmac, time: day, sky: clear}\n";
+  return CaseFromSpec(LoadScenarioText(yaml, "bench.yaml"), 3);
+}
+
+struct Fixture {
+  CaseRecord record;
+  RobotPrior prior;
+  PtzCameraConfig camera;
+  ViewRenderer renderer;
+  explicit Fixture(const std::string& state) : record(OxygenBayCase(state)), prior(MakeRobotPrior(record)) {
+    camera = WorldPtzCamera(record.world);
+    renderer.SetCase(record);
+  }
+};
+
+void BM_WalkaroundItemEndToEnd(benchmark::State& state) {
+  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed_latched");
+  WalkaroundOptions o;
+  int images = 0, n = 0;
+  for (auto _ : state) {
+    const ItemOutcome it = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, "P3", "oxygen_bay", o);
+    images += static_cast<int>(it.images.size());
+    ++n;
+    benchmark::DoNotOptimize(it.scores.size());
+  }
+  state.counters["images"] = n ? static_cast<double>(images) / n : 0;
+}
+BENCHMARK(BM_WalkaroundItemEndToEnd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+
+void BM_WalkaroundRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed_latched");
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, "P3", "oxygen_bay", o);
+  std::map<std::string, double> stages;
+  int images = 0, n = 0;
+  for (auto _ : state) {
+    ItemAcquisition acq(f.prior.View(), BelievedPoseOf(FindStation(f.record.world, "P3")), "P3", "oxygen_bay",
+                        o.acquisition);
+    ItemAcquisition::ImageRequest r = acq.Next(nullptr);
+    size_t k = 0;
+    while (!r.done && k < rec.images.size()) r = acq.Next(&rec.images[k++].photo);
+    for (const ImageRecord& ir : acq.result().images)
+      for (const auto& [name, s] : ir.timings_s) stages[name] += s;
+    images += static_cast<int>(k);
+    ++n;
+  }
+  state.counters["images"] = n ? static_cast<double>(images) / n : 0;
+  // Wall seconds per image (the loop's total time over the images it took).
+  state.counters["s_per_image"] = benchmark::Counter(images, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  for (const auto& [name, s] : stages) state.counters[name + "_ms"] = images ? 1e3 * s / images : 0;
+}
+BENCHMARK(BM_WalkaroundRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
+}  // namespace
+}  // namespace preflight
+
+BENCHMARK_MAIN();
