@@ -15,6 +15,8 @@ endif()
 
 option(PREFLIGHT_BUILD_TESTS "Build GoogleTest suites" ON)
 option(PREFLIGHT_BUILD_BENCH "Build Google Benchmark programs" ON)
+# tools/build.sh (both README commands, hence CI) turns warnings into errors; a plain cmake does not.
+option(PREFLIGHT_WERROR "Treat compiler warnings as errors" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(PreflightVersion)
@@ -51,6 +53,9 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/cmake/preflight_deps.h.in
 # Warnings as an INTERFACE target (HOUSE_STYLE: Build).
 add_library(preflight_warnings INTERFACE)
 target_compile_options(preflight_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+if(PREFLIGHT_WERROR)
+  target_compile_options(preflight_warnings INTERFACE -Werror)
+endif()
 
 # Common settings for every preflight library: sources at the repo root are included as
 # "module/file.h".

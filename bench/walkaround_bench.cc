@@ -32,11 +32,17 @@ CaseRecord OxygenBayCase(const std::string& state) {
   return CaseFromSpec(LoadScenarioText(yaml, "bench.yaml"), 3);
 }
 
+RasterOptions LoopRasterOptions() {  // as the runner renders the walk-around (scenarios/runner.cc)
+  RasterOptions o;
+  o.compute_occlusion = false;
+  return o;
+}
+
 struct Fixture {
   CaseRecord record;
   RobotPrior prior;
   PtzCameraConfig camera;
-  ViewRenderer renderer;
+  ViewRenderer renderer{LoopRasterOptions()};
   explicit Fixture(const std::string& state) : record(OxygenBayCase(state)), prior(MakeRobotPrior(record)) {
     camera = WorldPtzCamera(record.world);
     renderer.SetCase(record);

@@ -51,12 +51,6 @@ std::vector<CloudPictureMark> VerdictMarks(const CloudInspectionResult& v) {
   return marks;
 }
 
-std::string SafeName(std::string s) {
-  for (char& c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
-  return s;
-}
-
 // ---- SVG plots ------------------------------------------------------------------------------
 
 struct PlotPoint {
@@ -295,7 +289,7 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
     r.aim_reachable = s.plan.aim.reachable;
     r.aim_reason = s.plan.aim.reason;
     const bool failed = !s.failures.empty();
-    const std::string rel = "scans/" + SafeName(c.case_id) + "/" + SafeName(r.scan_id);
+    const std::string rel = "scans/" + SafePathComponent(c.case_id) + "/" + SafePathComponent(r.scan_id);
     const std::string& px = options_.prefix;
     if (options_.all_scans || failed) {
       WritePcd(dir_->Path(px + rel + "/cloud.pcd"), s.scan.cloud, false);
@@ -332,7 +326,7 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
       f["run_options"] = ordered_json::parse(RunOptionsJson(run_options_));
       f["expected"] = {{"cloud_pcd_hash", h.cloud}, {"verdict_hash", h.verdict}};
       f["case"] = ordered_json::parse(CaseToJson(c.record));
-      r.failure_record = "failures/" + SafeName(c.case_id) + "__" + SafeName(r.scan_id) + ".json";
+      r.failure_record = "failures/" + SafePathComponent(c.case_id) + "__" + SafePathComponent(r.scan_id) + ".json";
       dir_->Write(px + r.failure_record, f.dump(2) + "\n");
     }
     rows.push_back(std::move(r));
@@ -362,7 +356,7 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
       f["expected"] = {{"image_hashes", h.images}, {"verdict_hash", h.verdict}};
       f["case"] = ordered_json::parse(CaseToJson(c.record));
       r.failure_record =
-          "failures/" + SafeName(c.case_id) + "__" + SafeName(it.checkpoint_id) + "__" + SafeName(it.item_id) + ".json";
+          "failures/" + SafePathComponent(c.case_id) + "__" + SafePathComponent(it.checkpoint_id) + "__" + SafePathComponent(it.item_id) + ".json";
       dir_->Write(px + r.failure_record, f.dump(2) + "\n");
     }
     for (WalkImage& w : r.item.images) w.photo = Image8{};
@@ -431,7 +425,7 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
   // ---- report.html ----
   const RunMetrics& m = sum.metrics;
   std::ostringstream b;
-  b << "<h1>" << HtmlEscape(options_.title) << "</h1>";
+  // (HtmlPage writes the title as the page's h1.)
   b << "<p>preflight " << HtmlEscape(prov.preflight_version) << " · input <code>" << HtmlEscape(prov.input)
     << "</code> · source hash <code>" << HtmlEscape(prov.source_hash) << "</code> · seed " << prov.seed << " · shard "
     << HtmlEscape(prov.shard) << "</p>";

@@ -487,7 +487,13 @@ void Runner::RunWalkaround(const CaseRecord& record, const std::string& case_id,
   }
   if (plan.empty()) return;
   Cache& c = *cache_;
-  if (!c.views) c.views = std::make_unique<ViewRenderer>();
+  if (!c.views) {
+    // The loop scores with the instance ids; the per-item occlusion statistics (an extra
+    // coverage pass) are not needed here and do not change the image, ids or depth.
+    RasterOptions ro;
+    ro.compute_occlusion = false;
+    c.views = std::make_unique<ViewRenderer>(ro);
+  }
   c.views->SetCase(record);
   const PtzCameraConfig camera = WorldPtzCamera(record.world);
   for (const auto& [cp, item] : plan)

@@ -29,13 +29,6 @@ std::string F(double v, int prec) {
 
 std::string Pct(double v) { return std::isfinite(v) ? F(100.0 * v, 1) + " %" : "–"; }
 
-std::string SafeName(std::string s) {
-  for (char& c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
-  if (s.empty() || s == "." || s == "..") s = "_" + s;
-  return s;
-}
-
 struct Counts {
   int items = 0, success = 0, false_det = 0, not_found = 0, images = 0;
   int tp = 0, fp = 0, tn = 0, fn = 0;
@@ -262,7 +255,7 @@ std::string ItemOverlayJpeg(const ItemOutcome& item, size_t k) {
 std::string WriteItemFolder(StagedDir* dir, const std::string& prefix, const std::string& case_id,
                             const ItemOutcome& item) {
   const std::string rel =
-      "views/" + SafeName(case_id) + "/" + SafeName(item.checkpoint_id) + "/" + SafeName(item.item_id);
+      "views/" + SafePathComponent(case_id) + "/" + SafePathComponent(item.checkpoint_id) + "/" + SafePathComponent(item.item_id);
   Json images = Json::array();
   for (size_t k = 0; k < item.images.size(); ++k) {
     const WalkImage& w = item.images[k];

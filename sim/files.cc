@@ -1,5 +1,6 @@
 #include "sim/files.h"
 
+#include <cctype>
 #include <unistd.h>
 
 #include <atomic>
@@ -115,6 +116,13 @@ void StagedDir::Commit() {
     if (ec) throw InputError("cannot write '" + dst.string() + "': " + ec.message());
   }
   committed_ = true;
+}
+
+std::string SafePathComponent(std::string s) {
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
+  if (s.empty() || s.find_first_not_of('.') == std::string::npos) s = "_" + s;
+  return s;
 }
 
 }  // namespace preflight

@@ -13,6 +13,11 @@ namespace preflight {
 /// parent directories. @throws InputError naming the path when it cannot be written.
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view contents);
 
+/// An id (case, scan target, checkpoint, item) as one path component of an output folder:
+/// characters other than [A-Za-z0-9._-] become '_', and a name of dots only (or empty) gets a
+/// leading '_', so no id can climb out of the folder ("..", issue 24).
+std::string SafePathComponent(std::string name);
+
 /// Reads a whole file. @throws InputError "cannot read 'path': reason".
 std::string ReadFile(const std::filesystem::path& path);
 

@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc 2>/dev/null || echo 2)
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPREFLIGHT_WERROR=ON >/dev/null
 if [ $# -gt 0 ]; then
   cmake --build build -j"$jobs" --target "$@"
 else

@@ -71,7 +71,9 @@ TEST(A320Catalog, EveryBuiltinItemOnceWithItsParts) {
   for (const auto& it : ac.catalog.items) {
     EXPECT_FALSE(it.checkpoints.empty()) << it.id << " is inspected from no checkpoint";
     const bool removed_chock = it.type == ItemType::kWheelChock;  // nominal chock: no geometry
-    if (!removed_chock) EXPECT_FALSE(ac.model.PartsOfItem(it.id).empty()) << it.id << " has no part";
+    if (!removed_chock) {
+      EXPECT_FALSE(ac.model.PartsOfItem(it.id).empty()) << it.id << " has no part";
+    }
     for (const auto& name : it.cad_parts) {
       if (removed_chock) continue;
       const Part* part = ac.model.FindPart(name);
