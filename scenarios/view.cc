@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "assets/a320.h"
+#include "scenarios/json_util.h"
 #include "scenarios/world.h"
 #include "sim/error.h"
 #include "sim/pointing.h"
@@ -19,14 +20,6 @@ using Clock = std::chrono::steady_clock;
 constexpr double kDeg = M_PI / 180.0;
 
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-
-ordered_json Matrix4RowMajor(const Eigen::Isometry3d& X) {
-  ordered_json j = ordered_json::array();
-  const Eigen::Matrix4d m = X.matrix();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) j.push_back(m(r, c));
-  return j;
-}
 
 ordered_json StateJson(const ItemState& s) {
   ordered_json j;

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "assets/a320.h"
+#include "scenarios/json_util.h"
 #include "scenarios/world.h"
 #include "sim/error.h"
 #include "sim/frames.h"
@@ -20,7 +21,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using nlohmann::ordered_json;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// The loop is the robot's; the harness stops a runaway one (a bug, not an outcome).
 constexpr int kMaxImagesPerItem = 64;
 
@@ -52,20 +52,6 @@ double PolygonIou(const std::vector<Eigen::Vector2d>& polygon, const std::vector
   }
   const int uni = det + mask_pixels - inter;
   return uni > 0 ? static_cast<double>(inter) / uni : 0.0;
-}
-
-ordered_json Pts(const std::vector<Eigen::Vector2d>& v) {
-  ordered_json a = ordered_json::array();
-  for (const auto& p : v) a.push_back({p.x(), p.y()});
-  return a;
-}
-
-ordered_json M4(const Eigen::Isometry3d& X) {
-  ordered_json j = ordered_json::array();
-  const Eigen::Matrix4d m = X.matrix();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) j.push_back(m(r, c));
-  return j;
 }
 
 }  // namespace
@@ -112,7 +98,7 @@ std::string ItemVerdictJson(const ItemInspection& r) {
                   {"score", v.score},
                   {"threshold", v.threshold},
                   {"image_index", v.image_index},
-                  {"roi", Pts(v.roi)},
+                  {"roi", PixelsJson(v.roi)},
                   {"reason", v.reason}});
   }
   j["verdicts"] = vs;
@@ -125,14 +111,14 @@ std::string ItemVerdictJson(const ItemInspection& r) {
                   {"found", i.detection.found},
                   {"score", i.detection.score},
                   {"centre_px", {i.detection.centre_px.x(), i.detection.centre_px.y()}},
-                  {"contour_px", Pts(i.detection.contour_px)},
+                  {"contour_px", PixelsJson(i.detection.contour_px)},
                   {"reason", i.detection.reason}});
   }
   j["images"] = im;
   j["pose"] = {{"ok", r.pose.ok},
                {"image_index", r.pose.image_index},
-               {"X_AC", M4(r.pose.X_AC)},
-               {"X_AR", M4(r.pose.X_AR)},
+               {"X_AC", Matrix4RowMajor(r.pose.X_AC)},
+               {"X_AR", Matrix4RowMajor(r.pose.X_AR)},
                {"reprojection_rms_px", r.pose.reprojection_rms_px},
                {"points", r.pose.points},
                {"reason", r.pose.reason}};
@@ -304,7 +290,6 @@ ItemOutcome RunItem(ViewRenderer& renderer, const CaseRecord& record, const std:
     if (dc == DetectionClass::kNotFound) out.failures.push_back("not found: " + what);
     out.scores.push_back(std::move(s));
   }
-  (void)kNaN;
   return out;
 }
 

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "scenarios/html.h"
+#include "scenarios/json_util.h"
 #include "sim/files.h"
 #include "sim/frames.h"
 #include "sim/rng.h"
@@ -79,14 +80,6 @@ void Emit(const std::string& sec, const Counts& c, std::map<std::string, double>
     o[p + "fpr"] = Rate(n[1], n[1] + n[2]);
     o[p + "fnr"] = Rate(n[3], n[3] + n[0]);
   }
-}
-
-Json M4(const Eigen::Isometry3d& X) {
-  Json j = Json::array();
-  const Eigen::Matrix4d m = X.matrix();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) j.push_back(m(r, c));
-  return j;
 }
 
 Json ScoreJson(const VerdictScore& s) {
@@ -275,7 +268,7 @@ std::string WriteItemFolder(StagedDir* dir, const std::string& prefix, const std
                       {"achieved", {{"pan_deg", p.command.state.pan / kDegToRad}, {"tilt_deg", p.command.state.tilt / kDegToRad}, {"zoom", p.command.state.zoom}}},
                       {"reachable", p.command.reachable},
                       {"focus_settled", p.focus_settled},
-                      {"X_AC_true", M4(p.X_AC_true)},
+                      {"X_AC_true", Matrix4RowMajor(p.X_AC_true)},
                       {"effects_seed", p.effects_seed},
                       {"image_hash", w.image_hash},
                       {"item_pixels", w.item_pixels},
