@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -166,6 +167,30 @@ TEST(Cli, DemoWritesAReport) {
   size_t pairs = 0;
   for (const auto& it : BuildA320Catalog().items) pairs += it.checkpoints.size();
   EXPECT_EQ(pointing.size(), pairs);
+}
+
+}  // namespace
+}  // namespace preflight
+
+namespace preflight {
+namespace {
+
+// Exit code 3 (environment failure, README "CLI"): a GL without the extension the rasterizer needs
+// (Mesa's MESA_EXTENSION_OVERRIDE takes it away) is reported in one line, and nothing is written.
+TEST(Cli, EnvironmentFailureIsExitThreeAndWritesNothing) {
+  namespace fs = std::filesystem;
+  const fs::path out = testing_cli::TempDir("exit3");
+  ::setenv("MESA_EXTENSION_OVERRIDE", "-GL_ARB_shader_stencil_export", 1);
+  const testing_cli::CliRun r =
+      testing_cli::Preflight("render " + std::string(PREFLIGHT_SOURCE_DIR) +
+                                 "/scenarios/examples/demo_oxygen_bay.yaml --checkpoint P3 --item oxygen_bay --out " +
+                                 out.string(),
+                             "exit3");
+  ::unsetenv("MESA_EXTENSION_OVERRIDE");
+  EXPECT_EQ(r.code, 3) << r.out << r.err;
+  EXPECT_EQ(testing_cli::Lines(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("GL_ARB_shader_stencil_export"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 }  // namespace
