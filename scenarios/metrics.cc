@@ -40,6 +40,8 @@ const std::vector<MetricField>& Fields() {
       PREFLIGHT_INT(reported),
       PREFLIGHT_INT(false_defects),
       PREFLIGHT_INT(features_as_defects),
+      PREFLIGHT_INT(wrong_type),
+      PREFLIGHT_INT(duplicate_reports),
       PREFLIGHT_INT(clean_clouds),
       PREFLIGHT_INT(false_defects_in_clean_clouds),
       PREFLIGHT_DBL(recall),
@@ -178,6 +180,8 @@ RunMetrics Aggregate(const std::vector<CloudScore>& clouds, const std::vector<De
     m.reported += c.reported_defects;
     m.false_defects += c.false_defects;
     m.features_as_defects += c.features_as_defects;
+    m.wrong_type += c.wrong_type;
+    m.duplicate_reports += c.duplicate_reports;
     if (c.true_defects == 0) {
       ++m.clean_clouds;
       m.false_defects_in_clean_clouds += c.false_defects + c.features_as_defects;
@@ -423,6 +427,8 @@ std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& m
                   {"reported_defects", c.reported_defects},
                   {"false_defects", c.false_defects},
                   {"features_as_defects", c.features_as_defects},
+                  {"wrong_type", c.wrong_type},
+                  {"duplicate_reports", c.duplicate_reports},
                   {"angle_threshold_deg", Num(c.angle_threshold_deg)},
                   {"closeups", c.closeups},
                   {"closeups_merged", c.closeups_merged},
@@ -450,6 +456,8 @@ std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& m
                   {"is_defect", d.is_defect},
                   {"detected", d.detected},
                   {"reported_as_feature", d.reported_as_feature},
+                  {"type_mismatch", d.type_mismatch},
+                  {"reports", d.reports},
                   {"true_depth_mm", Num(d.true_depth_mm)},
                   {"true_size_mm", Num(d.true_size_mm)},
                   {"true_width_mm", Num(d.true_width_mm)},
@@ -502,6 +510,11 @@ std::string JUnitXml(const RunMetrics& metrics, const std::vector<CloudScore>& c
         } else if (!d->is_defect && d->detected) {
           features_as_defects.push_back(DefectLabel(*d) + " (a non-defect) reported as a defect");
         }
+        if (d->is_defect && d->detected && d->type_mismatch)
+          problems.push_back(DefectLabel(*d) + " reported with the wrong type or sign (measured depth " +
+                             Fmt(d->measured_depth_mm, "%.3f") + " mm, true " + Fmt(d->true_depth_mm, "%.3f") + " mm)");
+        if (d->is_defect && d->reports > 1)
+          problems.push_back(std::to_string(d->reports) + " reports on " + DefectLabel(*d) + " (one expected)");
       }
     }
     if (c.false_defects > 0)

@@ -27,6 +27,10 @@ struct DefectScore {
   /// "feature reported as a defect" failure.
   bool detected = false;
   bool reported_as_feature = false;   ///< matched only by kFeature reports (E1)
+  /// The matched report has another type than the truth (a dent reported as a protrusion, a
+  /// scratch as a dent): a failure, counted in CloudScore::wrong_type.
+  bool type_mismatch = false;
+  int reports = 0;              ///< non-feature reports assigned to this truth (> 1: duplicates)
   /// True depth (signed, mm: < 0 inward/dent/scratch, > 0 outward), size (diameter or scratch
   /// length, mm) and orientation (scratches: direction about the normal, deg).
   double true_depth_mm = 0;
@@ -36,7 +40,9 @@ struct DefectScore {
   double measured_depth_mm = std::numeric_limits<double>::quiet_NaN();
   double measured_length_mm = std::numeric_limits<double>::quiet_NaN();
   double measured_width_mm = std::numeric_limits<double>::quiet_NaN();
-  /// |measured| − |true| (mm) and its ratio to |true| (%); NaN when not detected.
+  /// sign(true)·(measured − true) (mm): |measured| − |true| when the signs agree, and the whole
+  /// difference against the truth's sense when they do not (a dent reported as a protrusion of
+  /// its size is −200 %); its ratio to |true| (%). NaN when not detected.
   double depth_error_mm = std::numeric_limits<double>::quiet_NaN();
   double depth_error_pct = std::numeric_limits<double>::quiet_NaN();
   /// Scratches only: |angle between true and measured long axes| in [0, 90] degrees.
@@ -70,6 +76,8 @@ struct CloudScore {
   int reported_defects = 0;     ///< reports that are not kFeature
   int false_defects = 0;        ///< reports matching no truth at all
   int features_as_defects = 0;  ///< reports matching only a non-defect (screws, repair patch)
+  int wrong_type = 0;           ///< detected defects whose report has another type (DefectScore::type_mismatch)
+  int duplicate_reports = 0;    ///< reports beyond the first on one true defect
   double angle_threshold_deg = 0;  ///< αth the inspector used
   int closeups = 0;             ///< close-up scans made for this survey cloud (E9)
   int closeups_merged = 0;      ///< of those, measured there or recognized as a fastener (E9)
@@ -91,6 +99,8 @@ struct RunMetrics {
   int reported = 0;             ///< reported defects (not kFeature)
   int false_defects = 0;
   int features_as_defects = 0;
+  int wrong_type = 0;           ///< detected with the wrong type or sign (a failure)
+  int duplicate_reports = 0;    ///< extra reports on a defect already reported (false reports)
   int clean_clouds = 0;                  ///< clouds with no true defect
   int false_defects_in_clean_clouds = 0; ///< false defects + features as defects there
   double recall = std::numeric_limits<double>::quiet_NaN();     ///< detected / defects

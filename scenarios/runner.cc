@@ -304,6 +304,24 @@ void ScoreScan(const std::string& case_id, const ScanPlan& plan, const ScanResul
     }
   }
 
+  // Each real report counts for one defect: the nearest matching scored one (the distance used to
+  // pick the best report below). More than one report on a defect: the others are duplicates.
+  std::vector<int> reports_on(truths.size(), 0);
+  for (size_t k = 0; k < reps.size(); ++k) {
+    if (reps[k].type == CloudDefectType::kFeature) continue;
+    int nearest = -1;
+    double nearest_d = std::numeric_limits<double>::infinity();
+    for (size_t t : matches[k]) {
+      if (!scored[t] || !truths[t].defect->IsDefect()) continue;
+      const Truth& tr = truths[t];
+      const double dist = tr.defect->type == SkinFeatureType::kScratch
+                              ? tr.FootprintDistance(X_AS_true * reps[k].centre_S)
+                              : (X_AS_true * reps[k].deepest_S - tr.record->p_A).norm();
+      if (dist < nearest_d) nearest_d = dist, nearest = static_cast<int>(t);
+    }
+    if (nearest >= 0) ++reports_on[nearest];
+  }
+
   // The dial gauge needs the scan's fine patch (the true geometry).
   DefectPatch patch(Eigen::Isometry3d::Identity(), BaseSurface::Plane(), 1, 1, {});
   const bool has_patch = scanner && scan.metadata.has_patch && scanner->PatchFor(plan.request, &patch, nullptr);
@@ -339,13 +357,22 @@ void ScoreScan(const std::string& case_id, const ScanPlan& plan, const ScanResul
       if (dist < best_d) best_d = dist, best = &reps[k];
     }
     s.detected = best != nullptr;
+    s.reports = reports_on[t];
     if (best) {
       s.reported_as_feature = false;
       s.measured_depth_mm = -best->depth * 1e3;
       s.measured_length_mm = best->length * 1e3;
       s.measured_width_mm = best->width * 1e3;
+      // The report's type must be the truth's (a hole may read as a dent: its points are missing).
+      const bool type_ok = (d.type == SkinFeatureType::kDent && best->type == CloudDefectType::kDent) ||
+                           (d.type == SkinFeatureType::kProtrusion && best->type == CloudDefectType::kProtrusion) ||
+                           (d.type == SkinFeatureType::kScratch && best->type == CloudDefectType::kScratch) ||
+                           d.type == SkinFeatureType::kHole;
+      s.type_mismatch = !type_ok;
       if (d.type != SkinFeatureType::kHole && std::abs(s.true_depth_mm) > 0) {
-        s.depth_error_mm = std::abs(s.measured_depth_mm) - std::abs(s.true_depth_mm);
+        // sign(true)·(measured − true): |measured| − |true| when the senses agree; a report of the
+        // wrong sense counts its whole distance from the truth.
+        s.depth_error_mm = (s.true_depth_mm < 0 ? -1.0 : 1.0) * (s.measured_depth_mm - s.true_depth_mm);
         s.depth_error_pct = 100.0 * s.depth_error_mm / std::abs(s.true_depth_mm);
       }
       s.closeup = best->closeup;
@@ -377,6 +404,16 @@ void ScoreScan(const std::string& case_id, const ScanPlan& plan, const ScanResul
     }
     if (s.is_defect) {
       ++score->true_defects;
+      if (s.reports > 1) {
+        score->duplicate_reports += s.reports - 1;
+        failures->push_back(std::to_string(s.reports) + " reports on " + s.type + " #" + std::to_string(s.truth_id) +
+                            " (one expected)");
+      }
+      if (s.detected && s.type_mismatch) {
+        ++score->wrong_type;
+        failures->push_back(s.type + " #" + std::to_string(s.truth_id) + " reported as a " + ToString(best->type) +
+                            " (true depth " + Mm(r.depth_m) + " mm, measured " + Mm(-best->depth) + " mm; < 0 inward)");
+      }
       if (s.detected) {
         ++score->detected_defects;
         if (std::isfinite(s.depth_error_pct) && std::abs(s.depth_error_pct) > options.depth_err_limit_pct)

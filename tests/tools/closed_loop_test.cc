@@ -31,8 +31,9 @@ TEST(ClosedLoopGate, AcceptanceSweepPasses) {
   const fs::path out = TempDir("gate_acceptance");
   const CliRun r = Preflight("sweep " + Src("scenarios/examples/hangar_acceptance_sweep.yaml") +
                                  " --count 50 --jobs 2 --out " + out.string() +
-                                 " --gate \"fnr<=0,false_defects<=0,features_as_defects<=0,depth_err_mean_pct<=3,"
-                                 "depth_err_max_pct<=8,survey_depth_err_max_pct<=16\"",
+                                 " --gate \"fnr<=0,false_defects<=0,features_as_defects<=0,wrong_type<=0,"
+                                 "duplicate_reports<=0,depth_err_mean_pct<=3,depth_err_max_pct<=8,"
+                                 "survey_depth_err_max_pct<=16\"",
                              "gate");
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("gate passed"), std::string::npos) << r.out;
