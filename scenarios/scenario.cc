@@ -650,6 +650,15 @@ ScenarioSpec ParseScenario(const YAML::Node& root, const std::string& file, cons
       ctx.Fail(robot["poses"][i], Index("robot.poses", i), "pose id '" + p.id + "' is already used by a station");
     }
   }
+  // Scan target ids name the scan folders and failure records: unique too (issue 24: a second
+  // target with the same id overwrote the first's folder while the metrics counted two clouds).
+  std::set<std::string> target_ids;
+  const YAML::Node scanner = root["scanner"];
+  for (size_t i = 0; i < spec.scanner.targets.size(); ++i) {
+    const std::string& id = spec.scanner.targets[i].id;
+    if (!target_ids.insert(id).second)
+      ctx.Fail(scanner["targets"][i], Index("scanner.targets", i), "target id '" + id + "' is already used by another target");
+  }
   return spec;
 }
 

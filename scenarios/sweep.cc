@@ -160,8 +160,12 @@ Sweep LoadSweepImpl(const std::string& path, std::optional<int64_t> count) {
 
   sw.is_sweep = true;
   static const std::vector<std::string> kKeys = {"version", "description", "base", "seed", "samples", "set", "grid", "random"};
+  std::set<std::string> top_seen;
   for (const auto& kv : root) {
     const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+    // yaml-cpp keeps both entries of a repeated key and root[k] reads the first (issue 24: a
+    // second `set:` was silently ignored while `validate` said ok).
+    if (!top_seen.insert(k).second) Fail(path, kv.first, k, "duplicate key '" + k + "'");
     bool known = false;
     for (const auto& x : kKeys) known = known || x == k;
     if (!known) {

@@ -254,9 +254,17 @@ int RunReproduce(const LoopArgs& a) {
       if (!j.contains(k)) throw InputError(a.file + ": " + k + ": missing (a preflight-failure/1 record)");
     rec = CaseFromJson(j["case"].dump(), a.file + ": case");
     o = RunOptionsFromJson(j["run_options"].dump(), a.file);
+    // Wrong types are bad input (exit 2), not an internal error (issue 24).
+    for (const char* k : {"case_id", "scan_id"})
+      if (!j[k].is_string()) throw InputError(a.file + ": " + k + ": expected a string, got " + j[k].dump());
+    const auto& e = j["expected"];
+    if (!e.is_object() || !e.contains("cloud_pcd_hash") || !e["cloud_pcd_hash"].is_string() ||
+        !e.contains("verdict_hash") || !e["verdict_hash"].is_string())
+      throw InputError(a.file + ": expected: expected {\"cloud_pcd_hash\": \"…\", \"verdict_hash\": \"…\"}, got " +
+                       e.dump());
     case_id = j["case_id"].get<std::string>();
     scan_id = j["scan_id"].get<std::string>();
-    expected = ScanHashes{j["expected"].value("cloud_pcd_hash", ""), j["expected"].value("verdict_hash", "")};
+    expected = ScanHashes{e["cloud_pcd_hash"].get<std::string>(), e["verdict_hash"].get<std::string>()};
   } else {
     rec = CaseFromJson(text, a.file);
   }

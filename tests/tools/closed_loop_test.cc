@@ -120,3 +120,32 @@ TEST(FrozenFailures, SmallNoseDentDepthIsStillOverRead) {
 
 }  // namespace
 }  // namespace preflight
+
+namespace preflight {
+namespace {
+
+// A failure record with a wrong type in it is bad input — exit 2, one line, nothing written —
+// not an internal error (issue 24: these were exit 4).
+TEST(FrozenFailures, MalformedRecordsAreBadInput) {
+  namespace fs = std::filesystem;
+  const auto rec = nlohmann::json::parse(ReadFile(fs::path(PREFLIGHT_SOURCE_DIR) / "tests/data/frozen/small_nose_dent_depth.json"));
+  const fs::path dir = testing_cli::TempDir("malformed");
+  fs::create_directories(dir);
+  const std::vector<std::pair<std::string, nlohmann::json>> cases = {
+      {"case_id", 42}, {"scan_id", nullptr}, {"expected", "abc"}};
+  for (const auto& [key, value] : cases) {
+    nlohmann::json j = rec;
+    j[key] = value;
+    const fs::path f = dir / (key + ".json"), out = dir / (key + "_out");
+    WriteFileAtomic(f, j.dump());
+    const testing_cli::CliRun r = testing_cli::Preflight("reproduce " + f.string() + " --out " + out.string(), "malformed");
+    EXPECT_EQ(r.code, 2) << key << ": " << r.err;
+    EXPECT_EQ(testing_cli::Lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find(key), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << key;
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace preflight
