@@ -65,6 +65,11 @@ std::string ReadFile(const fs::path& path) {
 
 StagedDir::StagedDir(fs::path final_dir) : final_dir_(std::move(final_dir)) {
   std::error_code ec;
+  // An output folder replaces files it writes into: never the filesystem root (issue 24).
+  const fs::path abs = fs::absolute(final_dir_, ec).lexically_normal();
+  if (!ec && (abs == abs.root_path() || abs.relative_path().empty()))
+    throw InputError("output folder '" + final_dir_.string() +
+                     "' is the filesystem root (valid: a folder of its own, e.g. out/run)");
   fs::path parent = final_dir_.has_parent_path() ? final_dir_.parent_path() : fs::path(".");
   if (final_dir_.filename().empty()) parent = final_dir_.parent_path().parent_path();
   fs::create_directories(parent, ec);
