@@ -168,7 +168,8 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
   return r;
 }
 
-std::vector<cv::Point> HandleRoiFromEdges(const cv::Mat& gray, const std::vector<cv::Point>& door, int margin) {
+std::vector<cv::Point> HandleRoiFromEdges(const cv::Mat& gray, const std::vector<cv::Point>& door, int margin,
+                                          const std::vector<cv::Point>& within) {
   std::vector<cv::Point> hull;
   if (door.size() < 3) return hull;
   cv::Rect bb = cv::boundingRect(door);
@@ -188,6 +189,12 @@ std::vector<cv::Point> HandleRoiFromEdges(const cv::Mat& gray, const std::vector
   const cv::Point2d c = ContourCentroid(door);
   const int y_half = static_cast<int>(std::lround(c.y)) - bb.y;
   if (y_half < region.rows) region.rowRange(std::max(0, y_half), region.rows).setTo(0);
+  if (within.size() >= 3) {
+    cv::Mat w = cv::Mat::zeros(region.size(), CV_8UC1);
+    std::vector<std::vector<cv::Point>> ws{within};
+    cv::drawContours(w, ws, 0, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0, -bb.tl());
+    region &= w;
+  }
   cv::Mat edges;
   cv::Mat g = gray(bb);
   cv::Mat blurred;
@@ -226,6 +233,28 @@ double BlackAreaRatio(const cv::Mat& gray, const std::vector<cv::Point>& roi, do
   if (otsu_threshold) *otsu_threshold = t;
   const int white = cv::countNonZero(bin);
   return 1.0 - static_cast<double>(white) / px.size();
+}
+
+double BrightBlobLengthRatio(const cv::Mat& gray, const std::vector<cv::Point>& roi, double threshold) {
+  if (roi.size() < 3) return 0;
+  const cv::Rect bb = cv::boundingRect(roi) & cv::Rect(0, 0, gray.cols, gray.rows);
+  if (bb.area() == 0) return 0;
+  cv::Mat m = cv::Mat::zeros(bb.size(), CV_8UC1);
+  std::vector<std::vector<cv::Point>> cs{roi};
+  cv::drawContours(m, cs, 0, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0, -bb.tl());
+  cv::Mat white = (gray(bb) > threshold) & m;
+  cv::Mat lab, st, ce;
+  const int n = cv::connectedComponentsWithStats(white, lab, st, ce, 8, CV_32S);
+  int best = 0;
+  for (int l = 1; l < n; ++l)
+    if (best == 0 || st.at<int>(l, cv::CC_STAT_AREA) > st.at<int>(best, cv::CC_STAT_AREA)) best = l;
+  if (best == 0) return 0;
+  std::vector<cv::Point> wp;
+  cv::findNonZero(lab == best, wp);
+  if (wp.size() < 3) return 0;
+  const cv::RotatedRect rw = cv::minAreaRect(wp), rr = cv::minAreaRect(roi);
+  const double lr = std::max(rr.size.width, rr.size.height);
+  return lr > 0 ? std::max(rw.size.width, rw.size.height) / lr : 0;
 }
 
 }  // namespace preflight::image

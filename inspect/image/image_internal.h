@@ -252,9 +252,23 @@ struct WatershedOptions {
   /// this fraction of its local background (grey closing over `local_window_px`). See SegmentCandidates.
   double relative_dark = 0.75;
   int local_window_px = 0;           ///< 0 = 4 % of the projection's size (odd, >= 5)
+  /// Our addition: thin dark lines (grey black-hat over local_window_px) darker than their
+  /// surroundings by at least max(min_line_contrast, line_noise_factor × the noise σ) are dark
+  /// too (0 disables). See SegmentCandidates.
+  double min_line_contrast = 20;
+  double line_noise_factor = 5;
   /// Markers (filled dark components) at least this × the projected area span the region of
   /// interest the watershed runs in (speed: the door's marker is nearly the whole door).
   double seed_area_ratio = 0.1;
+  /// Our addition: an open dark curve whose convex hull is covered along at least this fraction
+  /// of its outline (within 2 px) is filled as its hull (a seam with a gap). 0 disables.
+  double hull_coverage = 0.85;
+  /// Our addition: pixels farther than this × the projection's size from every marker are
+  /// background markers (see SegmentCandidates).
+  double background_margin_frac = 0.06;
+  /// Our addition: a candidate's elongation (long/short side of its minimum-area rectangle) must
+  /// be within this factor of the projection's. 0 disables.
+  double max_elongation_ratio = 1.3;
 };
 
 struct RegionCandidate {
@@ -276,12 +290,17 @@ struct RegionCandidate {
 ///   black; at the wide zoom the 4 mm seam covers 1–2 pixels, whose grey (partly skin) reads
 ///   45–60 on a lit skin of 120: the binarized seam is broken, the contour cannot be filled and
 ///   the door is not found. A pixel darker than `relative_dark` × its local background (a grey
-///   closing) is dark as well.
+///   closing) is dark as well, and so is a thin line darker than its surroundings by
+///   `min_line_contrast` (and 5 noise σ): on an over-exposed dusk image the lit side of the seam
+///   reads 200 on a skin of 250. The dark mask is closed by 3×3 to bridge one-pixel breaks.
 /// - `background_marker`: the border ring of the processed region is one more marker, so that
 ///   the door's marker cannot flood the whole image when nothing else is dark (the thesis's
 ///   hangar/tarmac images always had other dark regions).
 /// - speed: the watershed runs only in the bounding box of the markers that are at least
 ///   `seed_area_ratio` × the projection (a door is filled from its seam), plus a margin.
+/// The binarization step of SegmentCandidates (255 = dark), exposed for tests and overlays.
+cv::Mat DarkMask(const cv::Mat& gray, double query_area, const WatershedOptions& options);
+
 std::vector<RegionCandidate> SegmentCandidates(const cv::Mat& gray, const std::vector<cv::Point>& query,
                                                double query_area, const WatershedOptions& options,
                                                cv::Mat* labels_out = nullptr);
@@ -329,12 +348,21 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
 /// §3.6.1.8: the handle ROI: convex hull of the Canny edge points inside the upper half (image
 /// y) of the door region, the region first eroded by `border_margin_px` so that the door seam
 /// itself is not an edge of the handle. Empty when fewer than 5 edge points.
+/// `within` (optional, our addition): only edges inside this polygon count — the reprojected CAD
+/// handle recess, grown, once the pose is re-estimated, so that a streak or a marker crossing
+/// the upper half does not inflate the hull.
 std::vector<cv::Point> HandleRoiFromEdges(const cv::Mat& gray, const std::vector<cv::Point>& door_contour,
-                                          int border_margin_px);
+                                          int border_margin_px, const std::vector<cv::Point>& within = {});
 
 /// §3.6.1.8: Otsu binarization of the grey pixels inside `roi` and the ratio of the black
 /// (below-threshold) area to the ROI area, in [0, 1]. `otsu_threshold` (optional) receives the
 /// threshold. 0 for an empty ROI.
 double BlackAreaRatio(const cv::Mat& gray, const std::vector<cv::Point>& roi, double* otsu_threshold = nullptr);
+
+/// Our addition to §3.6.1.8: the length of the largest bright (above `threshold`) blob inside
+/// `roi` — the handle — over the ROI's length (long sides of their minimum-area rectangles).
+/// A flush handle spans its recess (110 of 130 mm on the A320's); one swung out of the skin is
+/// foreshortened or displaced. 0 when there is no bright blob.
+double BrightBlobLengthRatio(const cv::Mat& gray, const std::vector<cv::Point>& roi, double threshold);
 
 }  // namespace preflight::image

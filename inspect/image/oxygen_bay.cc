@@ -40,8 +40,11 @@ struct OxygenBayParams {
   double closed_open_threshold = 0.2;   ///< §3.6.1.7 mean |inner − outer| (normalized grey); closed ≤ 0.12 on renders
   double band_ratio_threshold = 1.6;    ///< dark-band widest run / median (ours); closed ≤ 1.3 on renders
   double band_depth_frac = 0.08;        ///< band measured up to this × the door's smaller extent inward
-  double latch_threshold = 0.48;        ///< §3.6.1.8 black-area ratio of the handle ROI (latched ≈ 0.42 on renders)
+  double latch_threshold = 0.5;         ///< §3.6.1.8 black-area ratio of the handle ROI (latched ≤ 0.43 on renders)
   double handle_margin_frac = 0.06;     ///< erosion of the door region before the handle edges, × smaller extent
+  std::string recess_part = "oxygen_bay/handle_recess";  ///< CAD part bounding the handle ROI (when in the prior)
+  std::string handle_part = "oxygen_bay/handle";
+  double handle_length_tolerance = 0.05;  ///< |handle/recess length − CAD flush ratio| beyond this = unlatched
 };
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
@@ -272,7 +275,21 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
   if (view.zoomed) {
     t = Clock::now();
     const int margin = std::max(2, static_cast<int>(std::lround(p_.handle_margin_frac * minor)));
-    const std::vector<cv::Point> roi = image::HandleRoiFromEdges(gray, contour, margin);
+    // Our addition: once the pose is re-estimated, the handle's edges are looked for only near
+    // the reprojected CAD recess (grown by 25 %): a drain streak crossing the upper half of the
+    // door made the thesis's hull 2× the handle on a render, and a missed unlatched handle.
+    std::vector<cv::Point> within;
+    if (a.pose.ok) {
+      const ProjectedItem rec =
+          ProjectItem(cam, *ctx.prior->cad, item, a.pose.X_AR, view.commanded, {p_.recess_part});
+      if (rec.in_view && rec.outline_px.size() >= 3) {
+        const cv::Point2d rc = image::ContourCentroid(ToCvPoints(rec.outline_px));
+        for (const auto& q : rec.outline_px)
+          within.emplace_back(static_cast<int>(std::lround(rc.x + 1.25 * (q.x() - rc.x))),
+                              static_cast<int>(std::lround(rc.y + 1.25 * (q.y() - rc.y))));
+      }
+    }
+    const std::vector<cv::Point> roi = image::HandleRoiFromEdges(gray, contour, margin, within);
     Verdict v;
     v.item_id = item.id;
     v.type = Verification::kLatchedUnlatched;
@@ -283,12 +300,31 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
       v.reason = "no handle edges in the upper half of the door";
     } else {
       double otsu = 0;
-      v.score = image::BlackAreaRatio(gray, roi, &otsu);
+      const double black = image::BlackAreaRatio(gray, roi, &otsu);
       v.roi = ToEigen(roi);
+      // Ours: the handle's length within its recess against the CAD's flush ratio (the handle
+      // and recess parts projected from the best pose). On renders the thesis's black-area ratio
+      // read 0.38–0.43 latched and 0.44–0.60 unlatched (overlapping by view); the length ratio
+      // read 0.83–0.85 latched (CAD 0.85) and 0.55–0.76 unlatched.
+      const double len = image::BrightBlobLengthRatio(gray, roi, otsu);
+      const Eigen::Isometry3d& X_AR_best = a.pose.ok ? a.pose.X_AR : view.X_AR_prior;
+      const ProjectedItem ph = ProjectItem(cam, *ctx.prior->cad, item, X_AR_best, view.commanded, {p_.handle_part});
+      const ProjectedItem pr = ProjectItem(cam, *ctx.prior->cad, item, X_AR_best, view.commanded, {p_.recess_part});
+      double expected = 0;
+      if (ph.outline_px.size() >= 3 && pr.outline_px.size() >= 3) {
+        const cv::RotatedRect a1 = cv::minAreaRect(ToCvPoints(ph.outline_px)), a2 = cv::minAreaRect(ToCvPoints(pr.outline_px));
+        expected = std::max(a1.size.width, a1.size.height) / std::max(1.0f, std::max(a2.size.width, a2.size.height));
+      }
+      const double s_black = black / p_.latch_threshold;
+      const double s_len = expected > 0 ? std::abs(len - expected) / p_.handle_length_tolerance : 0.0;
+      v.score = std::max(s_black, s_len);
+      v.threshold = 1.0;
       v.outcome = v.score > v.threshold ? Outcome::kIrregular : Outcome::kRegular;
-      std::snprintf(buf, sizeof buf, "%s: black-area ratio of the handle ROI %.3f %s %.3f (Otsu %.0f)",
-                    v.outcome == Outcome::kIrregular ? "UNLATCHED" : "LATCHED", v.score,
-                    v.outcome == Outcome::kIrregular ? ">" : "<=", v.threshold, otsu);
+      std::snprintf(buf, sizeof buf,
+                    "%s: black-area ratio of the handle ROI %.3f (thesis, threshold %.3f, Otsu %.0f); handle length "
+                    "%.3f of the recess vs %.3f flush (CAD), tolerance %.3f",
+                    v.outcome == Outcome::kIrregular ? "UNLATCHED" : "LATCHED", black, p_.latch_threshold, otsu, len,
+                    expected, p_.handle_length_tolerance);
       v.reason = buf;
     }
     a.evidence.push_back(v);

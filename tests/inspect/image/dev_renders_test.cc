@@ -158,6 +158,33 @@ TEST(DevRenders, AnalyzeDirs) {
                 a.pose.ok, dt, dt0, dr, dr0, EvidenceLine(a.evidence).c_str(), 1e3 * a.timings_s.at("total"),
                 a.detection.reason.c_str());
     for (const auto& e : a.evidence) std::printf("DEVEV %s %s %s\n", d.c_str(), ToString(e.type).c_str(), e.reason.c_str());
+    for (const auto& e : a.evidence) {
+      if (e.type != Verification::kLatchedUnlatched || e.roi.size() < 3) continue;
+      const cv::Mat g = image::ToGray(f.image);
+      const auto roi = image::ToCvPoints(e.roi);
+      const cv::Rect bb = cv::boundingRect(roi) & cv::Rect(0, 0, g.cols, g.rows);
+      cv::Mat m = cv::Mat::zeros(bb.size(), CV_8UC1);
+      std::vector<std::vector<cv::Point>> cs{roi};
+      cv::drawContours(m, cs, 0, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0, -bb.tl());
+      double otsu = 0;
+      image::BlackAreaRatio(g, roi, &otsu);
+      cv::Mat white = (g(bb) > otsu) & m;
+      cv::Mat lab, st, ce;
+      const int n = cv::connectedComponentsWithStats(white, lab, st, ce);
+      int best = 0;
+      for (int l = 1; l < n; ++l)
+        if (best == 0 || st.at<int>(l, cv::CC_STAT_AREA) > st.at<int>(best, cv::CC_STAT_AREA)) best = l;
+      if (!best) continue;
+      std::vector<cv::Point> wp;
+      cv::findNonZero(lab == best, wp);
+      const cv::RotatedRect rw = cv::minAreaRect(wp), rr = cv::minAreaRect(roi);
+      const double lw = std::max(rw.size.width, rw.size.height), lr = std::max(rr.size.width, rr.size.height);
+      const double ang = (rr.size.width >= rr.size.height ? rr.angle : rr.angle + 90) * CV_PI / 180;
+      const cv::Point2d ax(std::cos(ang), std::sin(ang));
+      const cv::Point2d off = cv::Point2d(rw.center) + cv::Point2d(bb.tl()) * 0 - cv::Point2d(rr.center) + cv::Point2d(bb.tl());
+      std::printf("DEVLATCH %s len_ratio=%.3f offset=%.3f white_frac=%.3f\n", d.c_str(), lw / lr, off.dot(ax) / lr,
+                  static_cast<double>(st.at<int>(best, cv::CC_STAT_AREA)) / cv::countNonZero(m));
+    }
     std::string tim;
     for (const auto& [kk, vv] : a.timings_s) tim += " " + kk + "=" + std::to_string(vv * 1e3).substr(0, 5);
     std::printf("DEV   timings_ms%s\n", tim.c_str());
@@ -191,9 +218,10 @@ TEST(DevRenders, AnalyzeDirs) {
 fs::path Render(const std::string& cli, const std::string& scenario, int seed, const std::string& checkpoint,
                 const PtzState& s, const fs::path& out) {
   char cmd[1024];
-  std::snprintf(cmd, sizeof cmd, "%s render %s --checkpoint %s --pan %.6f --tilt %.6f --zoom %.3f --seed %d --out %s > /dev/null",
-                cli.c_str(), scenario.c_str(), checkpoint.c_str(), s.pan / kDegToRad, s.tilt / kDegToRad, s.zoom, seed,
-                out.string().c_str());
+  const std::string seed_arg = fs::path(scenario).extension() == ".json" ? "" : " --seed " + std::to_string(seed);
+  std::snprintf(cmd, sizeof cmd, "%s render %s --checkpoint %s --pan %.6f --tilt %.6f --zoom %.3f%s --out %s > /dev/null",
+                cli.c_str(), scenario.c_str(), checkpoint.c_str(), s.pan / kDegToRad, s.tilt / kDegToRad, s.zoom,
+                seed_arg.c_str(), out.string().c_str());
   EXPECT_EQ(std::system(cmd), 0) << cmd;
   return out;
 }
@@ -220,8 +248,9 @@ TEST(DevRenders, ClosedLoop) {
       // The believed pose: from a first render with --item (the CLI's blind pointing).
       {
         char cmd[1024];
-        std::snprintf(cmd, sizeof cmd, "%s render %s --checkpoint %s --item %s --zoom 1 --seed %d --out %s > /dev/null", cli,
-                      scen.c_str(), checkpoint.c_str(), item_id.c_str(), seed, (run / "probe").string().c_str());
+        const std::string seed_arg = fs::path(scen).extension() == ".json" ? "" : " --seed " + std::to_string(seed);
+        std::snprintf(cmd, sizeof cmd, "%s render %s --checkpoint %s --item %s --zoom 1%s --out %s > /dev/null", cli,
+                      scen.c_str(), checkpoint.c_str(), item_id.c_str(), seed_arg.c_str(), (run / "probe").string().c_str());
         ASSERT_EQ(std::system(cmd), 0) << cmd;
       }
       const Frame probe = LoadFrame(run / "probe", item_id);
