@@ -103,7 +103,7 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
                                     double depth_px, double relative_dark) {
   DarkBandResult r;
   const size_t n = contour.size();
-  if (n < 8 || step_px <= 0 || depth_px < 2) return r;
+  if (n < 3 || step_px <= 0 || depth_px < 2) return r;
   const cv::Point2d c = ContourCentroid(contour);
   // Arc-length parametrization of the closed contour.
   std::vector<double> s(n + 1, 0);
@@ -119,6 +119,8 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
   };
   const double tan_half = std::max(3.0, 0.5 * depth_px);  // tangent from ± this arc length
   const double outer_from = 0.5 * depth_px, outer_to = depth_px;
+  std::vector<double> skin_level, missing;
+  std::vector<cv::Point2d> normals;
   for (double t = 0; t < L; t += step_px) {
     const cv::Point2d p = at(t);
     cv::Point2d tg = at(t + tan_half) - at(t - tan_half);
@@ -139,6 +141,7 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
     // Dark samples from just outside the contour (the seam's outer edge) inward.
     int dark = 0;
     bool inside_ok = true;
+    double vmin = 1e9;
     for (double u = -2.0; u <= depth_px; u += 1.0) {
       const double v = Bilinear(gray, p.x + u * nin.x, p.y + u * nin.y);
       if (v < 0) {
@@ -146,10 +149,15 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
         break;
       }
       if (v < thr) ++dark;
+      if (u <= 0.5 * depth_px) vmin = std::min(vmin, v);
     }
     if (!inside_ok) continue;
+    const double skin = out[out.size() / 2];
+    missing.push_back(skin - vmin < std::max(10.0, 0.08 * skin) ? 1.0 : 0.0);
     r.widths_px.push_back(dark);
+    skin_level.push_back(out[out.size() / 2]);
     r.positions.emplace_back(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+    normals.push_back(nin);
   }
   const size_t m = r.widths_px.size();
   if (m == 0) return r;
@@ -165,6 +173,35 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
     r.max_run_px = std::max(r.max_run_px, acc / run);
   }
   r.ratio = r.max_run_px / std::max(r.median_px, 1.0);
+  {
+    double macc = 0;
+    for (size_t k = 0; k < run; ++k) macc += missing[k % m];
+    r.missing_run = macc / run;
+    for (size_t k = 1; k < m; ++k) {
+      macc += missing[(k + run - 1) % m] - missing[k - 1];
+      r.missing_run = std::max(r.missing_run, macc / run);
+    }
+  }
+  // Panel vs skin, beyond the seam (the median band + 2 px) on both sides.
+  double acc_step = 0;
+  int n_step = 0;
+  const double from = r.median_px + 2.0, to = r.median_px + 2.0 + 0.5 * depth_px;
+  for (size_t k = 0; k < m; ++k) {
+    const cv::Point2d p(r.positions[k]);
+    double si = 0;
+    int ni = 0;
+    for (double u = from; u <= to; u += 1.0) {
+      const double v = Bilinear(gray, p.x + u * normals[k].x, p.y + u * normals[k].y);
+      if (v >= 0) {
+        si += v;
+        ++ni;
+      }
+    }
+    if (ni == 0 || skin_level[k] <= 0) continue;
+    acc_step += (si / ni - skin_level[k]) / skin_level[k];
+    ++n_step;
+  }
+  r.panel_step = n_step ? acc_step / n_step : 0;
   return r;
 }
 
@@ -242,13 +279,15 @@ double BrightBlobLengthRatio(const cv::Mat& gray, const std::vector<cv::Point>& 
   cv::Mat m = cv::Mat::zeros(bb.size(), CV_8UC1);
   std::vector<std::vector<cv::Point>> cs{roi};
   cv::drawContours(m, cs, 0, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0, -bb.tl());
+  // One pixel in from the ROI's outline (its rim may be skin), and a blob of at least 5 % of it.
+  cv::erode(m, m, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
   cv::Mat white = (gray(bb) > threshold) & m;
   cv::Mat lab, st, ce;
   const int n = cv::connectedComponentsWithStats(white, lab, st, ce, 8, CV_32S);
   int best = 0;
   for (int l = 1; l < n; ++l)
     if (best == 0 || st.at<int>(l, cv::CC_STAT_AREA) > st.at<int>(best, cv::CC_STAT_AREA)) best = l;
-  if (best == 0) return 0;
+  if (best == 0 || st.at<int>(best, cv::CC_STAT_AREA) < 0.05 * cv::countNonZero(m)) return 0;
   std::vector<cv::Point> wp;
   cv::findNonZero(lab == best, wp);
   if (wp.size() < 3) return 0;

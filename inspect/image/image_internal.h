@@ -341,6 +341,16 @@ struct DarkBandResult {
   double median_px = 0;
   double max_run_px = 0;
   double ratio = 0;  ///< max_run_px / max(median_px, 1)
+  /// Mean over positions of (panel − skin) / skin: the grey just inside the dark band (the door
+  /// panel) against the grey just outside the contour (the skin), both beyond the seam. A closed
+  /// door is flush with the skin (≈ 0); a door swung a few degrees has another normal, hence
+  /// another shading. Signed; the decision uses |·|.
+  double panel_step = 0;
+  /// The largest fraction, over runs of windows covering 15 % of the contour, of positions where
+  /// no seam is seen at all (the darkest sample within the band is within max(10, 8 %) of the
+  /// skin). A closed door's seam runs all round; a door swung a few degrees toward the camera
+  /// hides it under its raised edge.
+  double missing_run = 0;
 };
 DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::Point>& contour, double step_px,
                                     double depth_px, double relative_dark = 0.75);

@@ -38,7 +38,11 @@ struct OxygenBayParams {
   double max_pose_correction_m = 3.0, max_pose_correction_rad = 45 * M_PI / 180;  ///< 3× the navigation bound
   double window_frac = 0.12;        ///< §3.6.1.7 "small" window side, × the door's smaller extent
   double closed_open_threshold = 0.2;   ///< §3.6.1.7 mean |inner − outer| (normalized grey); closed ≤ 0.12 on renders
-  double band_ratio_threshold = 1.6;    ///< dark-band widest run / median (ours); closed ≤ 1.3 on renders
+  double band_ratio_threshold = 1.7;    ///< dark-band widest run / median (ours); closed ≤ 1.62 on renders (≤ 1.55 zoomed), open 5° ≥ 2.4 zoomed
+  /// Seam missing on this fraction of the worst 15 % run of the contour (ours): a door swung
+  /// toward the camera hides its seam under the raised edge (open 5° seen from aft: 0.29, no
+  /// other cue). Closed doors read 0.00 on every render we looked at.
+  double seam_missing_threshold = 0.2;
   double band_depth_frac = 0.08;        ///< band measured up to this × the door's smaller extent inward
   double latch_threshold = 0.5;         ///< §3.6.1.8 black-area ratio of the handle ROI (latched ≤ 0.43 on renders)
   double handle_margin_frac = 0.06;     ///< erosion of the door region before the handle edges, × smaller extent
@@ -139,7 +143,7 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
   det.contour_px = ToEigen(contour);
   det.centre_px = Eigen::Vector2d(centroid.x, centroid.y);
   det.score = best->score;
-  char buf[200];
+  char buf[480];
   std::snprintf(buf, sizeof buf, "Eq. 3.9 score %.3f, area %.2f x projection, %.0f px from it", best->score,
                 best->area / proj.area_px,
                 cv::norm(centroid - image::ContourCentroid(query)));
@@ -234,8 +238,10 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
   // the contour, widest run vs its median (image_internal.h DarkBandAlongContour). On renders
   // at the inspection zoom the thesis statistic reads 0.08–0.09 for closed doors and only 0.107
   // for a door open 3° (the opening is one edge of the contour, diluted by the average); the
-  // band ratio reads ≤ 1.3 closed and ≥ 2 at 3°. OPEN when either exceeds its threshold; the
-  // verdict's score is the larger of the two statistics over its threshold (threshold 1).
+  // band ratio reads ≤ 1.3 closed and ≥ 2 at 3°. A door swung toward the camera hides its seam
+  // under its raised edge instead: the fraction of the worst run where no seam is seen. OPEN
+  // when any statistic exceeds its threshold; the verdict's score is the largest statistic over
+  // its threshold (threshold 1).
   t = Clock::now();
   {
     cv::Mat eq;
@@ -252,7 +258,8 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
     v.threshold = 1.0;
     const double s_mean = sw.mean_difference / p_.closed_open_threshold;
     const double s_band = band.widths_px.empty() ? 0.0 : band.ratio / p_.band_ratio_threshold;
-    v.score = std::max(s_mean, s_band);
+    const double s_missing = band.widths_px.empty() ? 0.0 : band.missing_run / p_.seam_missing_threshold;
+    v.score = std::max({s_mean, s_band, s_missing});
     if (sw.differences.empty()) {
       v.outcome = Outcome::kNotFound;
       v.reason = "no sliding-window position along the contour";
@@ -260,10 +267,11 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
       v.outcome = v.score > v.threshold ? Outcome::kIrregular : Outcome::kRegular;
       std::snprintf(buf, sizeof buf,
                     "%s: window mean |inner-outer| %.3f (thesis, threshold %.3f; %zu windows of %d px); dark band "
-                    "widest run %.1f px vs median %.1f px = %.2f (threshold %.2f)",
+                    "widest run %.1f px vs median %.1f px = %.2f (threshold %.2f); seam missing on %.2f of the "
+                    "worst run (threshold %.2f); panel step %+.3f",
                     v.outcome == Outcome::kIrregular ? "OPEN" : "CLOSED", sw.mean_difference,
                     p_.closed_open_threshold, sw.differences.size(), window, band.max_run_px, band.median_px,
-                    band.ratio, p_.band_ratio_threshold);
+                    band.ratio, p_.band_ratio_threshold, band.missing_run, p_.seam_missing_threshold, band.panel_step);
       v.reason = buf;
     }
     a.evidence.push_back(v);

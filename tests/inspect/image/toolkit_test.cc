@@ -328,6 +328,40 @@ TEST(Decisions, HandleRoiAndBlackRatio) {
   EXPECT_EQ(BlackAreaRatio(latched, {}), 0);
 }
 
+TEST(Decisions, DarkBandSeesAWiderGapAndAMissingSeam) {
+  // A 300×200 door outlined by a 4 px seam just inside its contour, on a 180 skin.
+  const std::vector<cv::Point> door = RectContour({300, 200}, 300, 200);
+  cv::Mat closed(400, 600, CV_8UC1, cv::Scalar(180));
+  cv::rectangle(closed, cv::Rect(150, 100, 300, 200), cv::Scalar(30), cv::FILLED);
+  cv::rectangle(closed, cv::Rect(154, 104, 292, 192), cv::Scalar(180), cv::FILLED);
+  cv::Mat gap = closed.clone(), hidden = closed.clone();
+  cv::rectangle(gap, cv::Rect(420, 100, 30, 200), cv::Scalar(30), cv::FILLED);      // 30 px gap, aft edge
+  cv::rectangle(hidden, cv::Rect(154, 290, 292, 10), cv::Scalar(180), cv::FILLED);  // bottom seam hidden
+  const DarkBandResult c = DarkBandAlongContour(closed, door, 2.0, 40);
+  const DarkBandResult g = DarkBandAlongContour(gap, door, 2.0, 40);
+  const DarkBandResult h = DarkBandAlongContour(hidden, door, 2.0, 40);
+  ASSERT_FALSE(c.widths_px.empty());
+  constexpr double kSeamTolPx = 2.0;  // the contour's own pixel and the −2 px start of the profile
+  EXPECT_NEAR(c.median_px, 4.0, kSeamTolPx);
+  EXPECT_LT(c.ratio, 1.3);
+  EXPECT_EQ(c.missing_run, 0.0);
+  EXPECT_GT(g.ratio, 3.0);
+  EXPECT_GT(h.missing_run, 0.5);
+}
+
+TEST(Decisions, HandleLengthWithinItsRecess) {
+  cv::Mat g(200, 300, CV_8UC1, cv::Scalar(180));
+  const std::vector<cv::Point> recess = RectContour({150, 100}, 130, 50);
+  cv::rectangle(g, cv::Rect(85, 75, 130, 50), cv::Scalar(30), cv::FILLED);
+  cv::Mat flush = g.clone(), out = g.clone();
+  cv::rectangle(flush, cv::Rect(95, 83, 110, 34), cv::Scalar(180), cv::FILLED);  // 110 of 130
+  cv::rectangle(out, cv::Rect(95, 83, 70, 34), cv::Scalar(180), cv::FILLED);     // foreshortened
+  constexpr double kLengthTol = 0.02;  // one pixel of 130
+  EXPECT_NEAR(BrightBlobLengthRatio(flush, recess, 100), 110.0 / 130.0, kLengthTol);
+  EXPECT_NEAR(BrightBlobLengthRatio(out, recess, 100), 70.0 / 130.0, kLengthTol);
+  EXPECT_EQ(BrightBlobLengthRatio(g, recess, 100), 0.0);  // no handle at all
+}
+
 TEST(Glue, SharpnessDropsWithBlur) {
   cv::Mat g(540, 960, CV_8UC1);
   cv::randu(g, 0, 255);
