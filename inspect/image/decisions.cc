@@ -139,16 +139,19 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
     std::nth_element(out.begin(), out.begin() + out.size() / 2, out.end());
     const double thr = relative_dark * out[out.size() / 2];
     // Dark samples from just outside the contour (the seam's outer edge) inward.
-    int dark = 0;
+    // Soft (sub-pixel) width: samples every 0.5 px, each counting 0.5 px × how dark it is between
+    // 90 % and (2·relative_dark − 0.9) of the skin (a linear ramp centred on relative_dark).
+    double dark = 0;
     bool inside_ok = true;
     double vmin = 1e9;
-    for (double u = -2.0; u <= depth_px; u += 1.0) {
+    const double hi = 0.9 * out[out.size() / 2], lo = std::max(0.0, 2 * thr - hi);
+    for (double u = -2.0; u <= depth_px; u += 0.5) {
       const double v = Bilinear(gray, p.x + u * nin.x, p.y + u * nin.y);
       if (v < 0) {
         inside_ok = false;
         break;
       }
-      if (v < thr) ++dark;
+      dark += 0.5 * std::clamp((hi - v) / std::max(hi - lo, 1e-9), 0.0, 1.0);
       if (u <= 0.5 * depth_px) vmin = std::min(vmin, v);
     }
     if (!inside_ok) continue;

@@ -37,7 +37,12 @@ struct OxygenBayParams {
   bool six_dof_pnp = false;
   double max_pose_correction_m = 3.0, max_pose_correction_rad = 45 * M_PI / 180;  ///< 3× the navigation bound
   double window_frac = 0.12;        ///< §3.6.1.7 "small" window side, × the door's smaller extent
-  double closed_open_threshold = 0.2;   ///< §3.6.1.7 mean |inner − outer| (normalized grey); closed ≤ 0.12 on renders
+  /// §3.6.1.7 mean |inner − outer| (normalized grey). "Empirically set" in the thesis; on our
+  /// renders closed doors read 0.06–0.12 by day but up to 0.24 at dusk / over-exposed (the
+  /// equalization stretches a near-saturated skin), wide-open ones 0.39–0.65: 0.35.
+  double closed_open_threshold = 0.35;
+  /// |panel − skin| / skin beyond the seam (ours): closed −0.04…+0.024, wide open −0.70.
+  double panel_step_threshold = 0.25;
   double band_ratio_threshold = 1.7;    ///< dark-band widest run / median (ours); closed ≤ 1.62 on renders (≤ 1.55 zoomed), open 5° ≥ 2.4 zoomed
   /// Seam missing on this fraction of the worst 15 % run of the contour (ours): a door swung
   /// toward the camera hides its seam under the raised edge (open 5° seen from aft: 0.29, no
@@ -259,7 +264,8 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
     const double s_mean = sw.mean_difference / p_.closed_open_threshold;
     const double s_band = band.widths_px.empty() ? 0.0 : band.ratio / p_.band_ratio_threshold;
     const double s_missing = band.widths_px.empty() ? 0.0 : band.missing_run / p_.seam_missing_threshold;
-    v.score = std::max({s_mean, s_band, s_missing});
+    const double s_panel = band.widths_px.empty() ? 0.0 : std::abs(band.panel_step) / p_.panel_step_threshold;
+    v.score = std::max({s_mean, s_band, s_missing, s_panel});
     if (sw.differences.empty()) {
       v.outcome = Outcome::kNotFound;
       v.reason = "no sliding-window position along the contour";
@@ -268,10 +274,11 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
       std::snprintf(buf, sizeof buf,
                     "%s: window mean |inner-outer| %.3f (thesis, threshold %.3f; %zu windows of %d px); dark band "
                     "widest run %.1f px vs median %.1f px = %.2f (threshold %.2f); seam missing on %.2f of the "
-                    "worst run (threshold %.2f); panel step %+.3f",
+                    "worst run (threshold %.2f); panel step %+.3f (threshold %.2f)",
                     v.outcome == Outcome::kIrregular ? "OPEN" : "CLOSED", sw.mean_difference,
                     p_.closed_open_threshold, sw.differences.size(), window, band.max_run_px, band.median_px,
-                    band.ratio, p_.band_ratio_threshold, band.missing_run, p_.seam_missing_threshold, band.panel_step);
+                    band.ratio, p_.band_ratio_threshold, band.missing_run, p_.seam_missing_threshold, band.panel_step,
+                    p_.panel_step_threshold);
       v.reason = buf;
     }
     a.evidence.push_back(v);

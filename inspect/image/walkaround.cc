@@ -44,10 +44,12 @@ bool AcquisitionOptions::IsValid(std::string* error) const {
 
 namespace {
 
-// Sharpness (variance of the Laplacian, image_internal.h Sharpness) below which an image with no
-// detection counts as blurred. Measured on 1080p renders of the oxygen bay view at P3: focused
-// ≥ 40 at any light but night, defocused (failure_autofocus_blur) ≤ 8.
-constexpr double kDefaultMinSharpness = 15.0;
+// Sharpness (variance of the Laplacian on the 2×-decimated grey, image_internal.h Sharpness)
+// below which an image with no detection counts as blurred. Measured on 1080p renders of the
+// oxygen bay view at P3: focused 180–3700 (clear day to noisy night), defocused by 4–9 px
+// (failure_autofocus_blur.yaml, overcast) 52–69. Sensor noise raises the statistic, so a blurred
+// night image may read as sharp: then the loop behaves as the thesis's (not found).
+constexpr double kDefaultMinSharpness = 120.0;
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -111,6 +113,8 @@ struct ItemAcquisition::Impl {
     pending.ptz = ptz;
     pending.ptz.zoom = prior.camera->SnapZoom(ptz.zoom);
     pending.purpose = purpose;
+    // The refocus budget is per view: every new PTZ move may need the auto-focus to settle.
+    if (purpose != "refocus") refocus_left = opt.refocus_retries;
     pending_is_wide_stage = wide_stage;
     pending_zoomed = pending.ptz.zoom >= inspect_zoom - 1e-9;
     pending_prior = X_AR_prior;

@@ -108,8 +108,9 @@ struct AcquisitionOptions {
   /// Images the loop may take for one item in all (blind + recentre + zoom + re-acquisitions).
   int max_images = 6;
   /// When detection fails on a blurred image (sharpness below `min_sharpness`), take the same
-  /// image again once (the auto-focus settles) instead of giving up — the improvement over the
-  /// thesis, which had no such step. 0 disables it.
+  /// image again (the auto-focus settles) instead of giving up — the improvement over the
+  /// thesis, which had no such step. At most this many times per view (per new PTZ state: the
+  /// zoomed view needs its own focus). 0 disables it.
   int refocus_retries = 1;
   double min_sharpness = 0;      ///< variance of the Laplacian below which an image counts as blurred; 0 = method default
   /// The navigation error the robot assumes (thesis §3.6.1.9: 1 m, ±20°): sets how far from its

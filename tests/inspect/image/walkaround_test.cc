@@ -108,7 +108,11 @@ TEST(Acquisition, DefectsAreReported) {
 }
 
 TEST(Acquisition, NotFoundAfterABoundedReacquisition) {
-  const Drive d = DriveLoop([](int) { return Door(DoorState::kAbsent); });
+  // The synthetic skin without a door is nearly featureless: below the default sharpness it
+  // would count as blurred (and be refocused once). Here any image counts as sharp.
+  AcquisitionOptions sharp;
+  sharp.min_sharpness = 1e-9;
+  const Drive d = DriveLoop([](int) { return Door(DoorState::kAbsent); }, sharp);
   ASSERT_EQ(d.purposes, (std::vector<std::string>{"blind", "reacquire", "reacquire"}));
   // Re-acquisition: heading hypotheses either side of the blind pointing.
   EXPECT_LT(d.states[1].pan, d.states[0].pan);
@@ -121,7 +125,7 @@ TEST(Acquisition, NotFoundAfterABoundedReacquisition) {
     EXPECT_NE(v.reason.find("not found"), std::string::npos) << v.reason;
   }
   EXPECT_NE(r.reason.find("not found after 3 image"), std::string::npos) << r.reason;
-  AcquisitionOptions few;
+  AcquisitionOptions few = sharp;
   few.max_images = 2;
   EXPECT_EQ(DriveLoop([](int) { return Door(DoorState::kAbsent); }, few).purposes.size(), 2u);
 }
