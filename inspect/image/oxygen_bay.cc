@@ -37,11 +37,23 @@ struct OxygenBayParams {
   bool six_dof_pnp = false;
   double max_pose_correction_m = 3.0, max_pose_correction_rad = 45 * M_PI / 180;  ///< 3× the navigation bound
   double window_frac = 0.12;        ///< §3.6.1.7 "small" window side, × the door's smaller extent
-  double closed_open_threshold = 0.2;   ///< §3.6.1.7 mean |inner − outer| (normalized grey); closed ≤ 0.12 on renders
-  double band_ratio_threshold = 1.6;    ///< dark-band widest run / median (ours); closed ≤ 1.3 on renders
+  /// §3.6.1.7 mean |inner − outer| (normalized grey). "Empirically set" in the thesis; on our
+  /// renders closed doors read 0.06–0.12 by day but up to 0.24 at dusk / over-exposed (the
+  /// equalization stretches a near-saturated skin), wide-open ones 0.39–0.65: 0.35.
+  double closed_open_threshold = 0.35;
+  /// |panel − skin| / skin beyond the seam (ours): closed −0.04…+0.024, wide open −0.70.
+  double panel_step_threshold = 0.25;
+  double band_ratio_threshold = 1.7;    ///< dark-band widest run / median (ours); closed ≤ 1.62 on renders (≤ 1.55 zoomed), open 5° ≥ 2.4 zoomed
+  /// Seam missing on this fraction of the worst 15 % run of the contour (ours): a door swung
+  /// toward the camera hides its seam under the raised edge (open 5° seen from aft: 0.29, no
+  /// other cue). Closed doors read 0.00 on every render we looked at.
+  double seam_missing_threshold = 0.2;
   double band_depth_frac = 0.08;        ///< band measured up to this × the door's smaller extent inward
-  double latch_threshold = 0.48;        ///< §3.6.1.8 black-area ratio of the handle ROI (latched ≈ 0.42 on renders)
+  double latch_threshold = 0.5;         ///< §3.6.1.8 black-area ratio of the handle ROI (latched ≤ 0.43 on renders)
   double handle_margin_frac = 0.06;     ///< erosion of the door region before the handle edges, × smaller extent
+  std::string recess_part = "oxygen_bay/handle_recess";  ///< CAD part bounding the handle ROI (when in the prior)
+  std::string handle_part = "oxygen_bay/handle";
+  double handle_length_tolerance = 0.05;  ///< |handle/recess length − CAD flush ratio| beyond this = unlatched
 };
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
@@ -136,7 +148,7 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
   det.contour_px = ToEigen(contour);
   det.centre_px = Eigen::Vector2d(centroid.x, centroid.y);
   det.score = best->score;
-  char buf[200];
+  char buf[480];
   std::snprintf(buf, sizeof buf, "Eq. 3.9 score %.3f, area %.2f x projection, %.0f px from it", best->score,
                 best->area / proj.area_px,
                 cv::norm(centroid - image::ContourCentroid(query)));
@@ -231,8 +243,10 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
   // the contour, widest run vs its median (image_internal.h DarkBandAlongContour). On renders
   // at the inspection zoom the thesis statistic reads 0.08–0.09 for closed doors and only 0.107
   // for a door open 3° (the opening is one edge of the contour, diluted by the average); the
-  // band ratio reads ≤ 1.3 closed and ≥ 2 at 3°. OPEN when either exceeds its threshold; the
-  // verdict's score is the larger of the two statistics over its threshold (threshold 1).
+  // band ratio reads ≤ 1.3 closed and ≥ 2 at 3°. A door swung toward the camera hides its seam
+  // under its raised edge instead: the fraction of the worst run where no seam is seen. OPEN
+  // when any statistic exceeds its threshold; the verdict's score is the largest statistic over
+  // its threshold (threshold 1).
   t = Clock::now();
   {
     cv::Mat eq;
@@ -249,7 +263,9 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
     v.threshold = 1.0;
     const double s_mean = sw.mean_difference / p_.closed_open_threshold;
     const double s_band = band.widths_px.empty() ? 0.0 : band.ratio / p_.band_ratio_threshold;
-    v.score = std::max(s_mean, s_band);
+    const double s_missing = band.widths_px.empty() ? 0.0 : band.missing_run / p_.seam_missing_threshold;
+    const double s_panel = band.widths_px.empty() ? 0.0 : std::abs(band.panel_step) / p_.panel_step_threshold;
+    v.score = std::max({s_mean, s_band, s_missing, s_panel});
     if (sw.differences.empty()) {
       v.outcome = Outcome::kNotFound;
       v.reason = "no sliding-window position along the contour";
@@ -257,10 +273,12 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
       v.outcome = v.score > v.threshold ? Outcome::kIrregular : Outcome::kRegular;
       std::snprintf(buf, sizeof buf,
                     "%s: window mean |inner-outer| %.3f (thesis, threshold %.3f; %zu windows of %d px); dark band "
-                    "widest run %.1f px vs median %.1f px = %.2f (threshold %.2f)",
+                    "widest run %.1f px vs median %.1f px = %.2f (threshold %.2f); seam missing on %.2f of the "
+                    "worst run (threshold %.2f); panel step %+.3f (threshold %.2f)",
                     v.outcome == Outcome::kIrregular ? "OPEN" : "CLOSED", sw.mean_difference,
                     p_.closed_open_threshold, sw.differences.size(), window, band.max_run_px, band.median_px,
-                    band.ratio, p_.band_ratio_threshold);
+                    band.ratio, p_.band_ratio_threshold, band.missing_run, p_.seam_missing_threshold, band.panel_step,
+                    p_.panel_step_threshold);
       v.reason = buf;
     }
     a.evidence.push_back(v);
@@ -272,7 +290,21 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
   if (view.zoomed) {
     t = Clock::now();
     const int margin = std::max(2, static_cast<int>(std::lround(p_.handle_margin_frac * minor)));
-    const std::vector<cv::Point> roi = image::HandleRoiFromEdges(gray, contour, margin);
+    // Our addition: once the pose is re-estimated, the handle's edges are looked for only near
+    // the reprojected CAD recess (grown by 25 %): a drain streak crossing the upper half of the
+    // door made the thesis's hull 2× the handle on a render, and a missed unlatched handle.
+    std::vector<cv::Point> within;
+    if (a.pose.ok) {
+      const ProjectedItem rec =
+          ProjectItem(cam, *ctx.prior->cad, item, a.pose.X_AR, view.commanded, {p_.recess_part});
+      if (rec.in_view && rec.outline_px.size() >= 3) {
+        const cv::Point2d rc = image::ContourCentroid(ToCvPoints(rec.outline_px));
+        for (const auto& q : rec.outline_px)
+          within.emplace_back(static_cast<int>(std::lround(rc.x + 1.25 * (q.x() - rc.x))),
+                              static_cast<int>(std::lround(rc.y + 1.25 * (q.y() - rc.y))));
+      }
+    }
+    const std::vector<cv::Point> roi = image::HandleRoiFromEdges(gray, contour, margin, within);
     Verdict v;
     v.item_id = item.id;
     v.type = Verification::kLatchedUnlatched;
@@ -283,12 +315,31 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
       v.reason = "no handle edges in the upper half of the door";
     } else {
       double otsu = 0;
-      v.score = image::BlackAreaRatio(gray, roi, &otsu);
+      const double black = image::BlackAreaRatio(gray, roi, &otsu);
       v.roi = ToEigen(roi);
+      // Ours: the handle's length within its recess against the CAD's flush ratio (the handle
+      // and recess parts projected from the best pose). On renders the thesis's black-area ratio
+      // read 0.38–0.43 latched and 0.44–0.60 unlatched (overlapping by view); the length ratio
+      // read 0.83–0.85 latched (CAD 0.85) and 0.55–0.76 unlatched.
+      const double len = image::BrightBlobLengthRatio(gray, roi, otsu);
+      const Eigen::Isometry3d& X_AR_best = a.pose.ok ? a.pose.X_AR : view.X_AR_prior;
+      const ProjectedItem ph = ProjectItem(cam, *ctx.prior->cad, item, X_AR_best, view.commanded, {p_.handle_part});
+      const ProjectedItem pr = ProjectItem(cam, *ctx.prior->cad, item, X_AR_best, view.commanded, {p_.recess_part});
+      double expected = 0;
+      if (ph.outline_px.size() >= 3 && pr.outline_px.size() >= 3) {
+        const cv::RotatedRect a1 = cv::minAreaRect(ToCvPoints(ph.outline_px)), a2 = cv::minAreaRect(ToCvPoints(pr.outline_px));
+        expected = std::max(a1.size.width, a1.size.height) / std::max(1.0f, std::max(a2.size.width, a2.size.height));
+      }
+      const double s_black = black / p_.latch_threshold;
+      const double s_len = expected > 0 ? std::abs(len - expected) / p_.handle_length_tolerance : 0.0;
+      v.score = std::max(s_black, s_len);
+      v.threshold = 1.0;
       v.outcome = v.score > v.threshold ? Outcome::kIrregular : Outcome::kRegular;
-      std::snprintf(buf, sizeof buf, "%s: black-area ratio of the handle ROI %.3f %s %.3f (Otsu %.0f)",
-                    v.outcome == Outcome::kIrregular ? "UNLATCHED" : "LATCHED", v.score,
-                    v.outcome == Outcome::kIrregular ? ">" : "<=", v.threshold, otsu);
+      std::snprintf(buf, sizeof buf,
+                    "%s: black-area ratio of the handle ROI %.3f (thesis, threshold %.3f, Otsu %.0f); handle length "
+                    "%.3f of the recess vs %.3f flush (CAD), tolerance %.3f",
+                    v.outcome == Outcome::kIrregular ? "UNLATCHED" : "LATCHED", black, p_.latch_threshold, otsu, len,
+                    expected, p_.handle_length_tolerance);
       v.reason = buf;
     }
     a.evidence.push_back(v);
