@@ -119,7 +119,7 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
   };
   const double tan_half = std::max(3.0, 0.5 * depth_px);  // tangent from ± this arc length
   const double outer_from = 0.5 * depth_px, outer_to = depth_px;
-  std::vector<double> skin_level, missing;
+  std::vector<double> skin_level, missing, contrast;
   std::vector<cv::Point2d> normals;
   for (double t = 0; t < L; t += step_px) {
     const cv::Point2d p = at(t);
@@ -157,6 +157,7 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
     if (!inside_ok) continue;
     const double skin = out[out.size() / 2];
     missing.push_back(skin - vmin < std::max(10.0, 0.08 * skin) ? 1.0 : 0.0);
+    contrast.push_back(skin > 0 ? (skin - vmin) / skin : 0.0);
     r.widths_px.push_back(dark);
     skin_level.push_back(out[out.size() / 2]);
     r.positions.emplace_back(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
@@ -176,6 +177,11 @@ DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::P
     r.max_run_px = std::max(r.max_run_px, acc / run);
   }
   r.ratio = r.max_run_px / std::max(r.median_px, 1.0);
+  {
+    std::vector<double> cs = contrast;
+    std::nth_element(cs.begin(), cs.begin() + cs.size() / 2, cs.end());
+    r.seam_contrast = cs[cs.size() / 2];
+  }
   {
     double macc = 0;
     for (size_t k = 0; k < run; ++k) macc += missing[k % m];

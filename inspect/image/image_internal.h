@@ -351,6 +351,9 @@ struct DarkBandResult {
   /// skin). A closed door's seam runs all round; a door swung a few degrees toward the camera
   /// hides it under its raised edge.
   double missing_run = 0;
+  /// Median over positions of the seam's contrast (skin − darkest sample) / skin: how visible
+  /// the seam is where it is. missing_run is only evidence when the seam is clearly visible.
+  double seam_contrast = 0;
 };
 DarkBandResult DarkBandAlongContour(const cv::Mat& gray, const std::vector<cv::Point>& contour, double step_px,
                                     double depth_px, double relative_dark = 0.75);

@@ -48,6 +48,9 @@ struct OxygenBayParams {
   /// toward the camera hides its seam under the raised edge (open 5° seen from aft: 0.29, no
   /// other cue). Closed doors read 0.00 on every render we looked at.
   double seam_missing_threshold = 0.2;
+  /// Median seam contrast (of the skin) required for the missing-seam test. 0 (off): at 0.35 it
+  /// removed one false OPEN but made an open door at night (contrast 0.18) a missed defect.
+  double seam_min_contrast = 0;
   double band_depth_frac = 0.08;        ///< band measured up to this × the door's smaller extent inward
   double latch_threshold = 0.5;         ///< §3.6.1.8 black-area ratio of the handle ROI (latched ≤ 0.43 on renders)
   double handle_margin_frac = 0.06;     ///< erosion of the door region before the handle edges, × smaller extent
@@ -263,7 +266,11 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
     v.threshold = 1.0;
     const double s_mean = sw.mean_difference / p_.closed_open_threshold;
     const double s_band = band.widths_px.empty() ? 0.0 : band.ratio / p_.band_ratio_threshold;
-    const double s_missing = band.widths_px.empty() ? 0.0 : band.missing_run / p_.seam_missing_threshold;
+    // The missing-seam evidence only where the seam is clearly visible elsewhere (a low-contrast
+    // night image loses parts of a closed door's seam: a false OPEN on a render).
+    const double s_missing = band.widths_px.empty() || band.seam_contrast < p_.seam_min_contrast
+                                 ? 0.0
+                                 : band.missing_run / p_.seam_missing_threshold;
     const double s_panel = band.widths_px.empty() ? 0.0 : std::abs(band.panel_step) / p_.panel_step_threshold;
     v.score = std::max({s_mean, s_band, s_missing, s_panel});
     if (sw.differences.empty()) {
@@ -274,10 +281,10 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
       std::snprintf(buf, sizeof buf,
                     "%s: window mean |inner-outer| %.3f (thesis, threshold %.3f; %zu windows of %d px); dark band "
                     "widest run %.1f px vs median %.1f px = %.2f (threshold %.2f); seam missing on %.2f of the "
-                    "worst run (threshold %.2f); panel step %+.3f (threshold %.2f)",
+                    "worst run (threshold %.2f, seam contrast %.2f); panel step %+.3f (threshold %.2f)",
                     v.outcome == Outcome::kIrregular ? "OPEN" : "CLOSED", sw.mean_difference,
                     p_.closed_open_threshold, sw.differences.size(), window, band.max_run_px, band.median_px,
-                    band.ratio, p_.band_ratio_threshold, band.missing_run, p_.seam_missing_threshold, band.panel_step,
+                    band.ratio, p_.band_ratio_threshold, band.missing_run, p_.seam_missing_threshold, band.seam_contrast, band.panel_step,
                     p_.panel_step_threshold);
       v.reason = buf;
     }
@@ -304,7 +311,22 @@ ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput
                               static_cast<int>(std::lround(rc.y + 1.25 * (q.y() - rc.y))));
       }
     }
-    const std::vector<cv::Point> roi = image::HandleRoiFromEdges(gray, contour, margin, within);
+    std::vector<cv::Point> roi = image::HandleRoiFromEdges(gray, contour, margin, within);
+    if (roi.size() >= 3 && within.size() >= 3) {
+      // …and clipped to the recess grown by 10 % (a streak's edges inside the search area must not
+      // widen the hull over the skin: on a render the ROI then read 0.34 black for a handle out).
+      const cv::Point2d rc = image::ContourCentroid(within);
+      std::vector<cv::Point2f> clip, hull_f(roi.begin(), roi.end()), inter;
+      for (const auto& q : within)
+        clip.emplace_back(static_cast<float>(rc.x + (q.x - rc.x) * 1.10 / 1.25),
+                          static_cast<float>(rc.y + (q.y - rc.y) * 1.10 / 1.25));
+      std::vector<cv::Point2f> clip_hull;
+      cv::convexHull(clip, clip_hull);
+      if (cv::intersectConvexConvex(hull_f, clip_hull, inter, true) > 0 && inter.size() >= 3) {
+        roi.clear();
+        for (const auto& q : inter) roi.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+      }
+    }
     Verdict v;
     v.item_id = item.id;
     v.type = Verification::kLatchedUnlatched;
