@@ -183,6 +183,8 @@ TEST(Metrics, MetricValueCoversEveryField) {
       {"reported", m.reported = v++},
       {"false_defects", m.false_defects = v++},
       {"features_as_defects", m.features_as_defects = v++},
+      {"wrong_type", m.wrong_type = v++},
+      {"duplicate_reports", m.duplicate_reports = v++},
       {"clean_clouds", m.clean_clouds = v++},
       {"false_defects_in_clean_clouds", m.false_defects_in_clean_clouds = v++},
       {"recall", m.recall = 0.5 + v++},
