@@ -2606,6 +2606,20 @@ class OsmesaRasterizer final : public Rasterizer {
   // ---- distortion / resampling ----
   void PrepareDistortion(const CameraIntrinsics& k) {
     if (maps_.computed && SameIntrinsics(maps_.key, k)) return;
+    // The walk-around alternates between the wide and the zoomed camera: the maps of the last
+    // few intrinsics are kept instead of being recomputed on every switch (same maps either way).
+    for (auto it = map_cache_.begin(); it != map_cache_.end(); ++it) {
+      if (!SameIntrinsics(it->key, k)) continue;
+      DistortionMaps found = std::move(*it);
+      map_cache_.erase(it);
+      if (maps_.computed) map_cache_.push_back(std::move(maps_));
+      maps_ = std::move(found);
+      return;
+    }
+    if (maps_.computed) {
+      map_cache_.push_back(std::move(maps_));
+      if (map_cache_.size() > kDistortionMapCache) map_cache_.erase(map_cache_.begin());
+    }
     maps_ = DistortionMaps{};
     maps_.computed = true;
     maps_.key = k;
@@ -3344,6 +3358,10 @@ class OsmesaRasterizer final : public Rasterizer {
   GLuint ground_fine_tex_ = 0, ground_coarse_tex_ = 0;
   int atlas_w_ = 0, atlas_h_ = 0;
   DistortionMaps maps_;
+  /// Maps of other intrinsics computed before, most recent last (PrepareDistortion); ~40 MB each
+  /// at 1920×1080.
+  static constexpr size_t kDistortionMapCache = 3;
+  std::vector<DistortionMaps> map_cache_;
   int target_w_ = 0, target_h_ = 0;
   GLuint msaa_fbo_ = 0, resolve_fbo_ = 0, gt_fbo_ = 0, mask_fbo_ = 0, mask_tex_ = 0;
   GLuint msaa_color_ = 0, msaa_depth_ = 0, gt_depth_ = 0;
