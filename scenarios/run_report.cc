@@ -129,6 +129,24 @@ const char* TypeColour(const std::string& type) {
   return "#7f7f7f";
 }
 
+// A failure record (README "File formats"): format, kind, the record's ids, failures, run
+// options, the expected hashes and the whole case, in this key order.
+std::string FailureRecordJson(const std::string& kind, const std::string& case_id,
+                              const std::vector<std::pair<std::string, std::string>>& ids,
+                              const std::vector<std::string>& failures, const std::string& run_options_json,
+                              ordered_json expected, const CaseRecord& rec) {
+  ordered_json f;
+  f["format"] = "preflight-failure/1";
+  f["kind"] = kind;
+  f["case_id"] = case_id;
+  for (const auto& [k, v] : ids) f[k] = v;
+  f["failures"] = failures;
+  f["run_options"] = ordered_json::parse(run_options_json);
+  f["expected"] = std::move(expected);
+  f["case"] = ordered_json::parse(CaseToJson(rec));
+  return f.dump(2) + "\n";
+}
+
 }  // namespace
 
 // ---- run options ------------------------------------------------------------------------------
@@ -317,17 +335,10 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
     }
     if (failed) {
       const ScanHashes h = HashesOf(s);
-      ordered_json f;
-      f["format"] = "preflight-failure/1";
-      f["kind"] = "scan";
-      f["case_id"] = c.case_id;
-      f["scan_id"] = r.scan_id;
-      f["failures"] = s.failures;
-      f["run_options"] = ordered_json::parse(RunOptionsJson(run_options_));
-      f["expected"] = {{"cloud_pcd_hash", h.cloud}, {"verdict_hash", h.verdict}};
-      f["case"] = ordered_json::parse(CaseToJson(c.record));
       r.failure_record = "failures/" + SafePathComponent(c.case_id) + "__" + SafePathComponent(r.scan_id) + ".json";
-      dir_->Write(px + r.failure_record, f.dump(2) + "\n");
+      dir_->Write(px + r.failure_record,
+                  FailureRecordJson("scan", c.case_id, {{"scan_id", r.scan_id}}, s.failures, RunOptionsJson(run_options_),
+                                    {{"cloud_pcd_hash", h.cloud}, {"verdict_hash", h.verdict}}, c.record));
     }
     rows.push_back(std::move(r));
   }
@@ -345,19 +356,12 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
     }
     if (failed) {
       const ViewHashes h = HashesOf(it);
-      ordered_json f;
-      f["format"] = "preflight-failure/1";
-      f["kind"] = "view";
-      f["case_id"] = c.case_id;
-      f["checkpoint"] = it.checkpoint_id;
-      f["item_id"] = it.item_id;
-      f["failures"] = it.failures;
-      f["run_options"] = ordered_json::parse(RunOptionsJson(run_options_));
-      f["expected"] = {{"image_hashes", h.images}, {"verdict_hash", h.verdict}};
-      f["case"] = ordered_json::parse(CaseToJson(c.record));
-      r.failure_record =
-          "failures/" + SafePathComponent(c.case_id) + "__" + SafePathComponent(it.checkpoint_id) + "__" + SafePathComponent(it.item_id) + ".json";
-      dir_->Write(px + r.failure_record, f.dump(2) + "\n");
+      r.failure_record = "failures/" + SafePathComponent(c.case_id) + "__" + SafePathComponent(it.checkpoint_id) + "__" +
+                         SafePathComponent(it.item_id) + ".json";
+      dir_->Write(px + r.failure_record,
+                  FailureRecordJson("view", c.case_id, {{"checkpoint", it.checkpoint_id}, {"item_id", it.item_id}},
+                                    it.failures, RunOptionsJson(run_options_),
+                                    {{"image_hashes", h.images}, {"verdict_hash", h.verdict}}, c.record));
     }
     for (WalkImage& w : r.item.images) w.photo = Image8{};
     items.push_back(std::move(r));

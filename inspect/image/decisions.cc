@@ -8,22 +8,33 @@
 
 namespace preflight::image {
 
+// The contour's bounding box grown by `pad` px on every side and clipped to the image, and the
+// contour filled (255) in a mask of that box. @return false when the box is empty.
+static bool PaddedContourMask(const std::vector<cv::Point>& contour, int pad, cv::Size image, cv::Rect* box,
+                              cv::Mat* mask) {
+  cv::Rect bb = cv::boundingRect(contour);
+  bb.x -= pad;
+  bb.y -= pad;
+  bb.width += 2 * pad;
+  bb.height += 2 * pad;
+  bb &= cv::Rect(0, 0, image.width, image.height);
+  if (bb.area() == 0) return false;
+  *mask = cv::Mat::zeros(bb.size(), CV_8UC1);
+  std::vector<std::vector<cv::Point>> cs{contour};
+  cv::drawContours(*mask, cs, 0, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0, -bb.tl());
+  *box = bb;
+  return true;
+}
+
 SlidingWindowResult SlidingWindowContrast(const cv::Mat& eq, const std::vector<cv::Point>& contour, int window_px,
                                           double step_px) {
   SlidingWindowResult r;
   if (contour.size() < 3 || window_px < 3) return r;
   const int half = window_px / 2;
-  cv::Rect bb = cv::boundingRect(contour);
-  bb.x -= half + 1;
-  bb.y -= half + 1;
-  bb.width += 2 * half + 2;
-  bb.height += 2 * half + 2;
-  bb &= cv::Rect(0, 0, eq.cols, eq.rows);
-  if (bb.area() == 0) return r;
   // The contour's region in the local frame.
-  cv::Mat inside = cv::Mat::zeros(bb.size(), CV_8UC1);
-  std::vector<std::vector<cv::Point>> cs{contour};
-  cv::drawContours(inside, cs, 0, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0, -bb.tl());
+  cv::Rect bb;
+  cv::Mat inside;
+  if (!PaddedContourMask(contour, half + 1, eq.size(), &bb, &inside)) return r;
   const cv::Mat img = eq(bb);
   // Positions every step_px of arc length.
   double carry = 0;
@@ -218,17 +229,10 @@ std::vector<cv::Point> HandleRoiFromEdges(const cv::Mat& gray, const std::vector
                                           const std::vector<cv::Point>& within) {
   std::vector<cv::Point> hull;
   if (door.size() < 3) return hull;
-  cv::Rect bb = cv::boundingRect(door);
   // Padded so that the erosion also works from the bounding box's sides.
-  bb.x -= margin + 2;
-  bb.y -= margin + 2;
-  bb.width += 2 * margin + 4;
-  bb.height += 2 * margin + 4;
-  bb &= cv::Rect(0, 0, gray.cols, gray.rows);
-  if (bb.area() == 0) return hull;
-  cv::Mat region = cv::Mat::zeros(bb.size(), CV_8UC1);
-  std::vector<std::vector<cv::Point>> cs{door};
-  cv::drawContours(region, cs, 0, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0, -bb.tl());
+  cv::Rect bb;
+  cv::Mat region;
+  if (!PaddedContourMask(door, margin + 2, gray.size(), &bb, &region)) return hull;
   if (margin > 0)
     cv::erode(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));
   // Upper half (image y) of the big ROI.
