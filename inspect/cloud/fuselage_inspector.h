@@ -102,8 +102,11 @@ struct CloudInspectorOptions {
   bool detect_scratches = true;
   double scratch_line_length = 40.0e-3;  ///< window length of the line detector (m)
   /// Detection threshold of the line detector: groove band below BOTH side bands by at least
-  /// this many standard errors (dimensionless).
-  double scratch_line_z = 4.5;
+  /// this many standard errors (dimensionless). 4.0 (was 4.5 until session 10): at 4.5 the
+  /// hangar scratch at 1.9 mm spacing was missed in 5 of 50 noise seeds; at 4.0 in none, and the
+  /// per-section groove fits still reject the noise (0 defects on 50 clean clouds,
+  /// tests/inspect/cloud_property_test.cc).
+  double scratch_line_z = 4.0;
   /// Fragments whose long axes differ by at most this are collinear (rad).
   double scratch_merge_angle = 6.0 * 0.017453292519943295;
   /// Largest gap between collinear fragments' extents along the axis that is still merged (m).

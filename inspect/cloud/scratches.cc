@@ -63,6 +63,27 @@ struct Section {
   double zz = 0;                                // Σ z²
 };
 
+/// Least squares of z = a + b s + c t + D·g with the groove column's sums (Σg, Σgs, Σgt, Σg²,
+/// Σgz) beside the section's plane sums: the right-hand side `b`, the solution `c` = (a, b, c, D)
+/// and the inverse normal matrix (its (3,3) entry is D's variance per unit noise). False when
+/// singular.
+bool SolvePlaneGroove(const Section& sec, double g1, double gs, double gt, double gg, double gz, Eigen::Vector4d* b,
+                      Eigen::Vector4d* c, Eigen::Matrix4d* inv) {
+  Eigen::Matrix4d A;
+  A.topLeftCorner<3, 3>() = sec.A;
+  A(0, 3) = A(3, 0) = g1;
+  A(1, 3) = A(3, 1) = gs;
+  A(2, 3) = A(3, 2) = gt;
+  A(3, 3) = gg;
+  b->head<3>() = sec.b;
+  (*b)[3] = gz;
+  Eigen::FullPivLU<Eigen::Matrix4d> lu(A);
+  if (lu.rank() < 4) return false;
+  *inv = lu.inverse();
+  *c = *inv * *b;
+  return true;
+}
+
 /// Least squares of z = a + b s + c t − D·g((s − s0)/hw): returns the SSR, D and its standard
 /// error (per unit noise). False when singular. The section is sorted by s and carries its
 /// plane sums, so only the points inside the groove are visited (speed).
@@ -85,19 +106,9 @@ bool FitSection(const Section& sec, double s0, double hw, double* ssr, double* d
     gz += g * sec.z[k];
   }
   if (in < 2) return false;
-  Eigen::Matrix4d A;
-  A.topLeftCorner<3, 3>() = sec.A;
-  A(0, 3) = A(3, 0) = g1;
-  A(1, 3) = A(3, 1) = gs;
-  A(2, 3) = A(3, 2) = gt;
-  A(3, 3) = gg;
-  Eigen::Vector4d b;
-  b.head<3>() = sec.b;
-  b[3] = gz;
-  Eigen::FullPivLU<Eigen::Matrix4d> lu(A);
-  if (lu.rank() < 4) return false;
-  const Eigen::Matrix4d Ai = lu.inverse();
-  const Eigen::Vector4d c = Ai * b;
+  Eigen::Vector4d b, c;
+  Eigen::Matrix4d Ai;
+  if (!SolvePlaneGroove(sec, g1, gs, gt, gg, gz, &b, &c, &Ai)) return false;
   *ssr = std::max(0.0, sec.zz - c.dot(b));
   *depth = c[3];
   *depth_se = std::sqrt(std::max(Ai(3, 3), 0.0));
@@ -413,20 +424,23 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
   std::vector<std::vector<int>> scratch_points;
   std::vector<Eigen::Vector2d> scratch_centres;
   const double min_depth = std::max(o.min_defect_depth, 5.0 * std::max(d.sigma_s, 1e-7));
-  for (int root = 0; root < nf; ++root) {
-    if (find(root) != root) continue;
+  // One group of fragments → one scratch (false when it is none), its C4 pieces in `removed`.
+  struct Characterized {
+    CloudDefect df;
+    std::vector<int> points;
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero(), axis = Eigen::Vector2d::UnitX();
+    std::vector<int> removed;
+  };
+  auto characterize = [&](const std::vector<int>& members, Characterized* res) -> bool {
     Fragment g;
-    std::vector<int> members;
     std::vector<uint8_t> seen(n, 0);
-    for (int f = 0; f < nf; ++f) {
-      if (find(f) != root) continue;
-      members.push_back(f);
+    for (int f : members) {
       for (int i : frags[f].points)
         if (!seen[i]) seen[i] = 1, g.points.push_back(i);
     }
     std::sort(g.points.begin(), g.points.end());
     Describe(s1, &g);
-    if (g.t1 - g.t0 < std::max(o.scratch_min_aspect * 3.0e-3, 0.5 * L)) continue;  // too short for a scratch
+    if (g.t1 - g.t0 < std::max(o.scratch_min_aspect * 3.0e-3, 0.5 * L)) return false;  // too short for a scratch
     const Eigen::Vector2d a = g.axis, nrm(-a.y(), a.x());
     // Sections of length Ls along the axis over the group's extent plus L (the line window:
     // the detector may see only the stronger part of a long groove) each side.
@@ -492,7 +506,7 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
     int core0 = ns, core1 = -1;
     for (int k = 0; k < ns; ++k)
       if (secs[k].tc >= g.t0 - 0.5 * Ls && secs[k].tc <= g.t1 + 0.5 * Ls) core0 = std::min(core0, k), core1 = k;
-    if (core1 < core0) continue;
+    if (core1 < core0) return false;
     int lo = core0, hi = core1;
     // The run may reach the end of the sections laid over the group's extent ± L: a long (bent)
     // scratch whose detected fragments cover only part of it. Sections are then added beyond,
@@ -563,7 +577,7 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
     std::vector<int> sig;
     for (int k = lo; k <= hi; ++k)
       if (z_free[k] >= kSectionZ) sig.push_back(k);
-    if (static_cast<int>(sig.size()) < 3) continue;
+    if (static_cast<int>(sig.size()) < 3) return false;
     double sw = 0, st = 0, ss = 0, stt = 0, sts = 0;
     for (int k : sig) {
       const double wk = z_free[k] * z_free[k];
@@ -578,11 +592,21 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
     // takes the weighted line through the significant offsets within ±30 mm of it (the global
     // line when fewer than 3 are there).
     auto centre_s = [&](double tc) {
+      // The window: ±30 mm, widened to the 3rd-nearest significant section (near an end of
+      // the scratch the line continues the last sections, not the global line).
+      double d1 = 1e300, d2 = 1e300, d3 = 1e300;
+      for (int k : sig) {
+        const double ad = std::abs(secs[k].tc - tc);
+        if (ad < d1) d3 = d2, d2 = d1, d1 = ad;
+        else if (ad < d2) d3 = d2, d2 = ad;
+        else if (ad < d3) d3 = ad;
+      }
+      const double win = std::max(30.0e-3, d3 < 1e299 ? d3 : 0.0) + 1e-9;
       double w0 = 0, w1 = 0, w2 = 0, ws = 0, wts = 0;
       int cnt = 0;
       for (int k : sig) {
         const double dt = secs[k].tc - tc;
-        if (std::abs(dt) > 30.0e-3) continue;
+        if (std::abs(dt) > win) continue;
         const double wk = z_free[k] * z_free[k];
         w0 += wk, w1 += wk * dt, w2 += wk * dt * dt, ws += wk * s0_free[k], wts += wk * dt * s0_free[k];
         ++cnt;
@@ -593,7 +617,7 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
     };
     // (iii) Depth per section on the fixed centreline and width (no search: no max-of-noise
     // bias), over the sections from the first to the last significant one.
-    const int k_first = sig.front(), k_last = sig.back();
+    int k_first = sig.front(), k_last = sig.back();
     std::vector<double> depths;
     double deepest = -1;
     int k_deep = k_first;
@@ -608,20 +632,160 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
       inside_total += inside;
       if (D > deepest) deepest = D, k_deep = k;
     }
-    if (depths.size() < 3) continue;
+    if (depths.size() < 3) return false;
     const double depth = InterquartileMean(depths);
-    // Length along the groove: the polyline through the sections' centreline points (t, s(t))
-    // plus one section (half a section beyond each end) — the arc length of a bent scratch, not
-    // the chord of its oriented box.
-    double length = Ls;
-    for (int k = k_first; k < k_last; ++k)
-      length += std::hypot(secs[k + 1].tc - secs[k].tc, centre_s(secs[k + 1].tc) - centre_s(secs[k].tc));
+
+    // (iv) Extent (issue 25: the run rule above breaks where two consecutive sections of a
+    // sparse groove fall under z = 3.5 by noise, and its ends are quantized to a section,
+    // 11.4 mm at 1.9 mm spacing). With the centreline, width and depth now known, each section
+    // k gives an unbiased depth D_k ± s_k on that fixed centreline (no offset search, so no
+    // max-of-noise), and the groove's extent is the likelihood-ratio segment: section k adds
+    // LLR_k = (2 D_k D − D²) / (2 s_k²) (groove of depth D vs. none, Gaussian D_k); the segment
+    // [k_a, k_b] ⊇ the significant run maximizes Σ LLR. A weak section inside a groove costs
+    // ~z²/2 and is bridged when the sections after it carry the groove on; beyond the true end
+    // each section costs ~z²/2 on average, so noise does not extend it. Sections are added
+    // beyond the segment (kLook of them) until it stops growing or the cloud ends.
+    constexpr int kLook = 4;
+    constexpr double kTrack = 1.0e-3;
+    constexpr double kTrackZ = 2.5;  // sections of the segment that steer the centreline  // centreline tracking: ± this around the prediction
+    std::vector<double> llr, s_loc(ns, 0.0), z_loc(ns, 0.0);
+    // Section k's depth on the centreline predicted at its centre, re-searched within ±kTrack
+    // (a polyline scratch bends off the extrapolated line by ~1 mm over 20 mm; a tracking range
+    // this small keeps the max-of-noise bias of the search at about one standard error).
+    auto section_llr = [&](int k) {
+      const double sp = centre_s(secs[k].tc);
+      // Beyond the centreline's sections the search widens with the distance (a bend of up
+      // to ~3°: 0.05 mm per mm).
+      double dist = 0;
+      if (!sig.empty()) dist = std::max({0.0, secs[sig.front()].tc - secs[k].tc, secs[k].tc - secs[sig.back()].tc});
+      const double range = kTrack + 0.05 * dist;
+      double best = 1e300, Dk = 0, sek = 1;
+      bool any = false;
+      for (double ds = -range; ds <= range + 1e-12; ds += 0.2e-3) {
+        double ssr, D, se;
+        int inside;
+        if (!FitSection(secs[k], sp + ds, hw_best, &ssr, &D, &se, &inside)) continue;
+        if (ssr < best) best = ssr, Dk = D, sek = se, s_loc[k] = sp + ds, any = true;
+      }
+      if (!any) return -1e300;
+      const double sk = sek * sigma_r, zD = depth / sk;
+      z_loc[k] = Dk / sk;
+      // Beyond the centreline's sections the wider search takes the best of ~(1 + 2·range/hw)
+      // independent fits instead of (1 + 2·kTrack/hw): the growth of its expected maximum
+      // under noise, sqrt(2 ln ratio), is taken off before the likelihood ratio, or a wide
+      // search would creep into the noise beyond the ends.
+      const double n_ratio = (1 + 2 * range / hw_best) / (1 + 2 * kTrack / hw_best);
+      const double z_eff = z_loc[k] - std::sqrt(2 * std::log(n_ratio));
+      return (2 * z_eff * zD - zD * zD) / 2;
+    };
+    int k_a = k_first, k_b = k_last;
+    std::vector<int> sig_prev;
+    for (int iter = 0; iter < 64; ++iter) {
+      llr.assign(ns, -1e300);
+      s_loc.resize(ns, 0.0);
+      z_loc.resize(ns, 0.0);
+      for (int k = 0; k < ns; ++k) llr[k] = section_llr(k);
+      // The maximum-sum segment that overlaps the significant run (Kadane, leftmost on ties).
+      double best = -1e300, run = 0;
+      int start = 0;
+      bool found = false;
+      for (int k = 0; k < ns; ++k) {
+        if (llr[k] <= -1e299) { run = 0, start = k + 1; continue; }
+        if (run <= 0) run = 0, start = k;
+        run += llr[k];
+        if (run > best && k >= k_first && start <= k_last) best = run, k_a = start, k_b = k, found = true;
+      }
+      if (!found) break;
+      bool grew = false;
+      while (grow_lo && k_a - kLook < 0) {
+        grow_lo = extend(false);
+        if (!grow_lo) break;
+        for (int& k : sig) ++k;
+        ++k_first, ++k_last, ++k_deep, ++k_a, ++k_b;
+        s_loc.insert(s_loc.begin(), 0.0);
+        z_loc.insert(z_loc.begin(), 0.0);
+        grew = true;
+      }
+      while (grow_hi && k_b + kLook >= ns) {
+        grow_hi = extend(true);
+        if (!grow_hi) break;
+        grew = true;
+      }
+      // The centreline follows the segment's significant sections (tracked offsets).
+      std::vector<int> sig_new;
+      for (int k = k_a; k <= k_b; ++k)
+        if (z_loc[k] >= kTrackZ) sig_new.push_back(k);
+      if (sig_new.size() >= 3) {
+        for (int k : sig_new) s0_free[k] = s_loc[k], z_free[k] = z_loc[k];
+        sig = sig_new;
+      }
+      if (!grew && sig == sig_prev) break;
+      sig_prev = sig;
+    }
+    // Ends to a fraction of a section: the change point of a groove that stops inside a window
+    // of two sections around each end (least squares of plane + D·g over the points before the
+    // end only, the end on a grid of spacing/4; ties take the middle of the flat run).
+    auto refine_end = [&](int k, bool at_hi) {
+      const double Tc = secs[k].tc, Lw = 1.5 * Ls;  // section k and its two neighbours
+      Section w;
+      const Eigen::Vector2d c = g.centre + Tc * a;
+      img.ForEachInRadius(s1, c.x(), c.y(), std::hypot(Lw, Sw + 0.05 * Lw + std::abs(centre_s(Tc))), [&](int j, double dx, double dy) {
+        if (!d.valid[j]) return;
+        const double t = dx * a.x() + dy * a.y(), s = dx * nrm.x() + dy * nrm.y();
+        if (std::abs(t) > Lw || std::abs(s - centre_s(Tc + t)) > Sw) return;
+        w.t.push_back(t);
+        w.s.push_back(s);
+        w.z.push_back(rh[j]);
+      });
+      const double fallback = secs[k].tc + (at_hi ? 0.5 : -0.5) * Ls;
+      if (w.z.size() < 16) return fallback;
+      const double zm = std::accumulate(w.z.begin(), w.z.end(), 0.0) / static_cast<double>(w.z.size());
+      for (double& v : w.z) v -= zm;
+      PrepareSection(&w);
+      std::vector<double> gv(w.z.size());
+      for (size_t i = 0; i < w.z.size(); ++i) gv[i] = -Groove((w.s[i] - centre_s(Tc + w.t[i])) / hw_best);
+      const double plane_ssr = PlaneSsr(w);
+      const double step = 0.25 * spacing;
+      const int nstep = static_cast<int>(std::floor(2 * Lw / step));
+      double best = 1e300;
+      int best0 = -1, best1 = -1;
+      for (int m = 0; m <= nstep; ++m) {
+        const double te = -Lw + m * step;
+        double g1 = 0, gs = 0, gt = 0, gg = 0, gz = 0;
+        int in = 0;
+        for (size_t i = 0; i < gv.size(); ++i) {
+          if (gv[i] == 0 || (at_hi ? w.t[i] >= te : w.t[i] <= te)) continue;
+          ++in;
+          g1 += gv[i], gs += gv[i] * w.s[i], gt += gv[i] * w.t[i], gg += gv[i] * gv[i], gz += gv[i] * w.z[i];
+        }
+        double ssr = plane_ssr;  // no groove before te (or a bump, not a groove)
+        Eigen::Vector4d b, cf;
+        Eigen::Matrix4d inv;
+        if (in >= 2 && SolvePlaneGroove(w, g1, gs, gt, gg, gz, &b, &cf, &inv) && cf[3] > 0)
+          ssr = std::max(0.0, w.zz - cf.dot(b));
+        if (ssr < best) best = ssr, best0 = best1 = m;
+        else if (ssr == best && best1 == m - 1) best1 = m;
+      }
+      if (best0 < 0) return fallback;
+      return Tc - Lw + 0.5 * (best0 + best1) * step;
+    };
+    k_first = k_a, k_last = k_b;
+    const double T_lo = refine_end(k_first, false), T_hi = refine_end(k_last, true);
+    // Length along the groove: the polyline through the centreline points (t, s(t)) from one
+    // end to the other via the sections' centres — the arc length of a bent scratch, not the
+    // chord of its oriented box.
+    double length = 0, t_prev = T_lo;
+    for (int k = k_first; k <= k_last + 1; ++k) {
+      const double t_next = k <= k_last ? std::clamp(secs[k].tc, T_lo, T_hi) : T_hi;
+      length += std::hypot(t_next - t_prev, centre_s(t_next) - centre_s(t_prev));
+      t_prev = t_next;
+    }
     const double width = 2 * hw_best;
-    if (depth < min_depth || length < o.scratch_min_aspect * width) continue;
+    if (depth < min_depth || length < o.scratch_min_aspect * width) return false;
 
     // Axis refined by the centreline slope; the centre on the centreline at mid extent.
     const Eigen::Vector2d axis = (a + q * nrm).normalized();
-    const double t_mid = 0.5 * (secs[k_first].tc + secs[k_last].tc);
+    const double t_mid = 0.5 * (T_lo + T_hi);
     const Eigen::Vector2d centre = g.centre + t_mid * a + centre_s(t_mid) * nrm;
     const Eigen::Vector2d deep2 = g.centre + secs[k_deep].tc * a + centre_s(secs[k_deep].tc) * nrm;
     auto surface_z = [&](const Eigen::Vector2d& xy) {  // smoothed surface height of the nearest point
@@ -655,12 +819,14 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
     df.point_count = inside_total;
     df.score = depth / std::max(d.sigma_s, 1e-7);
     df.found_by_line_detector = false;
+    std::vector<uint8_t> rem_local(nd, 0);
     for (int f : members) {
       if (frags[f].defect >= 0) {
         const CloudDefect& m = (*defects)[frags[f].defect];
         df.found_by_region_growing = df.found_by_region_growing || m.found_by_region_growing;
         df.found_by_residual = df.found_by_residual || m.found_by_residual;
-        remove[frags[f].defect] = 1;
+        rem_local[frags[f].defect] = 1;
+        res->removed.push_back(frags[f].defect);
       } else {
         df.found_by_line_detector = true;
       }
@@ -669,7 +835,7 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
     // the scratch that noise made roundish.
     const double band = std::max(hw_best + 2 * spacing, 3.0e-3);
     for (int k = 0; k < nd; ++k) {
-      if (remove[k] || (*defects)[k].depth <= 0 || (*defects)[k].type == CloudDefectType::kFeature) continue;
+      if (remove[k] || rem_local[k] || (*defects)[k].depth <= 0 || (*defects)[k].type == CloudDefectType::kFeature) continue;
       int on = 0;
       for (int i : (*defect_points)[k]) {
         const Eigen::Vector2d r = s1[i].head<2>() - g.centre;
@@ -678,14 +844,100 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
               (std::abs(s - (p + q * t)) <= band || std::abs(s - centre_s(t)) <= band);
       }
       if (on >= 0.6 * static_cast<double>((*defect_points)[k].size())) {
-        remove[k] = 1;
+        rem_local[k] = 1;
+        res->removed.push_back(k);
         df.found_by_region_growing = df.found_by_region_growing || (*defects)[k].found_by_region_growing;
         df.found_by_residual = df.found_by_residual || (*defects)[k].found_by_residual;
       }
     }
-    scratches.push_back(std::move(df));
-    scratch_points.push_back(g.points);
-    scratch_centres.push_back(centre);
+    res->df = std::move(df);
+    res->points = g.points;
+    res->centre = centre;
+    res->axis = axis;
+    return true;
+  };
+  std::vector<std::vector<int>> groups;  // fragment groups of the merge rule, by root order
+  for (int root = 0; root < nf; ++root) {
+    if (find(root) != root) continue;
+    std::vector<int> m;
+    for (int f = 0; f < nf; ++f)
+      if (find(f) == root) m.push_back(f);
+    groups.push_back(std::move(m));
+  }
+  std::vector<Characterized> res(groups.size());
+  std::vector<uint8_t> ok(groups.size(), 0);
+  for (size_t i = 0; i < groups.size(); ++i) ok[i] = characterize(groups[i], &res[i]);
+  // --- 5. Scratches that are one groove: two groups the merge rule kept apart (their
+  // fragments' axes differed, or a gap was too long) whose characterized grooves are collinear
+  // (axes within twice scratch_merge_angle, each centre within max(3 mm, w_i + w_j) of the other's
+  // axis) and overlap or leave at most scratch_merge_gap between their ends are characterized
+  // again as one (issue 25: 4 of 50 seeds of the bent hangar scratch were reported as two).
+  const int ng = static_cast<int>(groups.size());
+  std::vector<int> gparent(ng);
+  std::iota(gparent.begin(), gparent.end(), 0);
+  auto gfind = [&](int x) {
+    while (gparent[x] != x) x = gparent[x] = gparent[gparent[x]];
+    return x;
+  };
+  const double cos_merge2 = std::cos(2 * o.scratch_merge_angle);
+  bool merged = false;
+  for (int i = 0; i < ng; ++i) {
+    for (int j = i + 1; j < ng; ++j) {
+      if (!ok[i] || !ok[j]) continue;
+      const Characterized& A = res[i];
+      const Characterized& B = res[j];
+      if (std::abs(A.axis.dot(B.axis)) < cos_merge2) continue;
+      const Eigen::Vector2d r = B.centre - A.centre;
+      const double tol = std::max(3.0e-3, A.df.width + B.df.width);
+      const Eigen::Vector2d na(-A.axis.y(), A.axis.x()), nb(-B.axis.y(), B.axis.x());
+      if (std::abs(r.dot(na)) > tol || std::abs(r.dot(nb)) > tol) continue;
+      const double along = std::abs(r.dot(A.axis));
+      if (along - 0.5 * (A.df.length + B.df.length) > o.scratch_merge_gap) continue;
+      gparent[gfind(j)] = gfind(i);
+      merged = true;
+    }
+  }
+  if (merged) {
+    std::vector<std::vector<int>> groups2;
+    std::vector<Characterized> res2;
+    std::vector<uint8_t> ok2;
+    for (int i = 0; i < ng; ++i) {
+      if (gfind(i) != i) continue;
+      std::vector<int> idx;
+      for (int j = 0; j < ng; ++j)
+        if (gfind(j) == i) idx.push_back(j);
+      if (idx.size() == 1) {
+        groups2.push_back(groups[i]);
+        res2.push_back(std::move(res[i]));
+        ok2.push_back(ok[i]);
+        continue;
+      }
+      std::vector<int> m;
+      for (int j : idx) m.insert(m.end(), groups[j].begin(), groups[j].end());
+      std::sort(m.begin(), m.end());
+      Characterized one;
+      if (characterize(m, &one)) {
+        groups2.push_back(std::move(m));
+        res2.push_back(std::move(one));
+        ok2.push_back(1);
+      } else {  // the union is not one groove after all: keep the parts
+        for (int j : idx) {
+          groups2.push_back(groups[j]);
+          res2.push_back(std::move(res[j]));
+          ok2.push_back(ok[j]);
+        }
+      }
+    }
+    groups = std::move(groups2);
+    res = std::move(res2);
+    ok = std::move(ok2);
+  }
+  for (size_t i = 0; i < res.size(); ++i) {
+    if (!ok[i]) continue;
+    for (int k : res[i].removed) remove[k] = 1;
+    scratches.push_back(std::move(res[i].df));
+    scratch_points.push_back(std::move(res[i].points));
+    scratch_centres.push_back(res[i].centre);
   }
   if (scratches.empty()) return;
   std::vector<CloudDefect> out;

@@ -39,10 +39,32 @@ TEST(ClosedLoopGate, AcceptanceSweepPasses) {
   EXPECT_NE(r.out.find("gate passed"), std::string::npos) << r.out;
   const auto m = nlohmann::json::parse(ReadFile(out / "metrics.json"));
   EXPECT_EQ(m["totals"]["clouds"].get<int>(), 100);
-  EXPECT_GE(m["totals"]["defects"].get<int>(), 190);  // 2 per cloud; a few may fall off the cloud edge
+  // 2 per cloud, every one scored: the defects sit at fixed offsets from the scan target, inside
+  // the footprint, so none may drop out of the scoring unnoticed (issue 25).
+  EXPECT_EQ(m["totals"]["defects"].get<int>(), 200);
   // Every small defect was re-scanned and merged (about half of the envelope is ≤ 40 mm).
   EXPECT_GE(m["totals"]["closeups"].get<int>(), 60);
   EXPECT_EQ(m["totals"]["closeups_merged"].get<int>(), m["totals"]["closeups"].get<int>());
+  fs::remove_all(out);
+}
+
+// The widened acceptance sweep (issue 25): what the README claims, not a fixed layout — random
+// positions inside the footprint, dents AND protrusions 15–100 mm, a rivet row crossing the
+// footprint near the defects, the scanner's noise off the datasheet by up to ±30 % while the
+// inspector assumes the datasheet's. Its seed (2501) was chosen once and never tuned on; the
+// gate is the issue-6 goal.
+TEST(ClosedLoopGate, WideAcceptanceSweepPasses) {
+  const fs::path out = TempDir("gate_wide");
+  const CliRun r = Preflight("sweep " + Src("scenarios/examples/hangar_wide_acceptance_sweep.yaml") +
+                                 " --jobs 2 --out " + out.string() +
+                                 " --gate \"fnr<=0,false_defects<=0,features_as_defects<=0,wrong_type<=0,"
+                                 "duplicate_reports<=0,depth_err_mean_pct<=3,depth_err_max_pct<=8\"",
+                             "gate");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("gate passed"), std::string::npos) << r.out;
+  const auto m = nlohmann::json::parse(ReadFile(out / "metrics.json"));
+  EXPECT_EQ(m["totals"]["clouds"].get<int>(), 100);
+  EXPECT_EQ(m["totals"]["defects"].get<int>(), 200);
   fs::remove_all(out);
 }
 
