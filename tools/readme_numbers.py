@@ -95,9 +95,8 @@ def row_sample(a):
 def row_raster(a):
     r = bench("preflight_raster_bench", "BM_RasterFrame/1|BM_RasterFrameFullDetail/1|BM_RasterItemView", reps=3)
     get = lambda p: pick(r, p)
-    return "full aircraft %.0f ms (process CPU %.0f ms); full detail %.0f ms; walk-around item view %.0f ms" % (
-        ms(get("BM_RasterFrame/1")), ms(get("BM_RasterFrame/1"), "cpu_time"), ms(get("BM_RasterFrameFullDetail/1")),
-        ms(get("BM_RasterItemView")))
+    return "full aircraft %.0f ms; full detail %.0f ms; walk-around item view %.0f ms (medians of 3)" % (
+        ms(get("BM_RasterFrame/1")), ms(get("BM_RasterFrameFullDetail/1")), ms(get("BM_RasterItemView")))
 
 
 def row_effects(a):

@@ -153,6 +153,52 @@ TEST(CloudProperty, BentScratchLengthHoldsForEverySeed) {
   EXPECT_GE(within, kMinWithinBounds);
 }
 
+// Random straight scratches at the loop's spacing: 40–120 mm long, 1.5–4 mm wide, 0.25–0.6 mm
+// deep (the hangar scratch is the hardest corner: 1.5 × 0.3 mm), any orientation, anywhere on
+// the patch. Every seed: found as one scratch, its direction within 5° (the issue-6 acceptance).
+// The length is reported (same bounds as above), not asserted per seed.
+TEST(CloudProperty, RandomStraightScratchesAreFoundAlongTheirDirection) {
+  constexpr double kOrientationTol = 5 * kDegToRad;
+  FuselageInspector insp;
+  int within = 0;
+  double worst_deg = 0;
+  for (int k = 0; k < kSeeds; ++k) {
+    const uint64_t seed = kFirstSeed + static_cast<uint64_t>(k);
+    Rng rng(seed * 104729 + 7);
+    CloudSpec c;
+    c.surface = Surface::kCylinder;
+    c.seed = seed;
+    c.spacing = kLoopSpacing;
+    c.size_x = 0.37;
+    c.size_y = 0.26;
+    const double len = rng.Uniform(40e-3, 120e-3), width = rng.Uniform(1.5e-3, 4e-3);
+    const double depth = rng.Uniform(0.25e-3, 0.6e-3), angle = rng.Uniform(0, M_PI);
+    const double hx = 0.5 * (c.size_x - len) - 0.02, hy = 0.5 * (c.size_y - len * std::abs(std::sin(angle))) - 0.02;
+    const double x = rng.Uniform(-hx, hx), y = rng.Uniform(-std::max(hy, 0.0), std::max(hy, 0.0));
+    c.grooves = {{x, y, angle, len, width, depth, true}};
+    const auto r = insp.Inspect(MakeCloud(c), Eigen::Isometry3d::Identity());
+    ASSERT_EQ(r.status, CloudInspectionStatus::kOk) << "seed " << seed << ": " << r.reason;
+    const CloudDefect* s = nullptr;
+    int scratches = 0;
+    for (const auto& d : r.defects)
+      if (d.type == CloudDefectType::kScratch) s = &d, ++scratches;
+    EXPECT_EQ(r.NumDefects(), 1) << "seed " << seed << ": " << r.reason;
+    if (scratches != 1) {
+      ADD_FAILURE() << "seed " << seed << ": " << scratches << " scratches (L " << len * 1e3 << " W " << width * 1e3
+                    << " d " << depth * 1e3 << " mm, " << angle / kDegToRad << " deg); " << r.reason;
+      continue;
+    }
+    const Eigen::Vector3d a = testclouds::ToScanner(c, x - 0.5 * len * std::cos(angle), y - 0.5 * len * std::sin(angle)),
+                          b = testclouds::ToScanner(c, x + 0.5 * len * std::cos(angle), y + 0.5 * len * std::sin(angle));
+    const double err = std::acos(std::min(1.0, std::abs(s->direction_S.dot((b - a).normalized()))));
+    worst_deg = std::max(worst_deg, err / kDegToRad);
+    EXPECT_LT(err, kOrientationTol) << "seed " << seed;
+    within += s->length <= len + 12e-3 && s->length >= 0.8 * len;
+  }
+  std::printf("straight scratches, %d seeds: direction error worst %.2f deg; length within the bounds %d\n", kSeeds,
+              worst_deg, within);
+}
+
 // A defect-free skin patch (the one-shot's footprint on the fuselage cylinder) under 50 noise
 // seeds: no defect of any kind (the false-alarm side of the two properties above).
 TEST(CloudProperty, CleanSkinGivesNoDefectForEverySeed) {
