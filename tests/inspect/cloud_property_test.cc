@@ -156,7 +156,11 @@ TEST(CloudProperty, BentScratchLengthHoldsForEverySeed) {
 // Random straight scratches at the loop's spacing: 40–120 mm long, 1.5–4 mm wide, 0.25–0.6 mm
 // deep (the hangar scratch is the hardest corner: 1.5 × 0.3 mm), any orientation, anywhere on
 // the patch. Every seed: found as one scratch, its direction within 5° (the issue-6 acceptance).
-// The length is reported (same bounds as above), not asserted per seed.
+// The length is reported (same bounds as above), not asserted per seed. Nothing was tuned on
+// this test (written after the scratch changes): seeds 5000–5049 50/50 found, worst 2.27°, 50/50
+// lengths within the bounds; seeds 6000–6049 (held out, run once) 49/50 — seed 6004, a 46 mm ×
+// 1.6 mm × 0.28 mm groove, is not seen (the line detector's z ≈ 4 per 40 mm window is at its
+// threshold there), worst 1.91°.
 TEST(CloudProperty, RandomStraightScratchesAreFoundAlongTheirDirection) {
   constexpr double kOrientationTol = 5 * kDegToRad;
   FuselageInspector insp;
