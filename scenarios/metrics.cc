@@ -445,6 +445,8 @@ std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& m
                     {"c3_s", Num(c.c3_s)},
                     {"c4_s", Num(c.c4_s)},
                     {"inspect_s", Num(c.inspect_s)}}}});
+    // Only when a close-up went unmerged, so the clouds of earlier outputs keep their bytes.
+    if (!c.closeup_notes.empty()) cs.back()["closeup_notes"] = c.closeup_notes;
   }
   j["clouds"] = std::move(cs);
   Json ds = Json::array();

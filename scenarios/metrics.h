@@ -82,6 +82,9 @@ struct CloudScore {
   int closeups = 0;             ///< close-up scans made for this survey cloud (E9)
   int closeups_merged = 0;      ///< of those, measured there or recognized as a fastener (E9)
   int closeups_refuted = 0;     ///< of those, nothing there: the survey report was dropped
+  /// One line per close-up that was neither merged nor refuted: which survey defect, the
+  /// outcome and why (issue 22: a close-up that cannot be made says so).
+  std::vector<std::string> closeup_notes;
   /// Wall time (s): scan simulation, and the inspector's stages.
   double scan_s = 0;
   double closeup_s = 0;         ///< close-up scans + inspections, wall time (s)

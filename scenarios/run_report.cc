@@ -484,6 +484,16 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
     << " close-ups merged); 'survey alone' is the survey cloud's own depth. Survey-only depth error: "
     << F(m.survey_depth_err_mean_pct, 2) << " % mean, " << F(m.survey_depth_err_max_pct, 2) << " % max"
     << (run_options_.closeup.enabled ? "" : " (close-ups off)") << ".</p>";
+  {  // Each close-up that was neither merged nor refuted, and why (issue 22).
+    std::vector<std::string> notes;
+    for (const CloudScore& c : clouds)
+      for (const std::string& n : c.closeup_notes) notes.push_back(c.case_id + " / " + c.scan_id + ": " + n);
+    if (!notes.empty()) {
+      b << "<p>Close-ups not merged (the survey's measurement is kept):</p><ul>";
+      for (const std::string& n : notes) b << "<li>" << HtmlEscape(n) << "</li>";
+      b << "</ul>";
+    }
+  }
   b << "<p>Depths in mm, positive magnitudes. The simulated dial gauge has the AIRBUS 34 mm measuring stand "
        "(thesis §4.1.1): on defects wider than the stand it sinks in and under-reads.</p>";
   {

@@ -607,6 +607,13 @@ void Runner::RunScans(const CaseRecord& record, const std::string& case_id, cons
       cu.verdict = inspector.Inspect(cpts, cu.plan.request.X_AS_believed, ref);
       cu.outcome = MergeCloseup(cu.verdict, cpts, cu.plan.request.X_AS_believed, options_.closeup,
                                 &so.verdict.defects[cu.defect_index]);
+      if (cu.outcome == CloseupOutcome::kNotCovered || cu.outcome == CloseupOutcome::kNoVerdict)
+        cu.note = cpts.empty() ? "scanned, but the cloud is empty (the skin outside the scanner's working range "
+                                 "from the close-up station)"
+                               : "scanned (" + std::to_string(cpts.size()) + " points), " +
+                                     (cu.outcome == CloseupOutcome::kNoVerdict
+                                          ? "no verdict: " + cu.verdict.reason
+                                          : std::string("too few points around the survey defect"));
       if (cu.outcome == CloseupOutcome::kRefuted) refuted.push_back(cu.defect_index);
       so.closeups.push_back(std::move(cu));
     }
@@ -622,6 +629,9 @@ void Runner::RunScans(const CaseRecord& record, const std::string& case_id, cons
     for (const auto& cu : so.closeups) {
       so.score.closeups_merged += cu.outcome == CloseupOutcome::kMeasured || cu.outcome == CloseupOutcome::kFeature;
       so.score.closeups_refuted += cu.outcome == CloseupOutcome::kRefuted;
+      if (!cu.note.empty())
+        so.score.closeup_notes.push_back("survey defect " + std::to_string(cu.defect_index) + " (" +
+                                         cu.plan.target.id + "): " + ToString(cu.outcome) + ", " + cu.note);
     }
 
     for (double a : options_.alpha_study_deg) {

@@ -369,6 +369,13 @@ ScanPlan PlanCloseupScan(const ResolvedWorld& world, uint64_t seed, const ScanPl
   const std::string id = survey.target.id + "/closeup/" + std::to_string(index);
   ScanPlan plan;
   plan.target = ScanTargetAt(world, target_A, id);
+  // The skin where the survey measured it (issue 22): the reported point lies off the assumed
+  // skin by the survey station's pose error along the normal (plus the CAD's own deviation).
+  // Planned from the assumed skin, a robot 10 cm closer than it believes ended its close-up
+  // under the scanner's minimum range with an empty cloud; planned from the measured one, the
+  // close-up's true standoff is the commanded one, since that error persists over the drive.
+  const double measured_off = (target_A - plan.target.p_A).dot(plan.target.n_A);
+  plan.target.p_A += measured_off * plan.target.n_A;
   ScanRequest& req = plan.request;
   req.mode = ScanMode::kOneShot;
   req.scanner = survey.request.scanner;

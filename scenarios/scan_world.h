@@ -110,8 +110,9 @@ ScanPlan PlanScan(const ResolvedWorld& world, uint64_t seed, const WorldScanTarg
                   std::optional<ScanMode> mode = std::nullopt);
 
 /// Plans the close-up scan (E9, inspect/cloud/closeup.h) of a point `target_A` the survey
-/// `survey` reported: a one-shot scan at `standoff_m` aimed from the believed pose at the
-/// point projected onto the assumed skin. The robot drives to the scan station planned for that
+/// `survey` reported: a one-shot scan at `standoff_m` from the skin where the survey measured
+/// it (the assumed skin's normal through `target_A`, moved to `target_A`), aimed from the
+/// believed pose. The robot drives to the scan station planned for that
 /// target and standoff (PlanScanStation). Its localization error there is the survey station's
 /// (a localizer's error persists over a short drive) plus odometry noise over the distance d
 /// driven: σ = 1 % of d per axis and 0.3°/m of heading, drawn with

@@ -68,6 +68,31 @@ TEST(ClosedLoopGate, WideAcceptanceSweepPasses) {
   fs::remove_all(out);
 }
 
+// The robot's full navigation error (SPEC §2: 1 m along X, 0.5 m along Y, ±5°; issue 22): every
+// close-up a survey asked for is merged, refuted or explained — none silently kept the survey's
+// value. Before the close-up stations were planned from the skin the survey measured, 6 of the
+// 25 were scanned from under the scanner's minimum range (empty clouds) and said nothing.
+TEST(ClosedLoop, EveryCloseupUnderTheFullNavigationErrorIsMergedOrExplained) {
+  const fs::path out = TempDir("nav_error");
+  const CliRun r = Preflight("sweep " + Src("scenarios/examples/hangar_navigation_error_sweep.yaml") +
+                                 " --jobs 2 --out " + out.string(),
+                             "nav");
+  ASSERT_TRUE(r.code == 0 || r.code == 1) << r.out << r.err;  // 1: the surveys the error put out of range
+  const auto m = nlohmann::json::parse(ReadFile(out / "metrics.json"));
+  int closeups = 0, merged = 0, refuted = 0, notes = 0;
+  for (const auto& c : m["clouds"]) {
+    closeups += c["closeups"].get<int>();
+    merged += c["closeups_merged"].get<int>();
+    refuted += c["closeups_refuted"].get<int>();
+    if (c.contains("closeup_notes")) notes += static_cast<int>(c["closeup_notes"].size());
+  }
+  EXPECT_GE(closeups, 20);
+  EXPECT_EQ(merged + refuted + notes, closeups);
+  EXPECT_EQ(merged, closeups) << "every close-up is covered from the measured skin";
+  EXPECT_EQ(m["totals"]["false_defects"].get<int>(), 0);
+  fs::remove_all(out);
+}
+
 // Defect-free clouds with a row of 0.3 mm screw heads and a repair patch (the non-defects that
 // fool the thesis method): nothing is reported as a defect. At the survey's 1.9 mm spacing only
 // some heads of the row pass detection, and E1 needs 3 in a row to call it a fastener row; the
