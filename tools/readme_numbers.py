@@ -154,9 +154,22 @@ def row_property(a):
                 s.group(1), d.group(1), clean))
 
 
-def sweep_row(name, count=None, jobs=2, extra=()):
+def with_seed(name, seed, out):
+    """A copy of an example sweep with another seed (its base path made absolute)."""
+    text = open(os.path.join(EX, name)).read()
+    text, n = re.subn(r"^seed: *\d+", "seed: %d" % seed, text, count=1, flags=re.M)
+    if n != 1:
+        sys.exit("%s has no top-level seed" % name)
+    text = re.sub(r"^base: *(\S+)", lambda m: "base: " + os.path.join(EX, m.group(1)), text, count=1, flags=re.M)
+    path = os.path.join(out, "%s.seed%d.yaml" % (name[:-5], seed))
+    open(path, "w").write(text)
+    return path
+
+
+def sweep_row(name, count=None, jobs=2, extra=(), seed=None):
     out = tempfile.mkdtemp(prefix="readme_")
-    args = ["sweep", os.path.join(EX, name), "--jobs", str(jobs), "--out", os.path.join(out, "o")]
+    path = with_seed(name, seed, out) if seed is not None else os.path.join(EX, name)
+    args = ["sweep", path, "--jobs", str(jobs), "--out", os.path.join(out, "o")]
     if count:
         args += ["--count", str(count)]
     cli(*args, *extra, ok=(0, 1))
@@ -175,6 +188,24 @@ def row_acceptance(a):
     return fmt_scan_metrics(sweep_row("hangar_acceptance_sweep.yaml", count=50, jobs=a.jobs))
 
 
+# Held-out seeds of the acceptance sweep (issue 22), chosen once in session 10 before any was
+# run, never tuned on: the row reports the worst over them.
+ACCEPTANCE_HELD_OUT = [2801, 2802, 2803]
+
+
+def row_acceptance_held_out(a):
+    parts, worst_mean, worst_max, found, total, false, feats = [], 0.0, 0.0, 0, 0, 0, 0
+    for seed in ACCEPTANCE_HELD_OUT:
+        t = sweep_row("hangar_acceptance_sweep.yaml", count=50, jobs=a.jobs, seed=seed)["totals"]
+        worst_mean, worst_max = max(worst_mean, t["depth_err_mean_pct"]), max(worst_max, t["depth_err_max_pct"])
+        found, total = found + t["detected"], total + t["defects"]
+        false, feats = false + t["false_defects"], feats + t["features_as_defects"]
+        parts.append("seed %d: %.2f / %.2f %%, survey alone worst %.1f %%" % (
+            seed, t["depth_err_mean_pct"], t["depth_err_max_pct"], t["survey_depth_err_max_pct"]))
+    return ("%d/%d found, %d false defects, %d features as defects; worst over the seeds: depth error %.2f %% mean, "
+            "%.2f %% worst (%s)" % (found, total, false, feats, worst_mean, worst_max, "; ".join(parts)))
+
+
 def row_wide_acceptance(a):
     return fmt_scan_metrics(sweep_row("hangar_wide_acceptance_sweep.yaml", jobs=a.jobs))
 
@@ -182,6 +213,15 @@ def row_wide_acceptance(a):
 def row_clean(a):
     t = sweep_row("hangar_clean_sweep.yaml", count=50, jobs=a.jobs)["totals"]
     return "%d clouds: %d false defects, %d features as defects" % (t["clouds"], t["false_defects"], t["features_as_defects"])
+
+
+def row_navigation(a):
+    m = sweep_row("hangar_navigation_error_sweep.yaml", jobs=a.jobs)
+    t = m["totals"]
+    notes = sum(len(c.get("closeup_notes", [])) for c in m["clouds"])
+    return ("%s; %d inconclusive surveys (out of the scanner's range); close-ups %d: %d merged, %d refuted, %d "
+            "explained" % (fmt_scan_metrics(m), t["inconclusive_clouds"], t["closeups"], t["closeups_merged"],
+                           t["closeups_refuted"], notes))
 
 
 def row_pose(a):
@@ -233,10 +273,12 @@ ROWS = [
     ("analytic_depth", "fuselage inspector depth error on analytic dents 0.3–3 mm × 15–100 mm, σ = 0.1 mm", "≤ 3 % mean / ≤ 8 % worst", "build/tests/inspect_fuselage_inspector_test --gtest_filter='*KnownDepth*'", row_analytic_depth),
     ("property", "property tests at the loop's 1.9 mm spacing, seeds 5000–5049 (dents and clean skin: every seed; the scratch: found once every seed, its length a rate)", "every seed; ≤ 3 % / ≤ 8 %", "build/tests/inspect_cloud_property_test", row_property),
     ("acceptance", "closed loop, hangar acceptance sweep (100 clouds; fixed defect positions)", "all found; ≤ 3 % mean, ≤ 8 % worst", "preflight sweep scenarios/examples/hangar_acceptance_sweep.yaml --count 50 --jobs 2 --out DIR", row_acceptance),
+    ("acceptance_held_out", "the same sweep on held-out seeds 2801, 2802, 2803 (chosen once, never tuned on; 300 clouds)", "all found; ≤ 3 % mean, ≤ 8 % worst", "python3 tools/readme_numbers.py --only acceptance_held_out (the sweep with its seed replaced)", row_acceptance_held_out),
     ("wide_acceptance", "closed loop, WIDENED acceptance sweep (100 clouds: random positions, 15–100 mm dents and protrusions, rivet rows near defects, σ 0.07–0.13 mm; held-out seed 2501, chosen once)", "all found; ≤ 3 % mean, ≤ 8 % worst", "preflight sweep scenarios/examples/hangar_wide_acceptance_sweep.yaml --jobs 2 --out DIR", row_wide_acceptance),
     ("clean", "defect-free clouds with a screw row and a riveted doubler", "≤ 1 false defect per 10 clouds", "preflight sweep scenarios/examples/hangar_clean_sweep.yaml --count 50 --jobs 2 --out DIR", row_clean),
     ("hangar_example", "hangar example (2 clouds: 3 dents, protrusion, 132 mm polyline scratch, screws, rivets, doubler)", "scratches within 5°", "preflight run scenarios/examples/hangar_skin_scan.yaml --out DIR [--mode scanning]", row_hangar_example),
     ("radome_example", "radome example (3 clouds, CAD reference on the radome)", "≤ 3 % / ≤ 8 %", "preflight run scenarios/examples/hangar_radome_scan.yaml --out DIR", row_radome_example),
+    ("navigation", "hangar loop under the full navigation error (SPEC §2: box 1 m × 0.5 m, ±5°; 54 clouds, seed 2701 chosen once)", "every close-up merged or explained", "preflight sweep scenarios/examples/hangar_navigation_error_sweep.yaml --jobs 2 --out DIR", row_navigation),
     ("pose", "hangar pose robustness (0 → 0.2 m, 0 → 5°)", "depths unchanged", "preflight sweep scenarios/examples/hangar_pose_sweep.yaml --jobs 2 --out DIR", row_pose),
 ]
 
