@@ -3,6 +3,7 @@
 // stay on the ground (z = 0) whatever the airframe offset dz; the struts take up the difference.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "assets/a320_internal.h"
@@ -92,10 +93,10 @@ std::vector<Vector2d> SidewallPolyline(const TyreGeometry& g, int n) {
   return out;
 }
 
-// Full cross-section for a groove depth `depth`: sidewall (+w), tread ribs and 4 grooves
-// (U-shaped, creased top edges), sidewall (-w).
-std::vector<ProfilePoint> TyreProfile(const TyreGeometry& g, const std::vector<Vector2d>& side, double depth,
-                                      int tess) {
+// Full cross-section for groove depths `depths` (one per groove, in groove_offsets order):
+// sidewall (+w), tread ribs and 4 grooves (U-shaped, creased top edges), sidewall (-w).
+std::vector<ProfilePoint> TyreProfile(const TyreGeometry& g, const std::vector<Vector2d>& side,
+                                      const std::array<double, 4>& depths, int tess) {
   std::vector<ProfilePoint> pr;
   for (const auto& q : side) pr.push_back({q, false});
   auto crown = [&](double w) { return Vector2d(w, TyreCrownRadius(g, w)); };
@@ -105,16 +106,19 @@ std::vector<ProfilePoint> TyreProfile(const TyreGeometry& g, const std::vector<V
   };
   const double h = 0.5 * g.groove_width;
   double w = g.tread_half_width;
-  for (double gc : g.groove_offsets) {
+  for (int k = 0; k < 4; ++k) {
+    const double gc = g.groove_offsets[k], depth = depths[k];
     rib(w, gc + h);
     pr.back().crease = true;  // groove top edge
     pr.back().groove = true;
-    const double rc = TyreCrownRadius(g, gc);
-    pr.push_back({Vector2d(gc + 0.9 * h, rc - 0.75 * depth), false, true});
-    pr.push_back({Vector2d(gc + 0.5 * h, rc - 0.97 * depth), false, true});
-    pr.push_back({Vector2d(gc, rc - depth), false, true});
-    pr.push_back({Vector2d(gc - 0.5 * h, rc - 0.97 * depth), false, true});
-    pr.push_back({Vector2d(gc - 0.9 * h, rc - 0.75 * depth), false, true});
+    // The floor follows the crown's curvature, so a groove worn to nothing is the crown itself
+    // (same normals: no line left on a fully worn tyre).
+    auto below = [&](double x, double f) { return Vector2d(gc + x * h, TyreCrownRadius(g, gc + x * h) - f * depth); };
+    pr.push_back({below(0.9, 0.75), false, true});
+    pr.push_back({below(0.5, 0.97), false, true});
+    pr.push_back({below(0.0, 1.0), false, true});
+    pr.push_back({below(-0.5, 0.97), false, true});
+    pr.push_back({below(-0.9, 0.75), false, true});
     pr.push_back({crown(gc - h), true});
     w = gc - h;
   }
@@ -141,10 +145,13 @@ TriangleMesh SubMesh(const TriangleMesh& grid, const std::vector<Eigen::Vector3i
 }
 
 // Tyre surface in frame A: axle along Y through `c`; psi = 0 at the ground contact, increasing
-// forward (-X) then up. Grooves are shallower inside the worn arc; the tread surface is kept
-// (the groove bottoms rise), so the tyre still rests on the ground. The walls and floor of the
-// grooves deeper than half their new depth go to `grooves` (an occluded material, see
-// rubber_groove in materials.cc), the rest of the surface to `tread`.
+// forward (-X) then up. Grooves are shallower inside the worn arc (TyreGrooveRemaining: uneven
+// wear); the tread surface is kept (the groove bottoms rise), so the tyre still rests on the
+// ground. The walls and floors of the grooves, at every depth (a fully worn groove is a flat
+// strip of the crown), go to `grooves`, the rest of the surface to `tread`; both are the same
+// rubber, and their darkening in the groove comes from the groove's depth and width in the
+// rasterizer (shaders.cc TyreSkin: sky view factor of the slot, sun shadow into it). The wear
+// indicator bars are rings whose groove floors are raised by the bar height.
 void AddTyre(TriangleMesh* tread, TriangleMesh* grooves, const TyreGeometry& g, const Vector3d& c,
              const ItemState& st, int tess, bool nose) {
   const int n_psi = (nose ? 128 : 160) * tess;
@@ -154,13 +161,38 @@ void AddTyre(TriangleMesh* tread, TriangleMesh* grooves, const TyreGeometry& g, 
   const double start = worn ? st.Si(ItemType::kTyre, "wear_start_deg") : 0.0;
   const double extent = worn ? st.Si(ItemType::kTyre, "wear_extent_deg") : 0.0;
 
+  // Rings: n_psi evenly spaced, plus two at each end of every bar (a near-vertical step 0.5 mm
+  // long), the bar's rings flagged.
+  struct Ring {
+    double psi;
+    bool bar;
+  };
+  std::vector<Ring> rings;
+  for (int j = 0; j < n_psi; ++j) rings.push_back({2.0 * M_PI * j / n_psi, false});
+  const double half_bar = 0.5 * kTyreBarLengthM / g.radius, eps = 0.0005 / g.radius;
+  for (int b = 0; b < kTyreBars; ++b) {
+    const double pb = 2.0 * M_PI * (b + 0.5) / kTyreBars;
+    for (const double e : {-half_bar, half_bar}) {
+      rings.push_back({pb + e - eps, e > 0});
+      rings.push_back({pb + e + eps, e < 0});
+    }
+  }
+  // Evenly spaced rings strictly inside a bar are bar rings too.
+  for (Ring& r : rings)
+    for (int b = 0; b < kTyreBars && !r.bar; ++b) {
+      const double pb = 2.0 * M_PI * (b + 0.5) / kTyreBars;
+      if (std::abs(r.psi - pb) < half_bar - eps) r.bar = true;
+    }
+  std::sort(rings.begin(), rings.end(), [](const Ring& a, const Ring& b) { return a.psi < b.psi; });
+
   // Slots: one vertex per profile point, two at creases; `link` = connect to the next slot.
   struct Slot {
     int point;
     int normal_mode;  // 0 averaged, 1 incoming segment, 2 outgoing segment
     bool link;
   };
-  const std::vector<ProfilePoint> ref = TyreProfile(g, side, g.groove_depth, tess);
+  const std::array<double, 4> new_depths = {g.groove_depth, g.groove_depth, g.groove_depth, g.groove_depth};
+  const std::vector<ProfilePoint> ref = TyreProfile(g, side, new_depths, tess);
   std::vector<Slot> slots;
   for (int i = 0; i < static_cast<int>(ref.size()); ++i) {
     if (ref[i].crease) {
@@ -171,15 +203,19 @@ void AddTyre(TriangleMesh* tread, TriangleMesh* grooves, const TyreGeometry& g, 
     }
   }
   const int ns = static_cast<int>(slots.size());
+  const int nr = static_cast<int>(rings.size());
   TriangleMesh local;
-  local.positions.reserve(static_cast<size_t>(ns) * n_psi);
-  local.normals.reserve(static_cast<size_t>(ns) * n_psi);
-  std::vector<bool> deep(n_psi);  // grooves of ring j deeper than half the new depth
-  for (int j = 0; j < n_psi; ++j) {
-    const double psi = 2.0 * M_PI * j / n_psi;
-    const double depth = g.groove_depth * (1.0 - TyreWearWeight(psi, start, extent) * (1.0 - frac));
-    deep[j] = depth >= 0.5 * g.groove_depth;
-    const std::vector<ProfilePoint> pr = TyreProfile(g, side, depth, tess);
+  local.positions.reserve(static_cast<size_t>(ns) * nr);
+  local.normals.reserve(static_cast<size_t>(ns) * nr);
+  for (const Ring& ring : rings) {
+    const double psi = ring.psi;
+    const double weight = TyreWearWeight(psi, start, extent);
+    std::array<double, 4> depths;
+    for (int k = 0; k < 4; ++k) {
+      depths[k] = g.groove_depth * TyreGrooveRemaining(k, psi, frac, weight);
+      if (ring.bar) depths[k] = std::max(0.0, depths[k] - kTyreBarHeightFraction * g.groove_depth);
+    }
+    const std::vector<ProfilePoint> pr = TyreProfile(g, side, depths, tess);
     const int np = static_cast<int>(pr.size());
     for (const Slot& s : slots) {
       const int i = s.point;
@@ -194,13 +230,12 @@ void AddTyre(TriangleMesh* tread, TriangleMesh* grooves, const TyreGeometry& g, 
     }
   }
   std::vector<Eigen::Vector3i> tread_tris, groove_tris;
-  for (int j = 0; j < n_psi; ++j) {
-    const int j1 = (j + 1) % n_psi;
-    const bool deep_quad = deep[j] && deep[j1];
+  for (int j = 0; j < nr; ++j) {
+    const int j1 = (j + 1) % nr;
     for (int k = 0; k + 1 < ns; ++k) {
       if (!slots[k].link) continue;
       const int a = j * ns + k, b = j * ns + k + 1, cc = j1 * ns + k + 1, d = j1 * ns + k;
-      auto& tris = deep_quad && ref[slots[k].point].groove ? groove_tris : tread_tris;
+      auto& tris = ref[slots[k].point].groove ? groove_tris : tread_tris;
       tris.emplace_back(a, b, cc);
       tris.emplace_back(a, cc, d);
     }
@@ -316,9 +351,18 @@ void BuildWheel(BuildContext& ctx, const WheelPlacement& wp, int tess) {
   const std::string id = wp.tyre_id;
   TriangleMesh tread, grooves;
   AddTyre(&tread, &grooves, g, wp.centre, ctx.StateOf(id), tess, wp.nose);
-  ctx.model->AddPart(id + "/tyre", "rubber_black", id).mesh = std::move(tread);
-  // Fully worn grooves (tread_depth_fraction below 0.5 all round) leave no groove part.
-  if (!grooves.Empty()) ctx.model->AddPart(id + "/grooves", "rubber_groove", id).mesh = std::move(grooves);
+  // The rasterizer's tyre shading (shaders.cc TyreSkin) needs the axle height and the crown
+  // (TyreCrownRadius) to know how deep below the tread a point of the grooves lies.
+  const SectionShape sh = ShapeOf(g);
+  const std::array<float, 6> shading = {static_cast<float>(wp.centre.z()), static_cast<float>(sh.a),
+                                        static_cast<float>(sh.rho_m),       static_cast<float>(sh.b_up),
+                                        static_cast<float>(0.5 * g.groove_width), 0.0f};
+  Part& tyre = ctx.model->AddPart(id + "/tyre", "rubber_black", id);
+  tyre.mesh = std::move(tread);
+  tyre.shading = shading;
+  Part& groove_part = ctx.model->AddPart(id + "/grooves", "rubber_black", id);
+  groove_part.mesh = std::move(grooves);
+  groove_part.shading = shading;
   Part& hub = ctx.model->AddPart(id + "/hub", "wheel_hub", id);
   AddWheelHub(&hub.mesh, g, wp.centre, wp.outward, tess);
 
@@ -343,6 +387,17 @@ void BuildWheel(BuildContext& ctx, const WheelPlacement& wp, int tess) {
 }  // namespace
 
 // --- shared (a320_parts_internal.h) ---
+
+double TyreGrooveRemaining(int k, double psi, double frac, double weight) {
+  // Uneven wear, as on tyres in service: the centre grooves wear faster than the shoulder ones
+  // (remaining frac^1.15 against frac^0.87: equal when new and fully worn), and the worn depth
+  // varies slowly round the circumference (+-6 % of the wear at mid life, 2 periods, a phase
+  // per groove: flat spots from braking, uneven compound).
+  const bool centre = k == 1 || k == 2;
+  const double f = std::pow(std::clamp(frac, 0.0, 1.0), centre ? 1.15 : 0.87);
+  const double wobble = 1.0 + 0.06 * std::sin(2.0 * psi + 1.7 * k) * 4.0 * f * (1.0 - f);
+  return std::clamp(1.0 - weight * (1.0 - f) * wobble, 0.0, 1.0);
+}
 
 TyreGeometry MainTyreGeometry(const A320Params& p) {
   TyreGeometry g;

@@ -89,6 +89,23 @@ double TyreCrownRadius(const TyreGeometry& g, double w);
 /// smooth (smoothstep) ramps just inside both ends. extent >= 2 pi: 1 everywhere.
 double TyreWearWeight(double psi, double start, double extent);
 
+/// Remaining depth of groove k (0..3, groove_offsets order), as a fraction of the new depth, at
+/// angle psi, for the state's tread_depth_fraction `frac` and the arc's wear weight `weight`
+/// (TyreWearWeight): 1 - weight (1 - f) (1 + wobble) clamped to [0, 1], with f = frac^1.15 for
+/// the centre grooves and frac^0.87 for the shoulder ones (the centre wears faster) and a slow
+/// +-6 % wobble round the circumference that vanishes when new and when fully worn.
+/// Continuous and non-decreasing in frac; 1 at frac = 1 or weight = 0, 0 at frac = 0, weight = 1
+/// (up to the wobble, which is zero there).
+double TyreGrooveRemaining(int k, double psi, double frac, double weight);
+
+/// Tread wear indicator bars: kTyreBars across every groove, centred at psi = 2 pi (b + 0.5) /
+/// kTyreBars, kTyreBarLengthM long round the crown; the bar's top stands kTyreBarHeightFraction
+/// of the new groove depth above the groove floor (flush with the tread once the remaining
+/// depth is that fraction: the groove is then interrupted, the remove-from-service sign).
+constexpr int kTyreBars = 6;
+constexpr double kTyreBarLengthM = 0.025;
+constexpr double kTyreBarHeightFraction = 0.2;
+
 /// One wheel of the built-in aircraft: its tyre item, centre and outward axle direction.
 struct WheelPlacement {
   const char* tyre_id;

@@ -14,15 +14,10 @@ const std::vector<Material>& MaterialLibrary() {
       {"cover_red", {0.60f, 0.02f, 0.02f}, 0.70f, 0.0f, 0.4f, 0.6f},
       {"flag_red", {0.62f, 0.03f, 0.03f}, 0.85f, 0.0f, 0.3f, 0.6f},
       // Carbon-black tyre rubber reflects 4-6 % (worn tread, dusted with brake and tarmac
-      // dust, is at the top of that range); its fine matte texture keeps a soft sheen.
+      // dust, is at the top of that range); its fine matte texture keeps a soft sheen. The tread
+      // grooves are this rubber too: their darkness is the slot's occlusion, computed from the
+      // groove's depth and width by the rasterizer (render/raster/shaders.cc TyreSkin).
       {"rubber_black", {0.055f, 0.055f, 0.055f}, 0.80f, 0.0f, 0.3f, 0.15f},
-      // Walls and floor of a new tread groove (11 mm wide, 9.5 mm deep): the floor sees the sky
-      // through a slot subtending about 60 deg (view factor sin(atan(w / 2d)) ~ 0.5), the lower
-      // walls less, and interreflection on 5 % rubber adds nothing. The renderers have no
-      // ambient occlusion, so it is folded in: albedo 0.055 x ~0.4 and the specular scale
-      // 0.3 x ~0.35 (the mirror directions are occluded likewise). Grooves shallower than half
-      // their new depth (worn) see most of the sky and keep rubber_black (a320_gear.cc).
-      {"rubber_groove", {0.022f, 0.022f, 0.022f}, 0.95f, 0.0f, 0.1f, 0.1f},
       // CFM56 fan blades: shot-peened / eroded titanium, a satin grey (not polished), seen in
       // the shade of the inlet; rough 0.45 spreads the reflected sky over +-40 deg.
       {"metal_blade", {0.40f, 0.41f, 0.42f}, 0.45f, 1.0f, 0.5f, 0.3f},

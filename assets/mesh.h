@@ -2,6 +2,7 @@
 /// @file Triangle meshes, named parts and the aircraft model (frame A, metres).
 
 #include <Eigen/Geometry>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,11 @@ struct Part {
   std::string material;  ///< a name from MaterialLibrary(), e.g. "paint_white"
   std::string item_id;   ///< catalog item id, or "" for structure
   TriangleMesh mesh;     ///< in frame A
+  /// Parameters of the part's procedural shading in the rasterizer (render/raster SkinClass),
+  /// in frame A and metres; zero when the class needs none. Tyres (tread and grooves): axle
+  /// height z, section half width, crown superellipse centre radius rho_m and height b_up
+  /// (TyreCrownRadius), new groove half width, spare.
+  std::array<float, 6> shading{};
 };
 
 /// A whole model: every part in frame A. Part index + 1 is the part's instance id in

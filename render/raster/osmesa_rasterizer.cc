@@ -289,6 +289,7 @@ struct GpuPart {
   Chunk whole;
   Eigen::AlignedBox3f box;
   Material material{};
+  std::array<float, 6> shading{};  // Part::shading (the skin class's parameters)
   int kind = kSurface;
   int skin = raster_internal::kSkinNone;  // weathering / panel-line class (shaders.h)
   // Fuselage, wing, tail and fin skins (HasSkinFeatures): per chunk, the view-independent skin
@@ -1029,6 +1030,7 @@ class OsmesaRasterizer final : public Rasterizer {
       const Part& part = model.parts[i];
       parts_.push_back(Upload(part.name, part.mesh, part.material, static_cast<uint16_t>(i + 1), chunked[i]));
       parts_.back().skin = raster_internal::SkinClassOfPart(part.name);
+      parts_.back().shading = part.shading;
       part_names_.push_back(part.name);
       part_items_.push_back(part.item_id);
     }
@@ -1764,22 +1766,24 @@ class OsmesaRasterizer final : public Rasterizer {
     flush();
   }
 
-  // Material rows of the deferred shader (u_materials, 4 RGBA32F texels per row: albedo +
-  // roughness, metallic + specular, part box min, part box max): row 0 the ground, row id the
-  // model part with instance id `id`, rows env_row0_ + k the clutter parts.
+  // Material rows of the deferred shader (u_materials, 5 RGBA32F texels per row: albedo +
+  // roughness, metallic + specular + shading[4..5], part box min, part box max, shading[0..3]):
+  // row 0 the ground, row id the model part with instance id `id`, rows env_row0_ + k the
+  // clutter parts.
   void RebuildMaterials() {
     if (!materials_dirty_ && materials_tex_) return;
     materials_dirty_ = false;
     const size_t rows = 1 + parts_.size() + env_parts_.size();
     env_row0_ = static_cast<int>(1 + parts_.size());
-    const size_t texels = rows * 4;
+    const size_t texels = rows * 5;
     const int tw = 1024, th = static_cast<int>((texels + tw - 1) / tw);
     std::vector<float> data(static_cast<size_t>(tw) * th * 4, 0.0f);
     auto put = [&](size_t row, const GpuPart& g) {
-      float* t = &data[row * 16];
+      float* t = &data[row * 20];
       const Material& m = g.material;
       t[0] = m.albedo[0], t[1] = m.albedo[1], t[2] = m.albedo[2], t[3] = m.roughness;
-      t[4] = m.metallic, t[5] = m.specular;
+      t[4] = m.metallic, t[5] = m.specular, t[6] = g.shading[4], t[7] = g.shading[5];
+      for (int a = 0; a < 4; ++a) t[16 + a] = g.shading[a];
       if (!g.box.isEmpty())
         for (int a = 0; a < 3; ++a) t[8 + a] = g.box.min()[a], t[12 + a] = g.box.max()[a];
     };
@@ -2015,6 +2019,8 @@ class OsmesaRasterizer final : public Rasterizer {
     glUniform1f(p->Loc("u_spec"), m.specular);
     glUniform3f(p->Loc("u_box_min"), g.box.min().x(), g.box.min().y(), g.box.min().z());
     glUniform3f(p->Loc("u_box_max"), g.box.max().x(), g.box.max().y(), g.box.max().z());
+    glUniform4fv(p->Loc("u_shade0"), 1, g.shading.data());
+    glUniform2fv(p->Loc("u_shade1"), 1, g.shading.data() + 4);
     if (with_id) glUniform1ui(p->Loc("u_id"), g.id);
   }
 

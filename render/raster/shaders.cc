@@ -20,6 +20,7 @@ int SkinClassOfPart(const std::string& n) {
   if (n.rfind("engine_", 0) == 0 && (EndsWith(n, "/fan") || EndsWith(n, "/spinner") || EndsWith(n, "/spinner_mark") ||
                                      EndsWith(n, "/inlet_duct") || EndsWith(n, "/foreign_object")))
     return kSkinInlet;
+  if (n.rfind("tyre_", 0) == 0 && (EndsWith(n, "/tyre") || EndsWith(n, "/grooves"))) return kSkinTyre;
   return kSkinNone;
 }
 
@@ -285,6 +286,8 @@ const char* const kSurfaceFragmentShader =
     "uniform float u_spec;\n"
     "uniform vec3 u_box_min;\n"
     "uniform vec3 u_box_max;\n"
+    "uniform vec4 u_shade0;\n"
+    "uniform vec2 u_shade1;\n"
     "#endif\n"
     "#ifdef WITH_GT\n"
     "layout(location = 1) out uint o_id;\n"
@@ -297,6 +300,8 @@ uniform vec3 u_cam;
 // per pixel (forward: dFdx/dFdy; deferred: analytic, of the tangent plane) and the part's box.
 vec3 g_dpdx, g_dpdy;
 vec3 g_box_min, g_box_max;
+vec4 g_shade0;  // Part::shading[0..3]
+vec2 g_shade1;  // Part::shading[4..5]
 // fwidth of a linear function of the position with gradient g.
 float Fw(vec3 g) { return abs(dot(g, g_dpdx)) + abs(dot(g, g_dpdy)); }
 // Specialization constants (set by the rasterizer as #defines, see shaders.h): llvmpipe runs
@@ -655,6 +660,73 @@ void NacelleSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, inout v
   rough = clamp(rough + 0.2 * max(grime, 0.0) + 0.35 * soot, 0.05, 1.0);
 }
 
+#if SURF_SKIN == 7
+// Tyre tread and grooves (assets/a320_gear.cc AddTyre; Part::shading = axle z, section half
+// width a, crown centre radius rho_m and height b_up, groove half width h). The rasterized
+// grooves are 9-11 mm slots, a few pixels wide; what makes them dark on a photo is that their
+// walls and floor see only the sky through the slot and the sun only when it shines along it.
+// Both come from the point's depth d below the crown (TyreCrownRadius) and its offset u from the
+// nearest groove's centre line, in the groove's cross-section (lateral e_w = +Y, up = radial):
+//  - ambient: the 2D view factor of the opening (crossed strings) from the point with its
+//    normal, F = (sin a2 - sin a1) / 2 over the directions to the two top edges: 0.5 on the
+//    floor of a new 11 x 9.5 mm groove, 0.17 low on its walls, -> 1 as the groove wears flat;
+//  - sun: the ray to the sun leaves through the opening if |u + d L_w / L_up| < h (soft over the
+//    pixel footprint), else the groove's own wall shadows the point.
+// Rubber age and dust per tyre (a hash of its axle position): new rubber is carbon black, old
+// rubber oxidises grey, brake and tarmac dust settles brownish on the sidewall and in patches.
+float g_ao = 1.0, g_sun_vis = 1.0;
+void TyreSkin(vec3 p, float fp, inout vec3 albedo, inout float rough, vec3 n) {
+  float a = g_shade0.y, rho_m = g_shade0.z, b_up = g_shade0.w, h = g_shade1.x;
+  if (a <= 0.0 || h <= 0.0) return;  // a tyre-named part without crown parameters: plain rubber
+  vec2 axle = vec2(0.5 * (g_box_min.x + g_box_max.x), g_shade0.x);
+  float yc = 0.5 * (g_box_min.y + g_box_max.y);
+  vec2 r2 = vec2(p.x - axle.x, p.z - axle.y);
+  float rho = max(length(r2), 1e-3);
+  vec3 e_up = vec3(r2.x, 0.0, r2.y) / rho;
+  float w = p.y - yc;
+  float uu = min(abs(w) / a, 1.0);
+  float u2 = uu * uu;
+  float crown = rho_m + b_up * sqrt(sqrt(max(1.0 - u2 * u2, 0.0)));
+  float d = crown - rho;
+  // Nearest groove centre (offsets +-0.62 and +-0.21 of the tread half width 0.35 a).
+  float aw = abs(w);
+  float gc = abs(aw - 0.434 * a) < abs(aw - 0.147 * a) ? 0.434 * a : 0.147 * a;
+  float u = (aw - gc) * (w < 0.0 ? -1.0 : 1.0);  // lateral offset, sign of +Y
+  if (abs(u) < h && d > 2e-4) {
+    // The normal's part in the cross-section (walls, floor) sees the slot's opening by the 2D
+    // view factor; its part along the groove (the ends of a wear bar) looks down the slot and
+    // sees about half what the floor's centre sees. Plus one bounce off the 5 % rubber walls
+    // (albedo x their own ~0.3 view factor of the opening).
+    vec2 nn = vec2(n.y, dot(n, e_up));
+    float l = clamp(length(nn), 0.0, 1.0);
+    nn /= max(l, 1e-4);
+    vec2 e1 = normalize(vec2(-h - u, d)), e2 = normalize(vec2(h - u, d));
+    float s1 = nn.x * e1.y - nn.y * e1.x, s2 = nn.x * e2.y - nn.y * e2.x;
+    float f2 = clamp(0.5 * (s1 - s2), 0.0, 1.0);
+    float f_along = 0.5 * h * inversesqrt(h * h + d * d);
+    float F = mix(f_along, f2, l);
+    g_ao = F + 0.017 * (1.0 - F);
+#if SURF_SUN != 0
+    float lu = dot(u_sun_dir, e_up);
+    float lw = u_sun_dir.y;
+    float ux = lu > 1e-3 ? u + d * lw / lu : 1e3;
+    g_sun_vis = clamp((h - abs(ux)) / max(fp, 1e-4) + 0.5, 0.0, 1.0);
+#endif
+  }
+  // Per-tyre rubber: age (oxidised grey, less sheen) and dust, with slow patches round the
+  // circumference and a heavier dust band low on the sidewall.
+  vec2 seed = vec2(floor(axle.x * 16.0), floor(yc * 16.0));
+  float age = Hash01(seed + vec2(7.0, 311.0));
+  float dust = Hash01(seed + vec2(907.0, 53.0));
+  float ang = atan(r2.x, -r2.y);
+  float patch = ValueNoise(vec2(ang * 5.0, w * 25.0));
+  float side = smoothstep(0.7 * a, 0.95 * a, aw);
+  albedo *= 0.9 + 0.25 * age;
+  albedo = mix(albedo, vec3(0.11, 0.105, 0.10), clamp((0.08 + 0.2 * side) * dust * (0.4 + 0.9 * patch), 0.0, 0.4));
+  rough = clamp(rough + 0.08 * age + 0.1 * dust * patch, 0.05, 1.0);
+}
+#endif
+
 void SkinDetail(vec3 p, float fp, inout vec3 albedo, inout float rough, inout vec3 n) {
   if (u_skin == 1) {
     FuselageSkin(p, fp, albedo, rough, n);
@@ -672,6 +744,9 @@ void SkinDetail(vec3 p, float fp, inout vec3 albedo, inout float rough, inout ve
     float grime = 0.08 * (Fbm(p.yz * vec2(1.0, 1.0) + vec2(p.x, 0.0), 0.6, 3, fp) - 0.45);
     albedo *= mix(vec3(1.0), kGrime, grime);
   }
+#if SURF_SKIN == 7
+  TyreSkin(p, fp, albedo, rough, n);
+#endif
 }
 
 // (1 - x)^5 without pow (Schlick's Fresnel).
@@ -763,7 +838,7 @@ vec2 InletVisibility(vec3 p, vec3 n, vec3 r, float blur) {
 // frame's tarmac shading).
 uniform vec4 u_ground_m0, u_ground_m1;
 vec4 MaterialTexel(int row, int k) {
-  int i = row * 4 + k;
+  int i = row * 5 + k;
   return texelFetch(u_materials, ivec2(i & 1023, i >> 10), 0);
 }
 #endif
@@ -795,6 +870,10 @@ void main() {
   vec4 m0 = MaterialTexel(row, 0), m1 = MaterialTexel(row, 1);
   g_box_min = MaterialTexel(row, 2).xyz;
   g_box_max = MaterialTexel(row, 3).xyz;
+#if SURF_SKIN == 7
+  g_shade0 = MaterialTexel(row, 4);
+  g_shade1 = m1.zw;
+#endif
 #endif
   vec3 albedo = m0.rgb;
   float rough = m0.a, m_metal = m1.x, m_spec = m1.y;
@@ -822,6 +901,8 @@ void main() {
   g_dpdy = dFdy(v_p);
   g_box_min = u_box_min;
   g_box_max = u_box_max;
+  g_shade0 = u_shade0;
+  g_shade1 = u_shade1;
 #endif
   float fp = length(abs(g_dpdx) + abs(g_dpdy));
 #if SURF_KIND == 1
@@ -850,6 +931,9 @@ void main() {
       vec3 h = normalize(u_sun_dir + V);
       vec3 F = f0 + (1.0 - f0) * Pow5(max(dot(h, V), 0.0));
       vec3 spec = F * D_GGX(max(dot(n, h), 0.0), a) * V_Smith(nl, nv, a) * 3.14159265;
+#if SURF_SKIN == 7
+      sh *= g_sun_vis;
+#endif
       c += (diff * (1.0 - F) + spec) * u_sun_e * (nl * sh);
     }
 #endif
@@ -865,6 +949,10 @@ void main() {
       env *= mix(vis.x, vis.y, 1.0 - smoothstep(0.3, 0.9, rough));
       amb *= vis.x;
     }
+#if SURF_SKIN == 7
+    amb *= g_ao;
+    env *= g_ao;
+#endif
     c += diff * (1.0 - Fa) * amb + Fa * env;
     // Spot lights (no shadows). SURF_SPOTS = 0 when the environment has none: llvmpipe runs a
     // loop body once even when no lane enters it.

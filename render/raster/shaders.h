@@ -90,6 +90,8 @@ enum SkinClass : int {
   kSkinNacelle = 4,   ///< engine cowl and pylon: cowl split lines, exhaust soot
   kSkinRadome = 5,    ///< radome: grime only (composite, no rivets)
   kSkinInlet = 6,     ///< inside an engine inlet (fan, spinner, duct): sky seen through the throat only
+  kSkinTyre = 7,      ///< tyre tread and grooves: groove occlusion and sun shadow from depth/width
+                      ///< (Part::shading), rubber age and dust
 };
 
 /// Skin class from a part name of the built-in A320 (assets/a320_*.cc); kSkinNone otherwise.

@@ -373,11 +373,10 @@ TEST(LandingGear, TyresTouchTheGroundAndStrutsFollowTheAirframe) {
   }
 }
 
-// The whole tread surface of a tyre item: its "/tyre" part and, while some groove is deeper than
-// half its new depth, its "/grooves" part.
+// The whole tread surface of a tyre item: its "/tyre" part and its "/grooves" part (every state).
 TriangleMesh TreadMesh(const Model& m, const std::string& id) {
   TriangleMesh t = GetPart(m, id + "/tyre").mesh;
-  if (const Part* g = m.FindPart(id + "/grooves")) t.Append(g->mesh);
+  t.Append(GetPart(m, id + "/grooves").mesh);
   return t;
 }
 
@@ -422,39 +421,99 @@ TEST(LandingGear, NewTyreHasFourGrooves) {
 }
 
 // Real photos show the grooves as dark bands on grey rubber (thesis Fig. 3.75a; the inspector
-// looks for intensity valleys, §3.7.2): deep grooves carry an occluded, darker material; worn
-// grooves (under half their depth) are tread rubber, so the valleys fade.
-TEST(LandingGear, DeepGroovesAreDarkerRubberAndWornOnesFade) {
+// looks for intensity valleys, §3.7.2). The darkening is the slot's occlusion, computed by the
+// rasterizer from the groove's depth and width (render/raster TyreSkin), so the grooves are the
+// same rubber as the tread, in their own part at every state (down to a flat strip when fully
+// worn), and both parts carry the crown parameters the shading needs.
+TEST(LandingGear, GroovesAreTreadRubberInTheirOwnPartAtEveryWear) {
   const A320Params p;
   const std::string id = "tyre_main_right_outer";
+  const TyreGeometry g = MainTyreGeometry(p);
   const Built nb = BuildMine(p);
   const Part& grooves = GetPart(nb.model, id + "/grooves");
+  const Part& tyre = GetPart(nb.model, id + "/tyre");
   EXPECT_EQ(grooves.item_id, id);  // part of the item's ground-truth mask
-  const Material* groove = FindMaterial(grooves.material);
-  const Material* rubber = FindMaterial(GetPart(nb.model, id + "/tyre").material);
-  ASSERT_NE(groove, nullptr);
-  ASSERT_NE(rubber, nullptr);
-  EXPECT_LT(groove->albedo[0], 0.6 * rubber->albedo[0]);
-  EXPECT_LT(groove->specular, rubber->specular);
-  // Every groove floor vertex (more than half the depth below the crown) is in the groove part.
-  const TyreGeometry g = MainTyreGeometry(p);
+  EXPECT_EQ(grooves.material, tyre.material);
   const Vector3d c = GetItem(nb, id).p_AI;
-  for (const auto& q : GetPart(nb.model, id + "/tyre").mesh.positions) {
+  for (const Part* part : {&tyre, &grooves}) {
+    EXPECT_FLOAT_EQ(part->shading[0], static_cast<float>(c.z()));          // axle height
+    EXPECT_FLOAT_EQ(part->shading[4], static_cast<float>(0.5 * g.groove_width));
+    // Crown: rho_m + b_up = the unloaded radius, the section half width = half the width.
+    EXPECT_NEAR(part->shading[2] + part->shading[3], g.radius, 1e-6);
+    EXPECT_NEAR(part->shading[1], 0.5 * g.width, 1e-6);
+  }
+  // Every groove floor vertex (more than half the depth below the crown) is in the groove part.
+  for (const auto& q : tyre.mesh.positions) {
     double rho, psi, w;
     TyreCoords(q.cast<double>(), c, &rho, &psi, &w);
     if (std::abs(w) < g.tread_half_width && q.z() > 0.1) {
       EXPECT_LT(TyreCrownRadius(g, w) - rho, 0.5 * g.groove_depth) << "groove floor in the tread part";
     }
   }
-  // Worn to a quarter of the depth over 90 deg: fewer dark groove triangles, the same surface.
-  const Built wb = BuildWithState(id, "worn:tread_depth_fraction=0.25,wear_start_deg=30,wear_extent_deg=90", p);
-  const size_t nominal_grooves = grooves.mesh.TriangleCount();
-  const size_t worn_grooves = GetPart(wb.model, id + "/grooves").mesh.TriangleCount();
-  EXPECT_LT(worn_grooves, nominal_grooves * 80 / 100);  // 90 of 360 deg (minus the ramps) moved
-  EXPECT_GT(worn_grooves, nominal_grooves * 70 / 100);
-  EXPECT_EQ(TreadMesh(wb.model, id).TriangleCount(), TreadMesh(nb.model, id).TriangleCount());
-  // Fully worn all round (the state's default): no groove part at all.
-  EXPECT_EQ(BuildWithState(id, "worn", p).model.FindPart(id + "/grooves"), nullptr);
+  // Worn (partly or fully): the same parts and triangles, the grooves shallower.
+  for (const char* state : {"worn:tread_depth_fraction=0.25,wear_start_deg=30,wear_extent_deg=90", "worn"}) {
+    const Built wb = BuildWithState(id, state, p);
+    EXPECT_EQ(GetPart(wb.model, id + "/grooves").mesh.TriangleCount(), grooves.mesh.TriangleCount()) << state;
+    EXPECT_EQ(TreadMesh(wb.model, id).TriangleCount(), TreadMesh(nb.model, id).TriangleCount()) << state;
+  }
+  // Fully worn all round (the state's default): every groove vertex is on the crown.
+  const Built fw = BuildWithState(id, "worn", p);
+  for (const auto& q : GetPart(fw.model, id + "/grooves").mesh.positions) {
+    double rho, psi, w;
+    TyreCoords(q.cast<double>(), c, &rho, &psi, &w);
+    if (q.z() > 0.1) {
+      EXPECT_NEAR(TyreCrownRadius(g, w) - rho, 0.0, 2e-4);
+    }
+  }
+}
+
+// Uneven wear (centre grooves faster, a slow wobble round the circumference) keeps the remaining
+// depth continuous and monotonic in tread_depth_fraction, with the ends exact.
+TEST(LandingGear, GrooveRemainingDepthIsMonotonicInTheWearFraction) {
+  for (int k = 0; k < 4; ++k)
+    for (double psi = 0; psi < 2 * M_PI; psi += 0.37) {
+      EXPECT_DOUBLE_EQ(TyreGrooveRemaining(k, psi, 1.0, 1.0), 1.0);
+      EXPECT_DOUBLE_EQ(TyreGrooveRemaining(k, psi, 0.0, 1.0), 0.0);
+      EXPECT_DOUBLE_EQ(TyreGrooveRemaining(k, psi, 0.3, 0.0), 1.0);
+      double prev = -1;
+      for (double f = 0; f <= 1.0 + 1e-9; f += 0.01) {
+        const double r = TyreGrooveRemaining(k, psi, f, 1.0);
+        EXPECT_GT(r, prev - 1e-12) << "k " << k << " psi " << psi << " f " << f;
+        EXPECT_LT(std::abs(r - f), 0.12);  // near the state's fraction
+        prev = r;
+      }
+    }
+  // The centre grooves are shallower than the shoulder ones in mid life.
+  EXPECT_LT(TyreGrooveRemaining(1, 0.0, 0.5, 1.0), TyreGrooveRemaining(0, 0.0, 0.5, 1.0));
+}
+
+// Wear indicator bars: the groove floor is raised by the bar height over kTyreBars short arcs,
+// so a groove worn to the bar's height is interrupted there (flush with the tread).
+TEST(LandingGear, WearIndicatorBarsRaiseTheGrooveFloor) {
+  const A320Params p;
+  const std::string id = "tyre_main_left_outer";
+  const TyreGeometry g = MainTyreGeometry(p);
+  for (double frac : {1.0, 0.5, 0.15}) {  // groove 0 (a shoulder) keeps 0.15^0.87 = 19 % at 0.15
+    const std::string state = frac == 1.0 ? "new" : "worn:tread_depth_fraction=" + std::to_string(frac);
+    const Built b = BuildWithState(id, state, p);
+    const Vector3d c = GetItem(b, id).p_AI;
+    double deepest_in_bar = 0, deepest_off_bar = 0;
+    for (const auto& q : GetPart(b.model, id + "/grooves").mesh.positions) {
+      double rho, psi, w;
+      TyreCoords(q.cast<double>(), c, &rho, &psi, &w);
+      if (q.z() < 0.1 || std::abs(w - g.groove_offsets[0]) > 1e-4) continue;  // floor of groove 0
+      const double pb = 2 * M_PI * 1.5 / kTyreBars;  // the bar in front (psi 90 deg)
+      const double arc = std::abs(psi - pb) * g.radius;
+      const double depth = TyreCrownRadius(g, w) - rho;
+      if (arc < 0.5 * kTyreBarLengthM - 0.002) deepest_in_bar = std::max(deepest_in_bar, depth);
+      if (arc > 0.5 * kTyreBarLengthM + 0.002 && arc < 0.1) deepest_off_bar = std::max(deepest_off_bar, depth);
+    }
+    EXPECT_NEAR(deepest_off_bar - deepest_in_bar,
+                std::min(deepest_off_bar, kTyreBarHeightFraction * g.groove_depth), 3e-4) << state;
+    if (frac <= kTyreBarHeightFraction + 1e-9) {
+      EXPECT_LT(deepest_in_bar, 1e-4) << "bar flush when worn to it";
+    }
+  }
 }
 
 TEST(LandingGear, WornTyreHasShallowerGroovesOnlyInsideItsArc) {
@@ -463,8 +522,8 @@ TEST(LandingGear, WornTyreHasShallowerGroovesOnlyInsideItsArc) {
   const std::string id = "tyre_main_left_outer";
   const Built nb = BuildMine(p);
   const Built wb = BuildWithState(id, "worn:tread_depth_fraction=0.25,wear_start_deg=30,wear_extent_deg=90", p);
-  // Worn grooves move from the "/grooves" part to "/tyre", so vertices are matched by where
-  // they sit on the tyre (axial offset w, angle psi), which wear does not change.
+  // Vertices are matched by where they sit on the tyre (axial offset w, angle psi), which wear
+  // does not change.
   const TriangleMesh n = TreadMesh(nb.model, id), wt = TreadMesh(wb.model, id);
   const Vector3d c = GetItem(nb, id).p_AI;
   std::set<std::array<float, 3>> nominal_points;
@@ -498,16 +557,19 @@ TEST(LandingGear, WornTyreHasShallowerGroovesOnlyInsideItsArc) {
       ASSERT_FALSE(std::isnan(rho_n)) << "no nominal vertex at w " << w << " psi " << deg;
       EXPECT_GT(rho_w, rho_n - 1e-6);  // grooves only get shallower
     }
-    // Groove bottoms well inside the arc (ramps are 8 deg): 25 % of the new depth remains.
-    for (double gc : g.groove_offsets) {
-      if (std::abs(w - gc) < 1e-4 && deg > 40.0 && deg < 110.0) {
+    // Groove bottoms well inside the arc (ramps are 8 deg) and off the wear bars: the remaining
+    // depth of that groove at a quarter of the life (TyreGrooveRemaining: ~25 %, uneven).
+    for (int k = 0; k < 4; ++k) {
+      const double gc = g.groove_offsets[k];
+      const double to_bar = std::abs(std::remainder(psi - M_PI / kTyreBars, 2 * M_PI / kTyreBars)) * g.radius;
+      if (std::abs(w - gc) < 1e-4 && deg > 40.0 && deg < 110.0 && to_bar > 0.5 * kTyreBarLengthM + 0.001) {
         ++inside_bottoms;
-        EXPECT_NEAR(TyreCrownRadius(g, gc) - rho_w, 0.25 * g.groove_depth, 2e-4);
+        EXPECT_NEAR(TyreCrownRadius(g, gc) - rho_w, TyreGrooveRemaining(k, psi, 0.25, 1.0) * g.groove_depth, 2e-4);
         EXPECT_NEAR(TyreCrownRadius(g, gc) - nominal_rho(w, psi), g.groove_depth, 2e-4);
       }
     }
   }
-  EXPECT_GT(inside_bottoms, 4 * 30);  // every groove sampled around the arc
+  EXPECT_GT(inside_bottoms, 4 * 25);  // every groove sampled around the arc (off the bars)
   EXPECT_GT(changed, 0);
   // The weight function itself: 0 outside, 1 inside, smooth ramps.
   EXPECT_EQ(TyreWearWeight(20 * kDegToRad, 30 * kDegToRad, 90 * kDegToRad), 0.0);

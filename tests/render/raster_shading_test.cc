@@ -463,7 +463,10 @@ TEST(RasterShading, HangarAndTarmacScenesRender) {
 // pixels would leave them at the clear colour, black. No lit surface of the A320 or its
 // surroundings is pure black by day (the darkest, tyre rubber in shade, keeps the sky's
 // ambient), so every drawn pixel must differ from (0, 0, 0): in every catalog view and the wide
-// views, on the tarmac and in the hangar, at the PTZ's intrinsics.
+// views, on the tarmac and in the hangar, at the PTZ's intrinsics. The one exception is the
+// walls low in a new tyre groove in shade (render/raster TyreSkin: 5 % rubber seeing ~0.2 of
+// the sky through the slot, crushed to 0 by the tone curve's toe): at most 2 % of the groove
+// pixels of a view may be black (a missed rectangle would blacken all of them).
 TEST(RasterShading, EveryDrawnPixelIsShaded) {
   const Aircraft ac = BuildA320();
   RasterOptions options;
@@ -479,14 +482,22 @@ TEST(RasterShading, EveryDrawnPixelIsShaded) {
     if (v.hangar != in_hangar) r->SetEnvironment((in_hangar = v.hangar) ? hangar : tarmac);
     SCOPED_TRACE(v.name);
     const RasterFrame f = r->Render(v.K, v.X_AC);
-    size_t drawn = 0, black = 0;
+    size_t drawn = 0, black = 0, groove = 0, groove_black = 0;
     for (size_t i = 0; i < f.instance.size(); ++i) {
       if (!f.instance[i]) continue;
       ++drawn;
-      black += f.rgb[3 * i] == 0 && f.rgb[3 * i + 1] == 0 && f.rgb[3 * i + 2] == 0;
+      const bool b = f.rgb[3 * i] == 0 && f.rgb[3 * i + 1] == 0 && f.rgb[3 * i + 2] == 0;
+      const uint16_t id = f.instance[i];
+      const bool in_groove = id >= 1 && id <= ac.model.parts.size() &&
+                             ac.model.parts[id - 1].name.size() > 8 &&
+                             ac.model.parts[id - 1].name.compare(ac.model.parts[id - 1].name.size() - 8, 8, "/grooves") == 0;
+      groove += in_groove;
+      groove_black += in_groove && b;
+      black += !in_groove && b;
     }
     EXPECT_GT(drawn, f.instance.size() / 20);
     EXPECT_EQ(black, 0u);
+    EXPECT_LE(groove_black, groove / 50) << groove_black << " of " << groove << " groove pixels black";
     ++views;
   }
   EXPECT_GT(views, 40);
