@@ -49,6 +49,39 @@ ordered_json ObjectJson(const VisibleObject& o, const ResolvedWorld& world) {
   return j;
 }
 
+const char* DefocusName(DefocusMode m) {
+  return m == DefocusMode::kUniform ? "uniform" : m == DefocusMode::kDepth ? "depth" : "off";
+}
+const char* VignettingName(VignettingMode m) {
+  return m == VignettingMode::kCos4 ? "cos4" : m == VignettingMode::kPolynomial ? "polynomial" : "off";
+}
+
+// The effects chain as applied (render/effects.h units).
+ordered_json EffectsJson(const EffectsParams& e, uint64_t seed) {
+  ordered_json j;
+  j["defocus_mode"] = DefocusName(e.defocus_mode);
+  j["defocus_radius_px"] = e.defocus_radius_px;
+  j["focus_distance_m"] = e.focus_distance_m;
+  j["aperture_diameter_m"] = e.aperture_diameter_m;
+  j["focal_length_px"] = e.focal_length_px;
+  j["motion_length_px"] = e.motion_length_px;
+  j["motion_angle_deg"] = e.motion_angle_deg;
+  j["exposure_ev"] = e.exposure_ev;
+  j["bloom_strength"] = e.bloom_strength;
+  j["bloom_radius_px"] = e.bloom_radius_px;
+  j["full_well_e"] = e.full_well_e;
+  j["read_noise_dn12"] = e.read_noise_dn;
+  j["black_level_dn12"] = e.black_level_dn;
+  j["vignetting_mode"] = VignettingName(e.vignetting_mode);
+  j["vignetting_strength"] = e.vignetting_strength;
+  j["vignetting_k"] = {e.vignetting_k1, e.vignetting_k2, e.vignetting_k3};
+  j["bias"] = e.bias;
+  j["gain"] = e.gain;
+  j["jpeg_quality"] = e.jpeg_quality;
+  j["noise_seed"] = seed;
+  return j;
+}
+
 }  // namespace
 
 ViewPlan PlanView(const CaseRecord& record, const PtzCameraConfig& camera, const std::string& station_id,
@@ -143,7 +176,9 @@ RenderedView ViewRenderer::Render(const ViewPlan& plan, bool timings) {
   img.height = v.frame.height;
   img.channels = 3;
   img.data = v.frame.rgb;
-  v.photo = ApplyEffects(img, &v.frame.depth, plan.effects, plan.effects_seed, timings ? &v.effects_timings : nullptr);
+  v.effects = plan.effects;
+  v.effects_seed = plan.effects_seed;
+  v.photo = ApplyEffects(img, &v.frame.depth, v.effects, v.effects_seed, timings ? &v.effects_timings : nullptr);
   v.effects_ms = MsSince(t0);
   return v;
 }
@@ -176,7 +211,6 @@ std::string FrameJson(const CaseRecord& rec, const std::string& input, const Vie
   j["unreachable_reason"] = plan.command.reason;
   j["X_AC_true"] = Matrix4RowMajor(plan.X_AC_true);
   j["X_AC_believed"] = Matrix4RowMajor(plan.X_AC_believed);
-  if (plan.focus_settled) j["focus_settled"] = true;  // only then, so other frames keep their bytes
   if (!item_id.empty()) {
     const CatalogItem& true_item = ac.catalog.Item(item_id);
     Eigen::Vector2d px(std::nan(""), std::nan(""));
@@ -197,6 +231,13 @@ std::string FrameJson(const CaseRecord& rec, const std::string& input, const Vie
   j["instance_ids"] = ids;
   j["instance_id_nothing"] = 0;
   j["depth_units"] = "metres along +z_C, +inf where nothing was hit";
+  // Every value the frame was made with (issue 23): the case's resolved world and sampled
+  // values as in its case record, and the effects chain as applied.
+  const ordered_json c = ordered_json::parse(CaseToJson(rec));
+  j["sampled"] = c["sampled"];
+  j["world"] = c["world"];
+  j["camera_effects"] = EffectsJson(view.effects, view.effects_seed);
+  j["focus_settled"] = plan.focus_settled;
   return j.dump(2) + "\n";
 }
 

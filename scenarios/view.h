@@ -56,6 +56,8 @@ ViewPlan PlanView(const CaseRecord& record, const PtzCameraConfig& camera, const
 struct RenderedView {
   Image8 photo;        ///< after the effects chain
   RasterFrame frame;   ///< rgb before effects, instance ids, depth, visible items
+  EffectsParams effects;  ///< the effects chain exactly as applied to this photo
+  uint64_t effects_seed = 0;
   double effects_ms = 0;
   EffectsTimings effects_timings;
 };
@@ -82,8 +84,14 @@ class ViewRenderer {
 };
 
 /// The frame.json of a view (format "preflight-frame/1"; README "Render output"): camera, poses,
-/// visible items with their ground truth and states, instance id table, seed, case hash. `input`
-/// is the path the user gave; `item_id` is the item the view was pointed at ("" for none).
+/// visible items with their ground truth and states, instance id table, seed, case hash; and
+/// every value the frame was made with, so that it can be labelled and reproduced from its own
+/// files: `world` (the fully resolved world of the case: environment with the sun and spots,
+/// camera with blur, noise, exposure …, items, robot), `sampled` (every value drawn from a
+/// distribution, by key path), `camera_effects` (the effects chain as applied to this photo, in
+/// the chain's units: blur radius px, exposure EV, full well e-, 12-bit read noise and black
+/// level, …, and its noise seed). `input` is the path the user gave; `item_id` is the item the
+/// view was pointed at ("" for none).
 std::string FrameJson(const CaseRecord& record, const std::string& input, const ViewPlan& plan,
                       const RenderedView& view, const Aircraft& aircraft, const Model& environment,
                       const std::string& item_id);

@@ -200,6 +200,45 @@ TEST_F(RenderCli, FrameJsonHasCameraPosesAndItemOnPrincipalPoint) {
   EXPECT_NEAR(depth, j["item_distance_m"].get<double>(), kDepthTolM);
 }
 
+// frame.json records every value the frame was made with (issue 23): the resolved world, the
+// values drawn from distributions, and the effects chain as applied, so a frame can be
+// labelled and reproduced from its own files.
+TEST_F(RenderCli, FrameJsonRecordsTheWorldTheSampledValuesAndTheEffects) {
+  ASSERT_EQ(run1_->code, 0) << run1_->err;
+  const auto j = nlohmann::json::parse(ReadFile(*root_ / "a" / "frame.json"));
+  EXPECT_DOUBLE_EQ(j["world"]["environment"]["sun_elevation_deg"].get<double>(), 40.0);
+  EXPECT_DOUBLE_EQ(j["world"]["environment"]["sun_azimuth_deg"].get<double>(), 200.0);
+  EXPECT_TRUE(j["sampled"].is_object());
+  EXPECT_TRUE(j["sampled"].empty());  // nothing drawn in this scenario
+  const auto& e = j["camera_effects"];
+  EXPECT_EQ(e["jpeg_quality"].get<int>(), 90);
+  EXPECT_EQ(e["defocus_mode"], "off");
+  EXPECT_TRUE(e["exposure_ev"].is_number());
+  EXPECT_GT(e["full_well_e"].get<double>(), 0);  // the default sensor noise
+  EXPECT_TRUE(e["noise_seed"].is_number_unsigned());
+  EXPECT_FALSE(j["focus_settled"].get<bool>());
+  // A drawn value: the blur radius and the sun's azimuth as sampled, in the world and as applied.
+  const fs::path sc = *root_ / "sampled.yaml";
+  std::string text = kZeroErrorScenario;
+  text.replace(text.find("sun_azimuth_deg: 200"), 20, "sun_azimuth_deg: {uniform: [190, 210]}");
+  text.replace(text.find("camera: {jpeg_quality: 90}"), 26,
+               "camera: {jpeg_quality: 90, defocus_blur_px: {uniform: [1, 3]}}");
+  WriteFileAtomic(sc.string(), text);
+  const fs::path out = *root_ / "sampled";
+  const CliRun r = Preflight("render " + sc.string() + " --checkpoint P3 --item oxygen_bay --msaa 1 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto k = nlohmann::json::parse(ReadFile(out / "frame.json"));
+  const double az = k["sampled"]["environment.sun_azimuth_deg"].get<double>();
+  const double blur = k["sampled"]["camera.defocus_blur_px"].get<double>();
+  EXPECT_GE(az, 190.0);
+  EXPECT_LE(az, 210.0);
+  EXPECT_DOUBLE_EQ(k["world"]["environment"]["sun_azimuth_deg"].get<double>(), az);
+  EXPECT_GE(blur, 1.0);
+  EXPECT_LE(blur, 3.0);
+  EXPECT_EQ(k["camera_effects"]["defocus_mode"], "uniform");
+  EXPECT_DOUBLE_EQ(k["camera_effects"]["defocus_radius_px"].get<double>(), blur);
+}
+
 TEST_F(RenderCli, TwoRunsGiveIdenticalBytes) {
   ASSERT_EQ(run1_->code, 0) << run1_->err;
   ASSERT_EQ(run2_->code, 0) << run2_->err;
