@@ -465,9 +465,14 @@ void BuildStaticPort(BuildContext& ctx, const FuselageShape& shape, const std::s
     const Outline o2 = outer.Offset(-0.030), i2 = outer.Offset(-0.038);
     frame.Append(SurfaceAnnulus(c, SampleOutline(o2, seg, &outer), SampleOutline(i2, seg, &outer), 0.0005));
   }
-  // Port plate: elongated ellipse of bare metal with small dark holes.
+  // Port plate: elongated ellipse of polished stainless with small dark bores, flush-mounted in
+  // a 2.5 mm bead of dark sealant (the plate's edge stays visible whatever the light: a real
+  // plate reads as a mirror disc in a dark ring, not as the skin's paint).
   const Outline plate_o{Outline::kEllipse, 0.15, 0.07, 0};
   TriangleMesh plate = SurfacePanel(c, SampleOutline(plate_o, seg), 0.0004, 0.0004, 4 * tess, false);
+  const Outline bead_o = plate_o.Offset(0.0025);
+  TriangleMesh sealant =
+      SurfaceAnnulus(c, SampleOutline(bead_o, seg, &plate_o), SampleOutline(plate_o, seg), 0.0002);
   TriangleMesh holes;
   for (int i = -1; i <= 1; ++i)
     for (int k = -1; k <= 1; k += 2) {
@@ -476,7 +481,23 @@ void BuildStaticPort(BuildContext& ctx, const FuselageShape& shape, const std::s
                                 0.0, 1, false));
     }
   const Vector3d nominal_centroid = plate.SurfaceCentroid();
-  TriangleMesh cover, flag;
+  TriangleMesh cover, cup, flag, streamer_text;
+  // "REMOVE BEFORE FLIGHT" in white on the streamer (flag): one small raised block per letter,
+  // in a column down the streamer's long axis (the lettering is what a person reads; blocks
+  // 60 % of the streamer's width, 6 mm per letter, a gap at each space).
+  auto lettering = [&](double u, double b, double w, double h, double lift) {
+    const std::string text = "REMOVE BEFORE FLIGHT";
+    const double pitch = std::min(0.008, 0.9 * h / text.size());
+    double t = 0.5 * pitch * (text.size() - 1);
+    for (char ch : text) {
+      if (ch != ' ') {
+        const SkinChart lc = SubChart(c, u, (b + t) * up);
+        streamer_text.Append(SurfacePanel(lc, SampleOutline(Outline{Outline::kRoundedRect, 0.6 * w, 0.7 * pitch, 0.0005}, 0.002),
+                                          lift, 0.0, 1, false));
+      }
+      t -= pitch;
+    }
+  };
   auto strap = [&](double u, double b, double w, double h, double lift, double thick, TriangleMesh* out) {
     const SkinChart sc = SubChart(c, u, b * up);
     out->Append(SurfacePanel(sc, SampleOutline(Outline{Outline::kRoundedRect, w, h, 0.008}, 0.006 / tess), lift,
@@ -489,6 +510,7 @@ void BuildStaticPort(BuildContext& ctx, const FuselageShape& shape, const std::s
                               0.0130, 0.0125, 4 * tess, false));
     strap(0.04, -0.19, 0.035, 0.28, 0.0016, 0.0012, &cover);
     strap(0.04, -0.41, 0.07, 0.16, 0.0016, 0.0008, &flag);
+    lettering(0.04, -0.41, 0.07, 0.16, 0.0026);
   } else if (st.name == "covered_type2") {
     // Round suction cup with a short strap and a square flag.
     std::vector<Vector2d> prof = {{-0.0005, 0.0}, {-0.0005, 0.068}, {0.004, 0.070}, {0.012, 0.064},
@@ -498,15 +520,22 @@ void BuildStaticPort(BuildContext& ctx, const FuselageShape& shape, const std::s
     R.col(0) = P.linear().col(2);
     R.col(1) = P.linear().col(0);
     R.col(2) = P.linear().col(1);
-    AddRevolution(&cover, prof, 48 * tess, MakePose(R, P.translation()), 50.0);
-    strap(0.0, -0.15, 0.03, 0.16, 0.0016, 0.0012, &cover);
+    AddRevolution(&cup, prof, 48 * tess, MakePose(R, P.translation()), 50.0);
+    strap(0.0, -0.15, 0.03, 0.16, 0.0016, 0.0012, &cup);
     strap(0.0, -0.28, 0.09, 0.10, 0.0016, 0.0008, &flag);
+    lettering(0.0, -0.28, 0.09, 0.10, 0.0026);
   }
   NewPart(ctx, id + "/frame", "decal_red", id).mesh = std::move(frame);
-  NewPart(ctx, id + "/plate", "metal_bare", id).mesh = std::move(plate);
+  NewPart(ctx, id + "/plate", "metal_polished", id).mesh = std::move(plate);
+  NewPart(ctx, id + "/sealant", "sealant_dark", id).mesh = std::move(sealant);
   NewPart(ctx, id + "/holes", "cavity_dark", id).mesh = std::move(holes);
-  NewPart(ctx, id + "/cover", "cover_red", id).mesh = std::move(cover);
+  // The two cover types are different products (thesis Fig. 3.74c, 3.74i), each its own part
+  // (parts and materials do not depend on the state): a fabric pad (type 1) and a rubber cup
+  // (type 2), neither with the frame's paint.
+  NewPart(ctx, id + "/cover", "cover_fabric_orange_red", id).mesh = std::move(cover);
+  NewPart(ctx, id + "/cup", "cover_rubber_dark_red", id).mesh = std::move(cup);
   NewPart(ctx, id + "/flag", "flag_red", id).mesh = std::move(flag);
+  NewPart(ctx, id + "/flag_text", "paint_white", id).mesh = std::move(streamer_text);
   CatalogItem item;
   item.id = id;
   item.type = ItemType::kStaticPort;

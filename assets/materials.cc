@@ -13,6 +13,18 @@ const std::vector<Material>& MaterialLibrary() {
       {"decal_red", {0.55f, 0.03f, 0.03f}, 0.40f, 0.0f, 0.5f, 0.6f},
       {"cover_red", {0.60f, 0.02f, 0.02f}, 0.70f, 0.0f, 0.4f, 0.6f},
       {"flag_red", {0.62f, 0.03f, 0.03f}, 0.85f, 0.0f, 0.3f, 0.6f},
+      // Static port covers (thesis Fig. 3.67b, 3.74c/i): not the frame's paint. Type 1 is a
+      // coated nylon pad, a fluorescent red-orange (dye lightfast, weathered: linear 0.78 / 0.13 /
+      // 0.04, hue ~8 deg against the frame's ~1 deg), matte; type 2 a moulded rubber suction
+      // cup, a deep red, half-gloss.
+      {"cover_fabric_orange_red", {0.78f, 0.13f, 0.04f}, 0.85f, 0.0f, 0.3f, 0.6f},
+      {"cover_rubber_dark_red", {0.26f, 0.012f, 0.02f}, 0.35f, 0.0f, 0.5f, 0.4f},
+      // Static port plate: a polished stainless plate (near mirror, slightly hazed): it shows
+      // the environment it faces, not the skin's paint, so in shade it stands apart from the
+      // white skin whatever the sky; its holes are dark bores.
+      {"metal_polished", {0.62f, 0.62f, 0.63f}, 0.16f, 1.0f, 0.5f, 0.4f},
+      // Polysulphide sealant bead round flush fittings (static port plate): dark grey, matte.
+      {"sealant_dark", {0.05f, 0.05f, 0.055f}, 0.75f, 0.0f, 0.4f, 0.2f},
       // Carbon-black tyre rubber reflects 4-6 % (worn tread, dusted with brake and tarmac
       // dust, is at the top of that range); its fine matte texture keeps a soft sheen. The tread
       // grooves are this rubber too: their darkness is the slot's occlusion, computed from the

@@ -19,9 +19,10 @@ instance ids of `instance.png`; nothing is read from the renderer's internals.
              in sun and overcast: the largest DN step per pixel across the plate's outline
              (median over the outline) and the plate and skin DN; covered (types 1 and 2): the
              cover's and the frame's mean colour and their CIELAB Delta E.
-  backlight  scenarios/examples/failure_tyre_backlight.yaml (sun 5-15 deg ahead of the camera):
-             the same contrast on the outer tyre against the noise, and the tyre's mean DN
-             against the sky's, with camera.auto_exposure on (the example) and off.
+  backlight  scenarios/examples/failure_tyre_backlight.yaml from its station under_fuselage
+             (sun 5-15 deg high, ahead): the same contrast on the outer tyre against the noise,
+             the tyre's rib DN and the sky's (top 60 rows), with camera.auto_exposure on (the
+             example) and off.
 """
 import argparse
 import json
@@ -188,11 +189,24 @@ def measure_tyres(args):
     return rows
 
 
+def centre_weighted_luminance(img, step=8, sigma=0.35):
+    """Gaussian centre-weighted mean linear luminance (Rec. 709) on a step-px grid: what a
+    centre-weighted auto-exposure meters."""
+    x = img[step // 2::step, step // 2::step, ::-1].astype(np.float64) / 255.0
+    lin = np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
+    lum = lin @ np.array([0.2126, 0.7152, 0.0722])
+    h, w = img.shape[:2]
+    v, u = np.mgrid[step // 2:h:step, step // 2:w:step]
+    r2 = ((u - (w - 1) / 2) / (w / 2)) ** 2 + ((v - (h - 1) / 2) / (h / 2)) ** 2
+    wt = np.exp(-r2 / (2 * sigma ** 2))
+    return float((lum * wt).sum() / wt.sum())
+
+
 def measure_backlight(args):
     src = os.path.join(ROOT, "scenarios", "examples", "failure_tyre_backlight.yaml")
     print("\n| failure_tyre_backlight.yaml | seed | sun az / el (deg) | outer tyre DN | sky DN (top rows) | "
-          "groove contrast DN | noise DN | contrast / noise |")
-    print("|---|---|---|---|---|---|---|---|")
+          "groove contrast DN | noise DN | contrast / noise | centre-weighted luminance (EV to 0.18) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for ae in (True, False):
         text = open(src).read()
         if not ae:
@@ -201,19 +215,21 @@ def measure_backlight(args):
         os.makedirs(d, exist_ok=True)
         path = os.path.join(d, "scenario.yaml")
         open(path, "w").write(text)
-        for seed in (1, 2, 3):
-            frame, img, ids = render(args.bin, path, os.path.join(d, "s%d" % seed), "P7", "tyre_main_left_outer",
-                                     zoom=1, seed=seed)
+        for seed in args.seeds:
+            frame, img, ids = render(args.bin, path, os.path.join(d, "s%d" % seed), "under_fuselage",
+                                     "tyre_main_left_outer", zoom=1, seed=seed)
             item = "tyre_main_left_outer"
             gr, rb = tread_samples(frame, img, ids, item, TYRES[item])
             c, noise, level = contrast_and_noise(gr, rb)
             grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
             sky = ids[:60] == 0
             sky_dn = float(np.mean(grey[:60][sky])) if sky.any() else float("nan")
-            sun = frame.get("environment", {}).get("sun", {})
-            sun_s = "%.1f / %.1f" % (sun.get("azimuth_deg", float("nan")), sun.get("elevation_deg", float("nan")))
-            print("| auto_exposure %s | %d | %s | %.1f | %.1f | %.1f | %.1f | %.2f |" %
-                  ("on" if ae else "off", seed, sun_s, level, sky_dn, c, noise, c / noise if noise > 0 else float("nan")))
+            env = frame["world"]["environment"]
+            sun_s = "%.1f / %.1f" % (env["sun_azimuth_deg"], env["sun_elevation_deg"])
+            cw = centre_weighted_luminance(img)
+            print("| auto_exposure %s | %d | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.3f (%+.2f) |" %
+                  ("on" if ae else "off", seed, sun_s, level, sky_dn, c, noise, c / noise if noise > 0 else float("nan"),
+                   cw, math.log2(0.18 / cw)))
 
 
 SP_YAML = """version: 1
@@ -262,8 +278,11 @@ def cover_colours(frame, img, ids, item):
     lab = cv2.cvtColor(img, cv2.COLOR_BGR2LAB).astype(np.float64)
     out = {}
     for part in ("cover", "frame"):
-        pid = [e["id"] for e in frame["instance_ids"] if e["part"] == item + "/" + part][0]
-        msk = cv2.erode((ids == pid).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+        # The cover: the item's cover part(s) with pixels in view ("/cover", and "/cup" for the
+        # type-2 cup after issue 23), eroded.
+        names = [item + "/frame"] if part == "frame" else [item + "/cover", item + "/cup"]
+        pids = [e["id"] for e in frame["instance_ids"] if e["part"] in names]
+        msk = cv2.erode(np.isin(ids, pids).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
         bgr = img[msk].mean(axis=0)
         L, a, b = lab[msk].mean(axis=0)
         out[part] = (bgr[::-1], np.array([L * 100 / 255, a - 128, b - 128]))
@@ -301,6 +320,8 @@ def main():
     ap.add_argument("--bin", default=os.path.join(ROOT, "build", "tools", "preflight"))
     ap.add_argument("--out", default="/tmp/realism")
     ap.add_argument("--only", default="tyres,static_port")
+    ap.add_argument("--seeds", default="1,2,3", type=lambda t: [int(x) for x in t.split(",")],
+                    help="backlight: scenario seeds")
     args = ap.parse_args()
     only = args.only.split(",")
     if "tyres" in only:
