@@ -1,9 +1,14 @@
 #include "scenarios/case_record.h"
 
+#include "scenarios/json_parse.h"
+
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <algorithm>
+#include <cmath>
 #include <set>
+#include <sstream>
 
 #include "scenarios/schema_traits.h"
 #include "sim/error.h"
@@ -18,6 +23,7 @@ using json = nlohmann::ordered_json;
 using schema::IsOptional;
 using schema::IsSection;
 using schema::IsVector;
+using schema::IsSectionVector;
 
 std::string Join(const std::string& parent, const char* key) {
   return parent.empty() ? std::string(key) : parent + "." + key;
@@ -149,7 +155,7 @@ struct In {
     const std::string& path;
     std::vector<std::string> keys;
     template <class A>
-    void operator()(const char* key, const FieldSpec&, A& a) {
+    void operator()(const char* key, const FieldSpec& spec, A& a) {
       keys.push_back(key);
       if constexpr (IsOptional<A>::value) {
         auto it = j.find(key);
@@ -159,13 +165,43 @@ struct In {
         }
         a.emplace();
         in.Value(*it, Join(path, key), *a);
+        in.Check(spec, Join(path, key), *a);
       } else if (j.find(key) == j.end() && AddedLater(Join(path, key))) {
         return;  // a record written before the key existed: the default, as it ran
       } else {
         in.Value(in.Key(j, path, key), Join(path, key), a);
+        in.Check(spec, Join(path, key), a);
       }
     }
   };
+  /// The scenario's checks on a value read from a case (issue 24): its range and its choices, in
+  /// the file's keys and units, so a hand-edited case fails at load, not deep in a run.
+  template <class A>
+  void Check(const FieldSpec& spec, const std::string& path, const A& a) const {
+    if constexpr (std::is_same_v<A, double> || std::is_same_v<A, int64_t> || std::is_same_v<A, uint64_t>) {
+      const double v = static_cast<double>(a);
+      if (!(v >= spec.lo && v <= spec.hi)) {
+        std::ostringstream ss;
+        ss.precision(12);
+        ss << "value " << v << " is out of range (valid: ";
+        if (std::isinf(spec.lo) && std::isinf(spec.hi)) ss << "any finite number";
+        else ss << spec.lo << " .. " << spec.hi;
+        ss << ")";
+        Fail(path, ss.str());
+      }
+    } else if constexpr (std::is_same_v<A, std::string>) {
+      if (!spec.choices.empty() && std::find(spec.choices.begin(), spec.choices.end(), a) == spec.choices.end()) {
+        std::string valid;
+        for (const auto& c : spec.choices) valid += (valid.empty() ? "" : ", ") + c;
+        Fail(path, "invalid value '" + a + "' (valid: " + valid + ")");
+      }
+    } else if constexpr (std::is_same_v<A, Vec2> || std::is_same_v<A, Vec3>) {
+      for (size_t i = 0; i < a.size(); ++i) Check(spec, Index(path, i), a[i]);
+    } else if constexpr (IsVector<A>::value && !IsSectionVector<A>::value) {
+      for (size_t i = 0; i < a.size(); ++i) Check(spec, Index(path, i), a[i]);
+    }
+    // Sections check their own fields as they are read.
+  }
   /// Keys added to the case format after records were first written (and frozen). A record
   /// without one reads it as the field's default, which is what that record ran with; every
   /// other key stays required.
@@ -273,12 +309,7 @@ std::string CaseToJson(const CaseRecord& c) {
 }
 
 CaseRecord CaseFromJson(const std::string& text, const std::string& file_name) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(file_name + ": malformed JSON: " + e.what());
-  }
+  const json j = ParseJsonText(text, file_name);
   In in{file_name};
   CaseRecord c;
   in.Obj(j, "case");

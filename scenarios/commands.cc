@@ -18,6 +18,7 @@
 #include "sim/parallel.h"
 #include "sim/files.h"
 #include "sim/frames.h"
+#include "sim/resume.h"
 #include "sim/rng.h"
 
 namespace preflight {
@@ -80,51 +81,92 @@ SampleReport SampleToDir(const SampleOptions& o) {
   if (o.jobs < 1 || o.jobs > 256) throw InputError("--jobs " + std::to_string(o.jobs) + ": expected 1 .. 256");
   const Shard shard = Shard::Parse(o.shard);
   const Sweep sw = LoadSweep(o.file, o.count);
-  const std::vector<int64_t> ks = ShardIndices(sw.Count(), shard);
+  const int64_t total = sw.Count();
+  // Sample i of this shard is k = index + i·count (no list of 10^8 indices up front).
+  const int64_t n = total > shard.index ? (total - shard.index + shard.count - 1) / shard.count : 0;
+  auto k_of = [&](int64_t i) { return shard.index + i * shard.count; };
+  const std::string shard_text = std::to_string(shard.index) + "/" + std::to_string(shard.count);
 
-  StagedDir staged(o.out_dir);
-  std::vector<std::string> hashes(ks.size());
-  std::vector<uint64_t> seeds(ks.size());
+  nlohmann::ordered_json id;
+  id["file"] = sw.file;
+  id["source_hash"] = CombinedSourceHash(sw.sources);
+  id["seed"] = sw.seed;
+  id["samples"] = total;
+  id["shard"] = shard_text;
+  ResumableDir dir(o.out_dir, CommandIdentity{"sample", id.dump()}, o.overwrite);
+  // Finished cases of a killed run: payload "seed hash".
+  std::vector<char> done(static_cast<size_t>(n), 0);
+  std::vector<uint64_t> seeds(static_cast<size_t>(n));
+  std::vector<uint64_t> hashes(static_cast<size_t>(n));
+  int64_t resumed = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    const auto it = dir.finished().find(CaseFileName(k_of(i)));
+    if (it == dir.finished().end()) continue;
+    unsigned long long seed = 0, hash = 0;
+    if (std::sscanf(it->second.c_str(), "%llu %llx", &seed, &hash) != 2) continue;
+    done[i] = 1, seeds[i] = seed, hashes[i] = hash, ++resumed;
+  }
+  std::vector<int64_t> todo;
+  todo.reserve(static_cast<size_t>(n - resumed));
+  for (int64_t i = 0; i < n; ++i)
+    if (!done[i]) todo.push_back(i);
+  ProgressMeter progress("sample", n, resumed, dir.out(), o.force);
   // Each worker materializes whole cases; the bytes of case k depend only on k (its seed is
   // DeriveSeed(sweep seed, k)), so the thread count cannot change them. Files go straight into
-  // the staging folder (not yet visible); StagedDir::Commit moves them into place at the end.
-  ParallelChunks(ks.size(), static_cast<int>(o.jobs), [&](size_t i) {
-    const CaseRecord c = SampleCase(sw, ks[i]);
+  // the staging folder (not yet visible); Commit moves them into place at the end.
+  auto one = [&](size_t t) {
+    const int64_t i = todo[t];
+    const CaseRecord c = SampleCase(sw, k_of(i));
     const std::string text = CaseToJson(c);
-    hashes[i] = Hex64(HashBytes(text));
+    const uint64_t h = HashBytes(text);
+    const std::string name = CaseFileName(k_of(i));
+    const auto p = dir.dir().Path(name);
+    {
+      std::ofstream out(p, std::ios::binary | std::ios::trunc);
+      out.write(text.data(), static_cast<std::streamsize>(text.size()));
+      out.close();
+      if (!out) throw RuntimeFailure("cannot write '" + p.string() + "'");
+    }
+    hashes[i] = h;
     seeds[i] = c.seed;
-    const auto p = staged.Path(CaseFileName(ks[i]));
-    std::ofstream out(p, std::ios::binary | std::ios::trunc);
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.close();
-    if (!out) throw InputError("cannot write '" + p.string() + "'");
-  });
+    dir.FinishCase(name, {{name, Hex64(h)}}, std::to_string(c.seed) + " " + Hex64(h));
+    progress.Done(text.size());
+  };
+  // The first case alone: the estimate and the disk check come before the rest is started.
+  if (!todo.empty()) one(0);
+  if (todo.size() > 1)
+    ParallelChunks(todo.size() - 1, static_cast<int>(o.jobs), [&](size_t t) { one(t + 1); });
 
-  nlohmann::ordered_json index = nlohmann::ordered_json::object();
-  index["format"] = "preflight-index/1";
-  index["file"] = sw.file;
-  index["source_hash"] = CombinedSourceHash(sw.sources);
-  index["sweep_seed"] = sw.seed;
-  index["total_samples"] = sw.Count();
-  index["shard"] = std::to_string(shard.index) + "/" + std::to_string(shard.count);
-  nlohmann::ordered_json cases = nlohmann::ordered_json::array();
-  for (size_t i = 0; i < ks.size(); ++i) {
-    nlohmann::ordered_json e = nlohmann::ordered_json::object();
-    e["file"] = CaseFileName(ks[i]);
-    e["sample_index"] = ks[i];
-    e["seed"] = seeds[i];
-    e["hash"] = hashes[i];
-    cases.push_back(std::move(e));
+  std::string index;
+  index.reserve(static_cast<size_t>(n) * 120 + 512);
+  {
+    nlohmann::ordered_json head = nlohmann::ordered_json::object();
+    head["format"] = "preflight-index/1";
+    head["file"] = sw.file;
+    head["source_hash"] = CombinedSourceHash(sw.sources);
+    head["sweep_seed"] = sw.seed;
+    head["total_samples"] = total;
+    head["shard"] = shard_text;
+    nlohmann::ordered_json cases = nlohmann::ordered_json::array();
+    for (int64_t i = 0; i < n; ++i) {
+      nlohmann::ordered_json e = nlohmann::ordered_json::object();
+      e["file"] = CaseFileName(k_of(i));
+      e["sample_index"] = k_of(i);
+      e["seed"] = seeds[i];
+      e["hash"] = Hex64(hashes[i]);
+      cases.push_back(std::move(e));
+    }
+    head["cases"] = std::move(cases);
+    index = head.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
   }
-  index["cases"] = std::move(cases);
-  staged.Write("index.json", index.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
-  staged.Commit();
+  dir.dir().Write("index.json", index);
+  dir.Commit();
 
   SampleReport r;
-  r.total = sw.Count();
-  r.written = static_cast<int64_t>(ks.size());
-  r.summary = "wrote " + std::to_string(r.written) + " of " + std::to_string(r.total) + " cases (shard " +
-              index["shard"].get<std::string>() + ") to " + o.out_dir;
+  r.total = total;
+  r.written = n;
+  r.summary = "wrote " + std::to_string(r.written) + " of " + std::to_string(r.total) + " cases (shard " + shard_text +
+              ") to " + o.out_dir;
   return r;
 }
 

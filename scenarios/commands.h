@@ -21,6 +21,10 @@ struct SampleOptions {
   std::string shard = "0/1";     ///< "i/n": the samples k with k ≡ i (mod n)
   int jobs = 1;                  ///< threads; the output bytes do not depend on it
   std::string out_dir;
+  /// Replace an out_dir written by another command whole (default: refused, sim/resume.h).
+  bool overwrite = false;
+  /// Run even when the estimated output does not fit on the disk.
+  bool force = false;
 };
 
 struct SampleReport {
@@ -29,8 +33,9 @@ struct SampleReport {
   std::string summary;  ///< one line
 };
 
-/// Writes DIR/case-NNNNNN.json for every sample of the shard and DIR/index.json (cases with
-/// their seeds and hashes), all through a StagedDir: nothing is written when anything fails.
+/// Writes DIR/case-NNNNNN.json for every sample of the shard, DIR/index.json (cases with
+/// their seeds and hashes) and DIR/command.json, all through a ResumableDir (sim/resume.h):
+/// nothing is visible until the end; killed, the same command resumes from the finished cases.
 /// @throws InputError for bad input (file, --count, --shard, --jobs, output folder).
 SampleReport SampleToDir(const SampleOptions& options);
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <iomanip>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -145,6 +147,154 @@ std::string FailureRecordJson(const std::string& kind, const std::string& case_i
   f["expected"] = std::move(expected);
   f["case"] = ordered_json::parse(CaseToJson(rec));
   return f.dump(2) + "\n";
+}
+
+
+// ---- case rows as bytes (the sweep's resume journal) ------------------------------------------
+// Plain little-endian fields; doubles by their bits, so NaN and every value come back exactly.
+
+class Writer {
+ public:
+  void U(uint64_t v) { s_.append(reinterpret_cast<const char*>(&v), 8); }
+  void I(int64_t v) { U(static_cast<uint64_t>(v)); }
+  void D(double v) {
+    uint64_t b;
+    std::memcpy(&b, &v, 8);
+    U(b);
+  }
+  void B(bool v) { s_.push_back(v ? 1 : 0); }
+  void S(const std::string& v) {
+    U(v.size());
+    s_ += v;
+  }
+  void SV(const std::vector<std::string>& v) {
+    U(v.size());
+    for (const auto& x : v) S(x);
+  }
+  std::string& str() { return s_; }
+
+ private:
+  std::string s_;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::string& s) : s_(s) {}
+  uint64_t U() {
+    Need(8);
+    uint64_t v;
+    std::memcpy(&v, s_.data() + at_, 8);
+    at_ += 8;
+    return v;
+  }
+  int64_t I() { return static_cast<int64_t>(U()); }
+  int Int() { return static_cast<int>(I()); }
+  double D() {
+    const uint64_t b = U();
+    double v;
+    std::memcpy(&v, &b, 8);
+    return v;
+  }
+  bool B() {
+    Need(1);
+    return s_[at_++] != 0;
+  }
+  std::string S() {
+    const uint64_t n = U();
+    Need(n);
+    std::string v = s_.substr(at_, n);
+    at_ += n;
+    return v;
+  }
+  std::vector<std::string> SV() {
+    std::vector<std::string> v(Count());
+    for (auto& x : v) x = S();
+    return v;
+  }
+  size_t Count() {
+    const uint64_t n = U();
+    Need(n);  // every element takes at least one byte
+    return n;
+  }
+  bool AtEnd() const { return at_ == s_.size(); }
+
+ private:
+  void Need(uint64_t n) const {
+    if (n > s_.size() - at_) throw InputError("resume journal: a case record is cut short");
+  }
+  const std::string& s_;
+  size_t at_ = 0;
+};
+
+constexpr uint64_t kRowsMagic = 0x31574f5246504650ULL;  // "PFPFROW1"
+
+void PutCloud(Writer& w, const CloudScore& c, bool zero) {
+  auto T = [zero](double v) { return zero ? 0.0 : v; };
+  w.S(c.case_id), w.S(c.scan_id), w.U(c.seed), w.S(c.mode), w.I(c.points), w.S(c.status);
+  for (int v : {c.true_defects, c.detected_defects, c.reported_defects, c.false_defects, c.features_as_defects,
+                c.wrong_type, c.duplicate_reports})
+    w.I(v);
+  w.D(c.angle_threshold_deg);
+  w.I(c.closeups), w.I(c.closeups_merged), w.I(c.closeups_refuted);
+  for (double v : {c.scan_s, c.closeup_s, c.d1_s, c.d2_s, c.d3_s, c.d4_s, c.c1_s, c.c2_s, c.c3_s, c.c4_s, c.inspect_s})
+    w.D(T(v));
+}
+CloudScore GetCloud(Reader& r) {
+  CloudScore c;
+  c.case_id = r.S(), c.scan_id = r.S(), c.seed = r.U(), c.mode = r.S(), c.points = r.Int(), c.status = r.S();
+  for (int* v : {&c.true_defects, &c.detected_defects, &c.reported_defects, &c.false_defects, &c.features_as_defects,
+                 &c.wrong_type, &c.duplicate_reports})
+    *v = r.Int();
+  c.angle_threshold_deg = r.D();
+  c.closeups = r.Int(), c.closeups_merged = r.Int(), c.closeups_refuted = r.Int();
+  for (double* v : {&c.scan_s, &c.closeup_s, &c.d1_s, &c.d2_s, &c.d3_s, &c.d4_s, &c.c1_s, &c.c2_s, &c.c3_s, &c.c4_s,
+                    &c.inspect_s})
+    *v = r.D();
+  return c;
+}
+
+void PutDefect(Writer& w, const DefectScore& d) {
+  w.S(d.case_id), w.S(d.scan_id), w.U(d.truth_id), w.S(d.type);
+  w.B(d.is_defect), w.B(d.detected), w.B(d.reported_as_feature), w.B(d.type_mismatch), w.I(d.reports);
+  for (double v : {d.true_depth_mm, d.true_size_mm, d.true_width_mm, d.measured_depth_mm, d.measured_length_mm,
+                   d.measured_width_mm, d.depth_error_mm, d.depth_error_pct, d.orientation_error_deg,
+                   d.location_error_mm, d.pose_explained_location_error_mm, d.dial_gauge_depth_mm})
+    w.D(v);
+  w.I(d.points), w.B(d.closeup), w.D(d.survey_depth_mm), w.D(d.survey_depth_error_pct);
+}
+DefectScore GetDefect(Reader& r) {
+  DefectScore d;
+  d.case_id = r.S(), d.scan_id = r.S(), d.truth_id = static_cast<uint32_t>(r.U()), d.type = r.S();
+  d.is_defect = r.B(), d.detected = r.B(), d.reported_as_feature = r.B(), d.type_mismatch = r.B(), d.reports = r.Int();
+  for (double* v : {&d.true_depth_mm, &d.true_size_mm, &d.true_width_mm, &d.measured_depth_mm, &d.measured_length_mm,
+                    &d.measured_width_mm, &d.depth_error_mm, &d.depth_error_pct, &d.orientation_error_deg,
+                    &d.location_error_mm, &d.pose_explained_location_error_mm, &d.dial_gauge_depth_mm})
+    *v = r.D();
+  d.points = r.Int(), d.closeup = r.B(), d.survey_depth_mm = r.D(), d.survey_depth_error_pct = r.D();
+  return d;
+}
+
+void PutVerdictScore(Writer& w, const VerdictScore& s) {
+  for (const std::string* v : {&s.case_id, &s.checkpoint_id, &s.item_id, &s.item_type, &s.verification, &s.true_state})
+    w.S(*v);
+  w.B(s.truth_irregular), w.S(s.outcome), w.S(s.detection), w.D(s.detection_iou);
+  w.B(s.tp), w.B(s.fp), w.B(s.tn), w.B(s.fn), w.D(s.score), w.D(s.threshold), w.I(s.images);
+  for (double v : {s.believed_translation_err_mm, s.believed_rotation_err_deg, s.pose_translation_err_mm,
+                   s.pose_rotation_err_deg})
+    w.D(v);
+  w.S(s.reason);
+}
+VerdictScore GetVerdictScore(Reader& r) {
+  VerdictScore s;
+  for (std::string* v : {&s.case_id, &s.checkpoint_id, &s.item_id, &s.item_type, &s.verification, &s.true_state})
+    *v = r.S();
+  s.truth_irregular = r.B(), s.outcome = r.S(), s.detection = r.S(), s.detection_iou = r.D();
+  s.tp = r.B(), s.fp = r.B(), s.tn = r.B(), s.fn = r.B(), s.score = r.D(), s.threshold = r.D(), s.images = r.Int();
+  for (double* v : {&s.believed_translation_err_mm, &s.believed_rotation_err_deg, &s.pose_translation_err_mm,
+                    &s.pose_rotation_err_deg})
+    *v = r.D();
+  s.reason = r.S();
+  return s;
 }
 
 }  // namespace
@@ -291,7 +441,18 @@ RunCollector::RunCollector(StagedDir* dir, RunOutputOptions options, RunOptions 
 
 RunCollector::~RunCollector() = default;
 
-void RunCollector::Add(int64_t order, const CaseOutcome& c) {
+RunCollector::Added RunCollector::Add(int64_t order, const CaseOutcome& c) {
+  Added added;
+  // Every file under a folder this case wrote (scan and view folders are the case's own).
+  auto list = [&](const std::string& rel) {
+    std::error_code ec;
+    const std::filesystem::path root = dir_->staging() / rel;
+    std::vector<std::string> found;
+    for (std::filesystem::recursive_directory_iterator it(root, ec), end; !ec && it != end; it.increment(ec))
+      if (it->is_regular_file()) found.push_back(std::filesystem::relative(it->path(), dir_->staging()).string());
+    std::sort(found.begin(), found.end());
+    added.files.insert(added.files.end(), found.begin(), found.end());
+  };
   std::vector<CaseRow> rows;
   for (const ScanOutcome& s : c.scans) {
     CaseRow r;
@@ -332,6 +493,7 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
                                std::to_string(cu.defect_index) + ": " + ToString(cu.outcome) + ")";
         dir_->Write(px + crel + "/height.png", ScanHeightMapPng(cu.plan, cu.scan, ct, VerdictMarks(cu.verdict)));
       }
+      list(px + rel);
     }
     if (failed) {
       const ScanHashes h = HashesOf(s);
@@ -339,6 +501,7 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
       dir_->Write(px + r.failure_record,
                   FailureRecordJson("scan", c.case_id, {{"scan_id", r.scan_id}}, s.failures, RunOptionsJson(run_options_),
                                     {{"cloud_pcd_hash", h.cloud}, {"verdict_hash", h.verdict}}, c.record));
+      added.files.push_back(px + r.failure_record);
     }
     rows.push_back(std::move(r));
   }
@@ -352,6 +515,7 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
     const bool have_photos = !it.images.empty() && !it.images.front().photo.data.empty();
     if ((options_.all_scans || failed) && have_photos) {
       const std::string rel = WriteItemFolder(dir_, px, c.case_id, it);
+      list(px + rel);
       for (size_t k = 0; k < it.images.size(); ++k) r.pictures.push_back(rel + "/overlay_" + std::to_string(k) + ".jpg");
     }
     if (failed) {
@@ -362,14 +526,102 @@ void RunCollector::Add(int64_t order, const CaseOutcome& c) {
                   FailureRecordJson("view", c.case_id, {{"checkpoint", it.checkpoint_id}, {"item_id", it.item_id}},
                                     it.failures, RunOptionsJson(run_options_),
                                     {{"image_hashes", h.images}, {"verdict_hash", h.verdict}}, c.record));
+      added.files.push_back(px + r.failure_record);
     }
     for (WalkImage& w : r.item.images) w.photo = Image8{};
     items.push_back(std::move(r));
   }
+  added.payload = Encode(order, rows, items, c.not_inspected);
+  Keep(added.payload);
+  return added;
+}
+
+void RunCollector::Restore(const std::string& payload) { Keep(payload); }
+
+std::string RunCollector::Encode(int64_t order, const std::vector<CaseRow>& rows, const std::vector<ItemRow>& items,
+                                 const std::vector<std::string>& not_inspected) const {
+  const bool zero = options_.zero_timings;
+  Writer w;
+  w.U(kRowsMagic);
+  w.I(order);
+  w.U(rows.size());
+  for (const CaseRow& r : rows) {
+    w.S(r.case_id), w.S(r.scan_id);
+    PutCloud(w, r.score, zero);
+    w.U(r.defects.size());
+    for (const DefectScore& d : r.defects) PutDefect(w, d);
+    w.SV(r.failures);
+    w.U(r.alpha.size());
+    for (const auto& a : r.alpha) w.D(a.alpha_deg), w.I(a.detected), w.I(a.defects), w.I(a.false_reports), w.D(a.depth_err_mean_pct);
+    w.S(r.picture), w.S(r.failure_record), w.S(r.station), w.D(r.pose_error_mm), w.D(r.pose_error_deg);
+    w.B(r.aim_reachable), w.S(r.aim_reason);
+  }
+  // Walk-around items: what Finish reads of an ItemOutcome (ids, type, scores, failures, image
+  // count, wall times); the photos and the robot's full record are in the view folders.
+  w.U(items.size());
+  for (const ItemRow& r : items) {
+    const ItemOutcome& it = r.item;
+    w.S(r.case_id), w.SV(r.pictures), w.S(r.failure_record);
+    w.S(it.checkpoint_id), w.S(it.item_id), w.I(static_cast<int64_t>(it.type));
+    w.U(it.scores.size());
+    for (const VerdictScore& v : it.scores) PutVerdictScore(w, v);
+    w.SV(it.failures);
+    w.U(it.images.size());
+    w.D(zero ? 0.0 : it.render_s), w.D(zero ? 0.0 : it.inspect_s);
+    w.U(it.result.images.size());
+    for (const ImageRecord& im : it.result.images) {
+      w.U(im.timings_s.size());
+      for (const auto& [k, v] : im.timings_s) w.S(k), w.D(zero ? 0.0 : v);
+    }
+  }
+  w.SV(not_inspected);
+  return std::move(w.str());
+}
+
+void RunCollector::Keep(const std::string& payload) {
+  Reader r(payload);
+  if (r.U() != kRowsMagic) throw InputError("resume journal: not a case record of this preflight");
+  const int64_t order = r.I();
+  std::vector<CaseRow> rows(r.Count());
+  for (CaseRow& c : rows) {
+    c.case_id = r.S(), c.scan_id = r.S();
+    c.score = GetCloud(r);
+    c.defects.resize(r.Count());
+    for (DefectScore& d : c.defects) d = GetDefect(r);
+    c.failures = r.SV();
+    c.alpha.resize(r.Count());
+    for (auto& a : c.alpha)
+      a.alpha_deg = r.D(), a.detected = r.Int(), a.defects = r.Int(), a.false_reports = r.Int(), a.depth_err_mean_pct = r.D();
+    c.picture = r.S(), c.failure_record = r.S(), c.station = r.S(), c.pose_error_mm = r.D(), c.pose_error_deg = r.D();
+    c.aim_reachable = r.B(), c.aim_reason = r.S();
+  }
+  std::vector<ItemRow> items(r.Count());
+  for (ItemRow& ir : items) {
+    ItemOutcome& it = ir.item;
+    ir.case_id = r.S(), ir.pictures = r.SV(), ir.failure_record = r.S();
+    it.checkpoint_id = r.S(), it.item_id = r.S(), it.type = static_cast<ItemType>(r.I());
+    it.scores.resize(r.Count());
+    for (VerdictScore& v : it.scores) v = GetVerdictScore(r);
+    it.failures = r.SV();
+    const uint64_t n_images = r.U();
+    if (n_images > 100000) throw InputError("resume journal: a case record is damaged");
+    it.images.resize(n_images);
+    it.render_s = r.D(), it.inspect_s = r.D();
+    it.result.images.resize(r.Count());
+    for (ImageRecord& im : it.result.images) {
+      const size_t n = r.Count();
+      for (size_t k = 0; k < n; ++k) {
+        const std::string key = r.S();
+        im.timings_s[key] = r.D();
+      }
+    }
+  }
+  std::vector<std::string> not_inspected = r.SV();
+  if (!r.AtEnd()) throw InputError("resume journal: a case record has trailing bytes");
   std::lock_guard<std::mutex> lock(mutex_);
   rows_[order] = std::move(rows);
   if (!items.empty()) items_[order] = std::move(items);
-  if (!c.not_inspected.empty()) not_inspected_[order] = c.not_inspected;
+  if (!not_inspected.empty()) not_inspected_[order] = std::move(not_inspected);
 }
 
 RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const std::vector<GateTerm>& gate) {

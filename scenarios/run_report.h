@@ -31,6 +31,9 @@ struct RunOutputOptions {
   std::string command;          ///< the command line, shown in the report
   /// Sub-folder of the StagedDir everything goes into ("hangar/" for the demo; "" = top).
   std::string prefix;
+  /// Write every wall time as 0 (environment PREFLIGHT_ZERO_TIMINGS=1), so whole output trees
+  /// compare byte for byte (the resume test).
+  bool zero_timings = false;
 };
 
 /// The run options a failure record stores (everything `reproduce` needs besides the case).
@@ -52,9 +55,19 @@ class RunCollector {
   RunCollector(StagedDir* dir, RunOutputOptions options, RunOptions run_options);
   ~RunCollector();
 
+  /// What Add wrote for one case: its files (relative to the StagedDir) and the case's rows as
+  /// bytes, which Restore() takes back (the resume journal of a sweep, sim/resume.h).
+  struct Added {
+    std::vector<std::string> files;
+    std::string payload;
+  };
   /// Writes the case's scan folders and failure records and keeps its scores. `order` sorts
-  /// the cases in the totals and the report (the sample index). Thread-safe.
-  void Add(int64_t order, const CaseOutcome& outcome);
+  /// the cases in the totals and the report (the sample index). Thread-safe. The scores kept
+  /// are those decoded from the payload, so a restored case and a run one give the same bytes.
+  Added Add(int64_t order, const CaseOutcome& outcome);
+  /// Keeps the scores of a case finished by an earlier, killed run (Added::payload; its files
+  /// are already in the StagedDir). @throws InputError for a damaged payload.
+  void Restore(const std::string& payload);
 
   struct Summary {
     RunMetrics metrics;
@@ -77,6 +90,9 @@ class RunCollector {
  private:
   struct CaseRow;
   struct ItemRow;
+  std::string Encode(int64_t order, const std::vector<CaseRow>& rows, const std::vector<ItemRow>& items,
+                     const std::vector<std::string>& not_inspected) const;
+  void Keep(const std::string& payload);
   StagedDir* dir_;
   RunOutputOptions options_;
   RunOptions run_options_;

@@ -144,6 +144,25 @@ void CheckInRange(const Ctx& ctx, const YAML::Node& n, const std::string& path, 
 
 const char* kDistHelp = " or a distribution (uniform: [a, b], normal: {mean, std}, choice: [...])";
 
+// A distribution is one key; a second one is named with its line (issue 24: `{uniform: [1, 2],
+// skew: 1}` used to say only "got a mapping").
+[[noreturn]] void UnknownDistributionKey(const Ctx& ctx, const YAML::Node& n, const std::string& path) {
+  std::string first;
+  for (const auto& kv : n) {
+    const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+    const bool dist = k == "uniform" || k == "normal" || k == "choice";
+    if (first.empty() && dist) {
+      first = k;
+      continue;
+    }
+    ctx.Fail(kv.first, path,
+             first.empty() ? "unknown key '" + k + "' in a distribution (valid: one of uniform, normal, choice)"
+                           : "unknown key '" + k + "' beside '" + first +
+                                 "' (a distribution has one key: uniform, normal or choice)");
+  }
+  ctx.Fail(n, path, "a distribution has one key (uniform, normal or choice)");
+}
+
 // Number or distribution, checked against the range of `fs`.
 Distribution ReadDistribution(const Ctx& ctx, const YAML::Node& n, const std::string& path, const FieldSpec& fs,
                               bool integer) {
@@ -154,6 +173,7 @@ Distribution ReadDistribution(const Ctx& ctx, const YAML::Node& n, const std::st
     CheckInRange(ctx, n, path, fs, d.value);
     return d;
   }
+  if (n.IsMap() && n.size() > 1) UnknownDistributionKey(ctx, n, path);
   if (!n.IsMap() || n.size() != 1) {
     ctx.Fail(n, path, std::string("expected ") + (integer ? "an integer" : "a number") + kDistHelp + ", got " + Shown(n));
   }
@@ -335,6 +355,7 @@ void ReadVec(const Ctx& ctx, const YAML::Node& n, const std::string& path, const
     for (size_t i = 0; i < N; ++i) v.components[i].d = ReadDistribution(ctx, n[i], Index(path, i), fs, false);
     return;
   }
+  if (n.IsMap() && n.size() > 1) UnknownDistributionKey(ctx, n, path);
   if (!n.IsMap() || n.size() != 1) {
     ctx.Fail(n, path, "expected a list of " + len + " numbers or a distribution, got " + Shown(n));
   }

@@ -126,6 +126,15 @@ Shard Shard::Parse(const std::string& text) {
   return s;
 }
 
+int64_t ParseCount(const std::string& text) {
+  // Parsed here, not by CLI11, so a number beyond int64 is named as written (issue 24).
+  const bool digits = !text.empty() && text.size() <= 18 && text.find_first_not_of("0123456789") == std::string::npos;
+  const int64_t v = digits ? std::stoll(text) : -1;
+  if (!digits || v < 1 || v > kMaxCount)
+    throw InputError("--count " + text + ": expected an integer 1 .. " + std::to_string(kMaxCount));
+  return v;
+}
+
 std::vector<int64_t> ShardIndices(int64_t total, const Shard& shard) {
   std::vector<int64_t> v;
   for (int64_t k = shard.index; k < total; k += shard.count) v.push_back(k);
@@ -142,10 +151,20 @@ Sweep LoadSweepImpl(const std::string& path, std::optional<int64_t> count) {
   const YAML::Node root = scenario_yaml::LoadYaml(text, path);
   const fs::path p(path);
   const std::string dir = p.has_parent_path() ? p.parent_path().string() : ".";
-  if (count && (*count < 1 || *count > 100000000)) {
-    throw InputError("--count " + std::to_string(*count) + ": expected 1 .. 100000000");
+  if (count && (*count < 1 || *count > kMaxCount)) {
+    throw InputError("--count " + std::to_string(*count) + ": expected 1 .. " + std::to_string(kMaxCount));
   }
 
+  if (root.IsMap() && !root["base"].IsDefined()) {
+    // Sweep keys without `base:` (issue 24: the scenario parser blamed `samples:` as unknown).
+    for (const auto& kv : root) {
+      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "";
+      if (k == "samples" || k == "grid" || k == "random" || k == "set")
+        Fail(path, kv.first, k,
+             "'" + k + "' belongs to a sweep, which needs 'base: SCENARIO.yaml' (the scenario it varies); a plain "
+             "scenario has no '" + k + "'");
+    }
+  }
   if (!root.IsMap() || !root["base"].IsDefined()) {
     // A plain scenario: a sweep of `count` samples without axes.
     ScenarioSpec spec = scenario_yaml::ParseScenario(root, path, dir);
@@ -185,7 +204,12 @@ Sweep LoadSweepImpl(const std::string& path, std::optional<int64_t> count) {
   if (!fs::is_regular_file(base_path, ec)) {
     Fail(path, base, "base", "file '" + base.Scalar() + "' not found (looked for '" + base_path.string() + "')");
   }
+  if (fs::equivalent(base_path, p, ec))
+    Fail(path, base, "base", "the sweep names itself as its base (valid: the path of a scenario file)");
   const std::string base_text = ReadFile(base_path);
+  if (const YAML::Node b = scenario_yaml::LoadYaml(base_text, base_path.string()); b.IsMap() && b["base"].IsDefined())
+    Fail(path, base, "base",
+         "'" + base.Scalar() + "' is a sweep (it has base:), not a scenario; a sweep's base is a scenario file");
   const std::string base_file = base_path.string();
   const std::string base_dir = base_path.has_parent_path() ? base_path.parent_path().string() : ".";
   if (const YAML::Node s = root["seed"]; s.IsDefined()) {

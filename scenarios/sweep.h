@@ -68,6 +68,12 @@ struct Shard {
   bool Contains(int64_t k) const { return k % count == index; }
 };
 
+/// The largest --count (and samples:) a sweep takes.
+inline constexpr int64_t kMaxCount = 100000000;
+/// Parses a --count argument as written. @throws InputError "--count TEXT: expected an integer
+/// 1 .. 100000000" (also for a value beyond int64, named as typed).
+int64_t ParseCount(const std::string& text);
+
 /// The sample indices of a shard, ascending.
 std::vector<int64_t> ShardIndices(int64_t total, const Shard& shard);
 

@@ -1,7 +1,10 @@
 #include "sim/files.h"
 
 #include <cctype>
+#include <signal.h>
 #include <unistd.h>
+
+#include <algorithm>
 
 #include <atomic>
 #include <cerrno>
@@ -56,6 +59,14 @@ void WriteFileAtomic(const fs::path& path, std::string_view contents) {
 }
 
 std::string ReadFile(const fs::path& path) {
+  // Only regular files: a FIFO would block forever, a folder reads as nothing (issue 24).
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (fs::exists(st) && !fs::is_regular_file(st)) {
+    const char* what = fs::is_directory(st) ? "a folder" : fs::is_fifo(st) ? "a FIFO" : fs::is_socket(st) ? "a socket"
+                       : fs::is_character_file(st) || fs::is_block_file(st) ? "a device" : "not a regular file";
+    throw InputError("cannot read '" + path.string() + "': it is " + what + " (valid: a regular file)");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot read '" + path.string() + "': " + std::strerror(errno));
   std::ostringstream ss;
@@ -63,21 +74,96 @@ std::string ReadFile(const fs::path& path) {
   return ss.str();
 }
 
-StagedDir::StagedDir(fs::path final_dir) : final_dir_(std::move(final_dir)) {
+fs::path StagedDir::NormalizedOut(const fs::path& out) {
+  fs::path p = out.lexically_normal();
+  while (!p.empty() && p.filename().empty() && p != p.root_path()) p = p.parent_path();
   std::error_code ec;
   // An output folder replaces files it writes into: never the filesystem root (issue 24).
-  const fs::path abs = fs::absolute(final_dir_, ec).lexically_normal();
-  if (!ec && (abs == abs.root_path() || abs.relative_path().empty()))
-    throw InputError("output folder '" + final_dir_.string() +
+  const fs::path abs = fs::absolute(p, ec).lexically_normal();
+  if (p.empty() || (!ec && (abs == abs.root_path() || abs.relative_path().empty())))
+    throw InputError("output folder '" + out.string() +
                      "' is the filesystem root (valid: a folder of its own, e.g. out/run)");
-  fs::path parent = final_dir_.has_parent_path() ? final_dir_.parent_path() : fs::path(".");
-  if (final_dir_.filename().empty()) parent = final_dir_.parent_path().parent_path();
-  fs::create_directories(parent, ec);
-  if (ec) throw InputError("cannot create output folder '" + final_dir_.string() + "': " + ec.message());
-  if (fs::exists(final_dir_) && !fs::is_directory(final_dir_)) {
-    throw InputError("output path '" + final_dir_.string() + "' exists and is not a folder");
+  if (p == "." || p == "..")
+    throw InputError("output folder '" + out.string() +
+                     "' is the current or parent folder (valid: a folder of its own, e.g. out/run)");
+  return p;
+}
+
+fs::path StagedDir::StagingPath(const fs::path& final_dir) {
+  const fs::path parent = final_dir.has_parent_path() ? final_dir.parent_path() : fs::path(".");
+  return parent / ("." + final_dir.filename().string() + ".staging-" + UniqueSuffix());
+}
+
+std::vector<std::pair<fs::path, long>> StagedDir::StagingFolders(const fs::path& final_dir) {
+  std::vector<std::pair<fs::path, long>> out;
+  const fs::path parent = final_dir.has_parent_path() ? final_dir.parent_path() : fs::path(".");
+  const std::string prefix = "." + final_dir.filename().string() + ".staging-";
+  std::error_code ec;
+  for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string rest = name.substr(prefix.size());  // PID-N
+    const size_t dash = rest.find('-');
+    if (dash == 0 || dash == std::string::npos || rest.find_first_not_of("0123456789-") != std::string::npos) continue;
+    out.emplace_back(it->path(), std::stol(rest.substr(0, dash)));
   }
-  staging_ = parent / ("." + final_dir_.filename().string() + ".staging-" + UniqueSuffix());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+bool StagedDir::ProcessAlive(long pid) {
+  if (pid == static_cast<long>(::getpid())) return true;
+  if (pid <= 0) return false;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  if (stat) {
+    // "pid (comm) S …": a PID reused by another program is not a preflight writing this folder,
+    // and a killed one not yet reaped (zombie, state Z or X) writes nothing any more.
+    std::string line;
+    std::getline(stat, line);
+    const size_t open = line.find('('), close = line.rfind(')');
+    if (open == std::string::npos || close == std::string::npos || close + 2 >= line.size()) return false;
+    const std::string name = line.substr(open + 1, close - open - 1);
+    const char state = line[close + 2];
+    return name.rfind("preflight", 0) == 0 && state != 'Z' && state != 'X';
+  }
+  std::error_code ec;
+  if (fs::exists("/proc/self", ec)) return false;  // /proc is mounted and has no such process
+  return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH;
+}
+
+static void PrepareParent(const fs::path& final_dir) {
+  std::error_code ec;
+  const fs::path parent = final_dir.has_parent_path() ? final_dir.parent_path() : fs::path(".");
+  fs::create_directories(parent, ec);
+  if (ec) throw InputError("cannot create output folder '" + final_dir.string() + "': " + ec.message());
+  if (fs::exists(final_dir) && !fs::is_directory(final_dir)) {
+    throw InputError("output path '" + final_dir.string() + "' exists and is not a folder");
+  }
+}
+
+// Interrupted runs leave their staging folder behind (issue 24): those of dead processes are removed.
+static void RemoveStaleStaging(const fs::path& final_dir, const fs::path& keep) {
+  for (const auto& [path, pid] : StagedDir::StagingFolders(final_dir)) {
+    if (path == keep || StagedDir::ProcessAlive(pid)) continue;
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+}
+
+StagedDir::StagedDir(fs::path final_dir) : final_dir_(NormalizedOut(final_dir)) {
+  PrepareParent(final_dir_);
+  staging_ = StagingPath(final_dir_);
+  RemoveStaleStaging(final_dir_, staging_);
+  std::error_code ec;
+  fs::create_directories(staging_, ec);
+  if (ec) throw InputError("cannot create output folder '" + final_dir_.string() + "': " + ec.message());
+}
+
+StagedDir::StagedDir(fs::path final_dir, fs::path staging)
+    : final_dir_(NormalizedOut(final_dir)), staging_(std::move(staging)) {
+  PrepareParent(final_dir_);
+  RemoveStaleStaging(final_dir_, staging_);
+  std::error_code ec;
   fs::create_directories(staging_, ec);
   if (ec) throw InputError("cannot create output folder '" + final_dir_.string() + "': " + ec.message());
 }
@@ -120,6 +206,29 @@ void StagedDir::Commit() {
     fs::rename(it->path(), dst, ec);
     if (ec) throw InputError("cannot write '" + dst.string() + "': " + ec.message());
   }
+  committed_ = true;
+}
+
+void StagedDir::CommitReplacing() {
+  std::error_code ec;
+  if (fs::exists(final_dir_, ec)) {
+    // The old folder is moved aside first, so a reader sees the old or the new one whole.
+    const fs::path parent = final_dir_.has_parent_path() ? final_dir_.parent_path() : fs::path(".");
+    const fs::path old = parent / ("." + final_dir_.filename().string() + ".old-" + UniqueSuffix());
+    fs::rename(final_dir_, old, ec);
+    if (ec) throw InputError("cannot replace output folder '" + final_dir_.string() + "': " + ec.message());
+    fs::rename(staging_, final_dir_, ec);
+    if (ec) {
+      std::error_code ec2;
+      fs::rename(old, final_dir_, ec2);
+      throw InputError("cannot replace output folder '" + final_dir_.string() + "': " + ec.message());
+    }
+    fs::remove_all(old, ec);
+    committed_ = true;
+    return;
+  }
+  fs::rename(staging_, final_dir_, ec);
+  if (ec) throw InputError("cannot create output folder '" + final_dir_.string() + "': " + ec.message());
   committed_ = true;
 }
 

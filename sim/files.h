@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace preflight {
@@ -27,7 +28,11 @@ std::string ReadFile(const std::filesystem::path& path);
 class StagedDir {
  public:
   /// @throws InputError when the staging folder cannot be created (names the path).
+  /// Removes the stale staging folders of `final_dir` left by dead processes (issue 24).
   explicit StagedDir(std::filesystem::path final_dir);
+  /// Uses `staging` (an existing folder named StagingPath(final_dir) of this process, e.g. the
+  /// adopted staging of a killed run, sim/resume.h) instead of a new one.
+  StagedDir(std::filesystem::path final_dir, std::filesystem::path staging);
   ~StagedDir();
   StagedDir(const StagedDir&) = delete;
   StagedDir& operator=(const StagedDir&) = delete;
@@ -38,8 +43,20 @@ class StagedDir {
   void Write(const std::filesystem::path& relative, std::string_view contents) const;
   /// Moves every staged file into final_dir (each by rename, replacing older files).
   void Commit();
+  /// Replaces final_dir whole by the staging folder: what was in final_dir before is gone.
+  void CommitReplacing();
 
   const std::filesystem::path& final_dir() const { return final_dir_; }
+  const std::filesystem::path& staging() const { return staging_; }
+
+  /// `out` without trailing separators ("out/" -> "out"). @throws InputError for the root.
+  static std::filesystem::path NormalizedOut(const std::filesystem::path& out);
+  /// A new staging path of this process for `final_dir`: `.<name>.staging-PID-N` beside it.
+  static std::filesystem::path StagingPath(const std::filesystem::path& final_dir);
+  /// The staging folders of `final_dir` that exist beside it, with the PID in their name.
+  static std::vector<std::pair<std::filesystem::path, long>> StagingFolders(const std::filesystem::path& final_dir);
+  /// Whether `pid` is this process or a running preflight process (not a dead one's PID).
+  static bool ProcessAlive(long pid);
 
  private:
   std::filesystem::path final_dir_;

@@ -96,3 +96,10 @@ foreach(dir ${_test_dirs})
                          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   endforeach()
 endforeach()
+
+# Issue 24 acceptance: a sweep killed 20 times resumes to the bytes of an uninterrupted run.
+if(TARGET preflight)
+  add_test(NAME tools/SweepResume.KilledTwentyTimesEndsByteIdentical
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/resume_kill_test.sh $<TARGET_FILE:preflight>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/resume_kill)
+endif()

@@ -1,6 +1,8 @@
 #include "tools/cli_util.h"
 
+#include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "sim/files.h"
 
@@ -69,6 +71,30 @@ Catalog WorldOptions::LoadCatalog() const {
   if (!catalog_path.empty() && model_path.empty()) return CatalogFromJson(ReadFile(catalog_path), catalog_path);
   if (!model_path.empty()) return Load().catalog;
   return BuildA320Catalog(Params());
+}
+
+std::string Shown(double v) {
+  std::ostringstream ss;
+  ss.precision(6);
+  ss << v;
+  return ss.str();
+}
+
+void CheckOutFolder(const std::string& out) {
+  const std::filesystem::path p = StagedDir::NormalizedOut(out);
+  std::error_code ec;
+  if (std::filesystem::exists(p, ec) && !std::filesystem::is_directory(p, ec))
+    throw InputError("output path '" + out + "' exists and is not a folder (valid: a new or existing folder)");
+}
+
+CLI::Validator SeedValidator() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        const bool digits = !v.empty() && v.size() <= 20 && v.find_first_not_of("0123456789") == std::string::npos;
+        if (digits && (v.size() < 20 || v <= "18446744073709551615")) return "";
+        return "'" + v + "' is not a seed (valid: an integer 0 .. 18446744073709551615)";
+      },
+      "SEED");
 }
 
 void PrintOut(const std::string& text) {

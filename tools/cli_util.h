@@ -35,4 +35,14 @@ struct WorldOptions {
 /// Prints `text` to stdout (with a trailing newline when missing).
 void PrintOut(const std::string& text);
 
+/// A number as a user reads it in an error ("1e+308", "0.5").
+std::string Shown(double v);
+
+/// --out checked before any work (issue 24: an existing file as --out was refused only after the
+/// render). @throws InputError for the filesystem root or an existing non-folder.
+void CheckOutFolder(const std::string& out);
+
+/// CLI11 check of a --seed argument: digits only, within 64 bits (issue 24: "-1" wrapped to 2^64−1).
+CLI::Validator SeedValidator();
+
 }  // namespace preflight::cli

@@ -103,7 +103,7 @@ void SetupPoint(CLI::App& root, int* exit_code) {
     const Checkpoint& checkpoint = c.GetCheckpoint(*cp);
     const CatalogItem& it = c.Item(*item);
     const PtzCameraConfig cam = camera->empty() ? BuiltinPtzCamera() : LoadPtzCamera(*camera);
-    const double z = *zoom > 0 ? *zoom : it.zoom;
+    const double z = pt->count("--zoom") ? *zoom : it.zoom;  // --zoom 0 is out of range, not "default"
     if (!(z >= 1.0 && z <= 20.0)) throw InputError("--zoom " + Fixed(z, 3) + " is out of range (valid: 1 .. 20)");
     const ordered_json j = PointingJson(cam, checkpoint, it, z);
     if (*json) {

@@ -67,6 +67,12 @@ int RunRender(const RenderArgs& a) {
                      " (valid: --item ID or --pan DEG --tilt DEG)");
   if (!by_item && !(std::isfinite(a.pan_deg) && std::isfinite(a.tilt_deg)))
     throw InputError("--pan/--tilt must be finite degrees");
+  // Angles beyond a turn are typing errors, not directions (issue 24: --tilt 1e308 was accepted).
+  if (!by_item && !(std::abs(a.pan_deg) <= 360))
+    throw InputError("--pan " + Shown(a.pan_deg) + " is out of range (valid: -360 .. 360 degrees)");
+  if (!by_item && !(std::abs(a.tilt_deg) <= 180))
+    throw InputError("--tilt " + Shown(a.tilt_deg) + " is out of range (valid: -180 .. 180 degrees)");
+  CheckOutFolder(a.out);
   if (!(a.msaa >= 1 && a.msaa <= 16))
     throw InputError("--msaa " + std::to_string(a.msaa) + " is out of range (valid: 1 .. 16)");
 
@@ -159,7 +165,8 @@ void SetupRender(CLI::App& root, int* exit_code) {
   auto* pan = cmd->add_option("--pan", a->pan_deg, "Pan in degrees (positive = right), with --tilt");
   auto* tilt = cmd->add_option("--tilt", a->tilt_deg, "Tilt in degrees (positive = up), with --pan");
   auto* zoom = cmd->add_option("--zoom", a->zoom, "Zoom 1..max_zoom (default: the catalog's zoom for --item, else 1)");
-  auto* seed = cmd->add_option("--seed", a->seed, "Seed for resolving a scenario (default: the scenario's seed)");
+  auto* seed = cmd->add_option("--seed", a->seed, "Seed for resolving a scenario (default: the scenario's seed)")
+                   ->check(SeedValidator());
   cmd->add_option("--out", a->out, "Output folder")->required();
   cmd->add_flag("--timings", a->timings, "Print build / render / ground-truth / effects / encode times");
   cmd->add_option("--msaa", a->msaa, "MSAA samples of the RGB pass (1 = off; 4 costs ≈ 3.8x on llvmpipe; default 1)");

@@ -6,6 +6,7 @@
 // 2 bad input; 3 environment failure. `reproduce` exits 1 when the replay differs from the record.
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iomanip>
 #include <memory>
@@ -14,12 +15,14 @@
 
 #include "scenarios/campaign.h"
 #include "scenarios/commands.h"
+#include "scenarios/json_parse.h"
 #include "scenarios/runner.h"
 #include "scenarios/sweep.h"
 #include "scenarios/walkaround_report.h"
 #include "sim/error.h"
 #include "sim/files.h"
 #include "sim/frames.h"
+#include "sim/resume.h"
 #include "sim/version.h"
 #include "scenarios/case_record.h"
 #include "tools/cli_util.h"
@@ -57,8 +60,9 @@ struct LoopArgs {
   // sweep
   std::string shard = "0/1";
   int jobs = 1;
-  int64_t count = 0;
+  std::string count_text;
   bool has_count = false;
+  bool overwrite = false, force = false;
   bool all_scans = false;
   bool no_closeup = false;
   double closeup_standoff = CloseupPolicy{}.standoff;
@@ -113,6 +117,12 @@ struct LoopArgs {
 
 std::string CaseIdOf(const std::string& path) { return fs::path(path).stem().string(); }
 
+// PREFLIGHT_ZERO_TIMINGS=1: every wall time written as 0 (whole output trees compare byte for byte).
+bool ZeroTimings() {
+  const char* v = std::getenv("PREFLIGHT_ZERO_TIMINGS");
+  return v && std::string(v) == "1";
+}
+
 int Report(const RunCollector::Summary& s, const std::string& out, bool timings) {
   const RunMetrics& m = s.metrics;
   std::string msg = "wrote " + out + ":";
@@ -163,6 +173,7 @@ int Report(const RunCollector::Summary& s, const std::string& out, bool timings)
 }
 
 int RunRun(const LoopArgs& a) {
+  CheckOutFolder(a.out);
   RunOptions o = a.Options();
   if (!a.no_alpha_study) o.alpha_study_deg = {0.1, 0.15, 0.25, 0.5, 1.0};
   const std::vector<GateTerm> gate = a.gate.empty() ? std::vector<GateTerm>{} : ParseGate(a.gate);
@@ -192,23 +203,51 @@ int RunRun(const LoopArgs& a) {
 int RunSweep(const LoopArgs& a) {
   const RunOptions o = a.Options();
   if (a.jobs < 1 || a.jobs > 64) throw InputError("--jobs " + std::to_string(a.jobs) + " is out of range (valid: 1 .. 64)");
-  if (a.has_count && a.count < 1) throw InputError("--count " + std::to_string(a.count) + " must be >= 1");
   const std::vector<GateTerm> gate = a.gate.empty() ? std::vector<GateTerm>{} : ParseGate(a.gate);
   const Shard shard = Shard::Parse(a.shard);
-  const Sweep sw = LoadSweep(a.file, a.has_count ? std::optional<int64_t>(a.count) : std::nullopt);
+  const Sweep sw = LoadSweep(a.file, a.has_count ? std::optional<int64_t>(ParseCount(a.count_text)) : std::nullopt);
   const std::vector<int64_t> ks = ShardIndices(sw.Count(), shard);
-  StagedDir dir(a.out);
   RunOutputOptions ro;
   ro.all_scans = a.all_scans;
   ro.title = "preflight sweep: " + CaseIdOf(a.file) + " (shard " + a.shard + ")";
   ro.command = "preflight sweep " + a.file + " --out " + a.out + " --shard " + a.shard;
-  RunCollector col(&dir, ro, o);
+  ro.zero_timings = ZeroTimings();
+  // The command's identity (sim/resume.h): everything the output bytes depend on.
+  nlohmann::ordered_json id;
+  id["file"] = a.file;
+  id["source_hash"] = CombinedSourceHash(sw.sources);
+  id["seed"] = sw.seed;
+  id["samples"] = sw.Count();
+  id["shard"] = std::to_string(shard.index) + "/" + std::to_string(shard.count);
+  id["run_options"] = nlohmann::ordered_json::parse(RunOptionsJson(o));
+  id["all_scans"] = a.all_scans;
+  id["gate"] = a.gate;
+  id["zero_timings"] = ro.zero_timings;
+  ResumableDir dir(a.out, CommandIdentity{"sweep", id.dump()}, a.overwrite);
+  RunCollector col(&dir.dir(), ro, o);
+  std::vector<int64_t> todo;
+  for (const int64_t k : ks) {
+    const std::string key = fs::path(CaseFileName(k)).stem().string();
+    const auto it = dir.finished().find(key);
+    if (it == dir.finished().end()) todo.push_back(k);
+    else col.Restore(it->second);
+  }
+  ProgressMeter progress("sweep", static_cast<int64_t>(ks.size()), static_cast<int64_t>(ks.size() - todo.size()),
+                         a.out, a.force);
+  auto sink = [&](int64_t order, const CaseOutcome& outcome) {
+    const RunCollector::Added added = col.Add(order, outcome);
+    std::vector<std::pair<std::string, std::string>> files;
+    for (const auto& f : added.files) files.emplace_back(f, "");
+    progress.Done(dir.FinishCase(outcome.case_id, files, added.payload));
+  };
+  auto make = [&](size_t i) {
+    return CampaignCase{todo[i], fs::path(CaseFileName(todo[i])).stem().string(), SampleCase(sw, todo[i])};
+  };
+  // The first case alone, so the estimate (and the disk check) comes before the rest is started.
+  const size_t first = todo.empty() ? 0 : 1;
+  RunCampaign(first, make, o, 1, sink);
   RunCampaign(
-      ks.size(),
-      [&](size_t i) {
-        return CampaignCase{ks[i], fs::path(CaseFileName(ks[i])).stem().string(), SampleCase(sw, ks[i])};
-      },
-      o, a.jobs, [&](int64_t order, const CaseOutcome& outcome) { col.Add(order, outcome); });
+      todo.size() - first, [&](size_t i) { return make(i + first); }, o, a.jobs, sink);
   MetricsProvenance prov;
   prov.preflight_version = VersionString();
   prov.input = a.file;
@@ -221,16 +260,12 @@ int RunSweep(const LoopArgs& a) {
 }
 
 int RunReproduce(const LoopArgs& a) {
+  CheckOutFolder(a.out);
   std::error_code ec;
   if (!fs::is_regular_file(a.file, ec))
     throw InputError("cannot read '" + a.file + "': no such file (valid: a failure record or a case .json)");
   const std::string text = ReadFile(a.file);
-  nlohmann::ordered_json j;
-  try {
-    j = nlohmann::ordered_json::parse(text);
-  } catch (const std::exception& e) {
-    throw InputError(a.file + ": not JSON: " + e.what());
-  }
+  nlohmann::ordered_json j = ParseJsonText(text, a.file);
   CaseRecord rec;
   RunOptions o = a.Options();
   std::string case_id = CaseIdOf(a.file), scan_id;
@@ -340,7 +375,8 @@ void SetupRun(CLI::App& root, int* exit_code) {
              "failures/");
   cmd->add_option("CASE_OR_SCENARIO", a->file, "Case JSON or scenario YAML")->required();
   cmd->add_option("--station", a->station, "Run only this scan target id, or only this walk-around item CHECKPOINT/ITEM");
-  auto* seed = cmd->add_option("--seed", a->seed, "Seed for resolving a scenario (default: the scenario's seed)");
+  auto* seed = cmd->add_option("--seed", a->seed, "Seed for resolving a scenario (default: the scenario's seed)")
+                   ->check(SeedValidator());
   a->AddCommon(cmd);
   auto* alpha = cmd->get_option("--alpha-deg");
   cmd->add_flag("--no-alpha-study", a->no_alpha_study, "Skip the report's αth study (5 extra inspector runs per cloud)");
@@ -359,7 +395,11 @@ void SetupSweep(CLI::App& root, int* exit_code) {
   cmd->add_option("SWEEP", a->file, "Sweep or scenario YAML")->required();
   cmd->add_option("--shard", a->shard, "i/n: run the samples k with k mod n == i (default 0/1)");
   cmd->add_option("--jobs", a->jobs, "Cases in parallel (outputs do not depend on it; default 1)");
-  auto* count = cmd->add_option("--count", a->count, "Samples (overrides the sweep's samples:)");
+  auto* count = cmd->add_option("--count", a->count_text, "Samples (overrides the sweep's samples:)");
+  cmd->add_flag("--overwrite", a->overwrite,
+                "Replace an --out folder written by another command whole (default: refused; the same command "
+                "resumes a killed run)");
+  cmd->add_flag("--force", a->force, "Run even when the estimated output does not fit on the disk");
   cmd->add_flag("--all-scans", a->all_scans, "Write scans/ for every scan (default: failing scans only)");
   a->AddCommon(cmd);
   auto* alpha = cmd->get_option("--alpha-deg");

@@ -74,6 +74,7 @@ Eigen::Vector3d ParseTarget(const std::string& text) {
 }
 
 int RunScan(const ScanArgs& a) {
+  CheckOutFolder(a.out);
   if (!a.station.empty() && !a.target.empty())
     throw InputError("--station " + a.station + " and --target " + a.target + " are exclusive (valid: one of them)");
   std::optional<ScanMode> mode;
@@ -145,7 +146,8 @@ void SetupScan(CLI::App& root, int* exit_code) {
   cmd->add_option("--station", a->station, "Scan target id of the scenario's scanner.targets (default: the first)");
   cmd->add_option("--target", a->target, "Scan this skin point instead: X,Y,Z in the aircraft frame A (metres)");
   cmd->add_option("--mode", a->mode, "one-shot or scanning (default: the scenario's scanner.mode)");
-  auto* seed = cmd->add_option("--seed", a->seed, "Seed for resolving a scenario (default: the scenario's seed)");
+  auto* seed = cmd->add_option("--seed", a->seed, "Seed for resolving a scenario (default: the scenario's seed)")
+                   ->check(SeedValidator());
   cmd->add_option("--out", a->out, "Output folder")->required();
   cmd->add_flag("--timings", a->timings, "Print model / scene / scan / write times");
   cmd->callback([a, seed, exit_code] {

@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "scenarios/commands.h"
+#include "scenarios/sweep.h"
 #include "tools/cli_util.h"
 #include "tools/command.h"
 
@@ -23,7 +24,7 @@ void SetupValidate(CLI::App& root, int* exit_code) {
 
 void SetupSample(CLI::App& root, int* exit_code) {
   auto o = std::make_shared<SampleOptions>();
-  auto count = std::make_shared<int64_t>(0);
+  auto count = std::make_shared<std::string>();
   CLI::App* cmd = root.add_subcommand(
       "sample",
       "Materialize the samples of a scenario or sweep as case records: OUT/case-NNNNNN.json + OUT/index.json, "
@@ -36,8 +37,12 @@ void SetupSample(CLI::App& root, int* exit_code) {
       ->default_val("0/1");
   cmd->add_option("--jobs", o->jobs, "Worker threads (output is byte-identical for any value)")->default_val(1);
   cmd->add_option("--out", o->out_dir, "Output folder")->required();
+  cmd->add_flag("--overwrite", o->overwrite,
+                "Replace an --out folder written by another command whole (default: refused; the same command "
+                "resumes a killed run)");
+  cmd->add_flag("--force", o->force, "Run even when the estimated output does not fit on the disk");
   cmd->callback([o, count, cmd, exit_code] {
-    if (cmd->count("--count")) o->count = *count;
+    if (cmd->count("--count")) o->count = ParseCount(*count);
     PrintOut(SampleToDir(*o).summary);
     *exit_code = 0;
   });

@@ -1,7 +1,12 @@
 // preflight — one binary, sub-commands (tools/cmd_*.cc). Exit codes: 0 success, 1 a gate or
-// check failed, 2 bad input (file, key, value named on stderr), 3 environment failure.
+// check failed, 2 bad input (file, key, value named on stderr), 3 environment failure (incl. out
+// of memory and any exception that is not an input error). There is no other exit code.
+#include <yaml-cpp/exceptions.h>
+
 #include <cstdio>
 #include <iostream>
+#include <new>
+#include <nlohmann/json.hpp>
 
 #include "sim/error.h"
 #include "sim/version.h"
@@ -18,6 +23,19 @@ int main(int argc, char** argv) {
   });
   int exit_code = 0;
   cli::SetupAll(app, &exit_code);
+  // An unknown sub-command is named (CLI11 says only "A subcommand is required").
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string valid;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+      known = known || sub->get_name() == argv[1];
+      valid += (valid.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::cerr << "preflight: unknown command '" << argv[1] << "' (valid: " << valid << "; see --help)\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -35,9 +53,26 @@ int main(int argc, char** argv) {
   } catch (const RuntimeFailure& e) {
     std::cerr << "preflight: failure: " << e.what() << "\n";
     return 3;
+  } catch (const std::bad_alloc&) {
+    // Out of memory is the environment's limit (exit 3), whatever the command (issue 24).
+    std::cerr << "preflight: failure: out of memory (the machine could not allocate what this command needs; "
+                 "lower --count, --jobs or the image/cloud sizes, or free memory)\n";
+    return 3;
+  } catch (const nlohmann::json::exception& e) {
+    // A JSON value the loaders did not catch themselves (they name file and key): still input.
+    std::cerr << "preflight: error: malformed JSON value: " << e.what() << "\n";
+    return 2;
+  } catch (const YAML::Exception& e) {
+    std::cerr << "preflight: error: malformed YAML: " << e.what() << "\n";
+    return 2;
   } catch (const std::exception& e) {
-    std::cerr << "preflight: internal error: " << e.what() << "\n";
-    return 4;
+    // Anything else (a file system error, a library's exception) is an environment failure:
+    // every exit code is one of 0–3 (README "CLI").
+    std::cerr << "preflight: failure: " << e.what() << "\n";
+    return 3;
+  } catch (...) {
+    std::cerr << "preflight: failure: unknown exception\n";
+    return 3;
   }
   return exit_code;
 }

@@ -1,12 +1,18 @@
-// Input that used to be accepted silently (issue 24): a repeated top-level key of a sweep, two
-// scan targets with one id. Each is an error naming the file, line and key.
+// Input that used to be accepted silently or blamed on the wrong key (issue 24): a repeated
+// top-level key of a sweep, two scan targets with one id, case records outside the scenario's
+// ranges, numbers beyond double, a distribution's extra key, sweep keys without a base.
+// Each is an error naming the file, line and key.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <nlohmann/json.hpp>
+#include <vector>
 
+#include "scenarios/case_record.h"
 #include "scenarios/scenario.h"
 #include "scenarios/sweep.h"
 #include "sim/error.h"
@@ -41,6 +47,94 @@ TEST(Reliability, TwoScanTargetsWithOneIdAreAnError) {
                      "t.yaml");
   });
   EXPECT_NE(e.find("t.yaml:5:7: scanner.targets[1]: target id 'T1' is already used"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace preflight
+
+namespace preflight {
+namespace {
+
+// A case record as `preflight sample` writes it, as JSON to edit.
+nlohmann::ordered_json SampledCase(const std::string& example) {
+  const Sweep sw = LoadSweep(std::string(PREFLIGHT_SOURCE_DIR) + "/scenarios/examples/" + example);
+  return nlohmann::ordered_json::parse(CaseToJson(SampleCase(sw, 0)));
+}
+
+std::string CaseError(const std::string& text) {
+  try {
+    CaseFromJson(text, "edited.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// Issue 24: a case record gets the scenario's range checks, in the file's keys and units.
+TEST(Reliability, CaseRecordValuesOutOfTheScenariosRangeAreErrors) {
+  const auto hangar = SampledCase("hangar_skin_scan.yaml");
+  ASSERT_EQ(CaseError(hangar.dump()), "no error");
+  struct Edit {
+    std::function<void(nlohmann::ordered_json&)> apply;
+    std::string expected;
+  };
+  const std::vector<Edit> edits = {
+      {[](auto& j) { j["world"]["skin"]["dents"][0]["depth_mm"] = -1.0; },
+       "edited.json: world.skin.dents[0].depth_mm: value -1 is out of range (valid: 0.01 .. 50)"},
+      {[](auto& j) { j["world"]["scanner"]["points"] = 1000000000; },
+       "edited.json: world.scanner.points: value 1000000000 is out of range (valid: "},
+      {[](auto& j) { j["world"]["environment"]["sun_elevation_deg"] = 1e308; },
+       "edited.json: world.environment.sun_elevation_deg: value 1e+308 is out of range (valid: -90 .. 90)"},
+      {[](auto& j) { j["world"]["environment"]["sky"] = "purple"; },
+       "edited.json: world.environment.sky: invalid value 'purple' (valid: "},
+  };
+  for (const Edit& e : edits) {
+    nlohmann::ordered_json j = hangar;
+    e.apply(j);
+    const std::string err = CaseError(j.dump(2));
+    EXPECT_EQ(err.rfind(e.expected, 0), 0u) << err;
+  }
+}
+
+// Issue 24: a number beyond double in a case JSON is bad input naming the file, line and key (it
+// used to escape as an internal error, exit 4).
+TEST(Reliability, NumberOverflowInACaseNamesFileLineAndKey) {
+  std::string text = SampledCase("hangar_skin_scan.yaml").dump(2);
+  const std::string key = "\"sun_elevation_deg\": ";
+  const size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  const size_t end = text.find_first_of(",\n", at + key.size());
+  text.replace(at + key.size(), end - at - key.size(), "1e999");
+  const size_t line = static_cast<size_t>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n')) + 1;
+  const std::string err = CaseError(text);
+  EXPECT_EQ(err.rfind("edited.json:" + std::to_string(line) + ": world.environment.sun_elevation_deg: number overflow "
+                      "parsing '1e999' (valid: a finite number",
+                      0),
+            0u)
+      << err;
+}
+
+std::string LoadError(const std::string& yaml) {
+  const fs::path dir = fs::temp_directory_path() / ("preflight_rel2_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "base.yaml") << "version: 1\n";
+  std::ofstream(dir / "f.yaml") << yaml;
+  std::string e = ErrorOf([&] { LoadSweep((dir / "f.yaml").string()); });
+  fs::remove_all(dir);
+  const size_t slash = e.find("f.yaml");
+  return slash == std::string::npos ? e : e.substr(slash);
+}
+
+// Issue 24 §10: the key a user got wrong is the one named.
+TEST(Reliability, TheWrongKeyIsNamed) {
+  EXPECT_EQ(LoadError("version: 1\ncamera:\n  bias: {uniform: [0.3, 0.4], skew: 1}\n"),
+            "f.yaml:3:31: camera.bias: unknown key 'skew' beside 'uniform' (a distribution has one key: uniform, "
+            "normal or choice)");
+  EXPECT_EQ(LoadError("version: 1\nseed: 3\nsamples: 4\n").rfind(
+                "f.yaml:3:1: samples: 'samples' belongs to a sweep, which needs 'base: SCENARIO.yaml'", 0),
+            0u);
+  EXPECT_EQ(LoadError("version: 1\nbase: f.yaml\n"),
+            "f.yaml:2:7: base: the sweep names itself as its base (valid: the path of a scenario file)");
 }
 
 }  // namespace

@@ -49,7 +49,7 @@ TEST_F(SampleDirs, ReproducibleAcrossRunsAndThreadCounts) {
     const SampleReport r = SampleToDir(o);
     EXPECT_EQ(r.written, 60);
     const auto files = ReadDir(o.out_dir);
-    ASSERT_EQ(files.size(), 61u);  // 60 cases + index.json
+    ASSERT_EQ(files.size(), 62u);  // 60 cases + index.json + command.json (the command's identity, sim/resume.h)
     if (first.empty()) first = files;
     else EXPECT_TRUE(files == first) << "jobs=" << jobs;
   }
@@ -72,6 +72,7 @@ TEST_F(SampleDirs, ShardUnionEqualsTheWholeSweepWithoutDuplicates) {
   SampleToDir(o);
   auto all = ReadDir(o.out_dir);
   all.erase("index.json");
+  all.erase("command.json");
   std::map<std::string, std::string> united;
   for (int i = 0; i < 3; ++i) {
     o.shard = std::to_string(i) + "/3";
@@ -79,7 +80,7 @@ TEST_F(SampleDirs, ShardUnionEqualsTheWholeSweepWithoutDuplicates) {
     o.jobs = 2;
     SampleToDir(o);
     for (auto& [name, bytes] : ReadDir(o.out_dir)) {
-      if (name == "index.json") continue;
+      if (name == "index.json" || name == "command.json") continue;
       EXPECT_TRUE(united.emplace(name, bytes).second) << "duplicate " << name;
     }
   }

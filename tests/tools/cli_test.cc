@@ -1,6 +1,7 @@
 // The CLI contract other tools and tests rely on (issue: foundation): outputs parse, errors are
 // one clear line naming the bad value and the valid choices, exit codes are as documented.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -190,6 +191,84 @@ TEST(Cli, EnvironmentFailureIsExitThreeAndWritesNothing) {
   EXPECT_EQ(r.code, 3) << r.out << r.err;
   EXPECT_EQ(testing_cli::Lines(r.err), 1u) << r.err;
   EXPECT_NE(r.err.find("GL_ARB_shader_stencil_export"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace preflight
+
+namespace preflight {
+namespace {
+namespace fs = std::filesystem;
+
+// `preflight ARGS` under `timeout` (a FIFO must not hang the test) and, when given, `ulimit -v`.
+testing_cli::CliRun Bounded(const std::string& args, const std::string& ulimit_kb = "") {
+  const fs::path dir = testing_cli::TempDir("bounded_io");
+  fs::create_directories(dir);
+  const std::string cmd = "bash -c '" + (ulimit_kb.empty() ? std::string() : "ulimit -v " + ulimit_kb + "; ") +
+                          "exec timeout 60 " + PREFLIGHT_BINARY_DIR + "/tools/preflight " + args + "' 2>" +
+                          (dir / "err").string();
+  testing_cli::CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = ReadFile(dir / "err");
+  fs::remove_all(dir);
+  return r;
+}
+
+// Issue 24 §10: each of these was accepted, hung, or named the wrong thing.
+TEST(Cli, Issue24InputsAreOneClearLineAndExitTwo) {
+  const std::string ex = std::string(PREFLIGHT_SOURCE_DIR) + "/scenarios/examples/";
+  const fs::path dir = testing_cli::TempDir("issue24");
+  fs::create_directories(dir);
+  const std::string fifo = (dir / "fifo.yaml").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  WriteFileAtomic(dir / "a_file", "x");
+  const std::string out = (dir / "out").string(), file = (dir / "a_file").string();
+  const std::vector<ErrorCase> cases = {
+      {"bogus", "unknown command 'bogus' (valid: "},
+      {"point --checkpoint P3 --item oxygen_bay --zoom 0", "--zoom 0.000 is out of range (valid: 1 .. 20)"},
+      {"render " + ex + "all_defects_walkaround.yaml --checkpoint P3 --pan 0 --tilt 1e308 --out " + out,
+       "--tilt 1e+308 is out of range (valid: -180 .. 180 degrees)"},
+      {"run " + ex + "hangar_skin_scan.yaml --seed -1 --out " + out, "'-1' is not a seed"},
+      {"render " + ex + "hangar_skin_scan.yaml --checkpoint P3 --item oxygen_bay --seed 18446744073709551616 --out " + out,
+       "'18446744073709551616' is not a seed"},
+      {"validate " + fifo, "cannot read '" + fifo + "': it is a FIFO (valid: a regular file)"},
+      {"validate " + dir.string(), "cannot read '" + dir.string() + "': it is a folder"},
+      // --out is checked before the input is even read (it used to be refused after the render).
+      {"render /nonexistent/in.yaml --checkpoint P3 --item oxygen_bay --out " + file,
+       "output path '" + file + "' exists and is not a folder"},
+      {"scan /nonexistent/in.yaml --out " + file, "output path '" + file + "' exists and is not a folder"},
+      {"sample " + ex + "nominal_transit.yaml --count 99999999999999999999 --out " + out,
+       "--count 99999999999999999999: expected an integer 1 .. 100000000"},
+      {"sweep " + ex + "hangar_clean_sweep.yaml --count 0 --out " + out, "--count 0: expected an integer 1 .. 100000000"},
+  };
+  for (const auto& c : cases) {
+    const testing_cli::CliRun r = Bounded(c.args);
+    EXPECT_EQ(r.code, 2) << c.args << "\n" << r.err;
+    EXPECT_EQ(Lines(r.err), 1u) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.args << "\nstderr: " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+  }
+  fs::remove_all(dir);
+}
+
+// Issue 24: out of memory is an environment failure (exit 3, one line), never "internal error"
+// exit 4. 10^8 samples need ~2 GB of bookkeeping; under a 1 GB address-space limit that fails.
+TEST(Cli, OutOfMemoryIsExitThree) {
+  const fs::path out = testing_cli::TempDir("oom");
+  const testing_cli::CliRun r =
+      Bounded("sample " + std::string(PREFLIGHT_SOURCE_DIR) + "/scenarios/examples/nominal_transit.yaml --count 100000000 --out " +
+                  out.string(),
+              "1000000");
+  EXPECT_EQ(r.code, 3) << r.out << r.err;
+  EXPECT_EQ(Lines(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("out of memory"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
 }
 
