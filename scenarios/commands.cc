@@ -57,7 +57,7 @@ std::string CaseFileName(int64_t k) {
 }
 
 std::string ValidateFile(const std::string& path) {
-  const Sweep sw = LoadSweep(path);
+  const Sweep sw = LoadSweep(path, std::nullopt, /*keep_specs=*/false);
   const ScenarioSpec& s = sw.specs.front();
   int dists = s.CountDistributions();
   std::string line = "ok: " + path + ": ";
@@ -65,7 +65,7 @@ std::string ValidateFile(const std::string& path) {
     std::string grid;
     for (size_t n : sw.grid_sizes) grid += (grid.empty() ? "" : "x") + std::to_string(n);
     line += "sweep of " + sw.sources[1].path + ", grid " + (grid.empty() ? "none" : grid) + " (" +
-            std::to_string(sw.specs.size()) + " points), " + std::to_string(sw.random_paths.size()) +
+            std::to_string(sw.points) + " points), " + std::to_string(sw.random_paths.size()) +
             " random axes, " + std::to_string(sw.samples) + " samples per point; ";
   } else {
     line += "scenario; ";

@@ -142,7 +142,7 @@ std::vector<int64_t> ShardIndices(int64_t total, const Shard& shard) {
 }
 
 namespace {
-Sweep LoadSweepImpl(const std::string& path, std::optional<int64_t> count) {
+Sweep LoadSweepImpl(const std::string& path, std::optional<int64_t> count, bool keep_specs) {
   Sweep sw;
   sw.file = path;
   sw.preflight_version = VersionString();
@@ -278,37 +278,62 @@ Sweep LoadSweepImpl(const std::string& path, std::optional<int64_t> count) {
 
   sw.sources.push_back({"sweep", path, Hex64(HashBytes(text))});
   sw.sources.push_back({"scenario", base_file, Hex64(HashBytes(base_text))});
+  // The base is parsed once and each point's values are set into that one document before it is
+  // parsed as a scenario (every point sets every grid axis, then the set/random overrides, in the
+  // order a fresh document got them). The values go in as fresh copies (YAML::Clone per point):
+  // assigning the sweep's own nodes made yaml-cpp merge every point's node memory into one
+  // ever-growing set, and with the base re-read per point validation was quadratic (issue 24:
+  // 4 096 points 90 s). Copies carry no line:column, so a point that fails is parsed again, from a
+  // fresh base with the sweep's own nodes, for the message.
+  sw.points = static_cast<int64_t>(points);
+  if (keep_specs) sw.specs.reserve(points);
+  sw.grid_points.reserve(points);
+  YAML::Node doc = scenario_yaml::LoadYaml(base_text, base_file);
+  if (!doc.IsMap()) Fail(base_file, doc, "", "a scenario must be a mapping of sections");
+  std::vector<size_t> idx(sw.grid_sizes.size());
+  auto set_values = [&](YAML::Node target, bool with_marks) {
+    for (size_t a = 0; a < idx.size(); ++a) {
+      const YAML::Node& v = grid_values[a][idx[a]];
+      SetAtPath(target, sw.grid_paths[a], with_marks ? v : YAML::Clone(v), path, v);
+    }
+    for (const auto& [k, v] : random) SetAtPath(target, k, with_marks ? v : YAML::Clone(v), path, v);
+  };
   for (size_t g = 0; g < points; ++g) {
-    // The base is re-parsed per point (a YAML::Clone would drop the line:column marks).
-    YAML::Node doc = scenario_yaml::LoadYaml(base_text, base_file);
-    if (!doc.IsMap()) Fail(base_file, doc, "", "a scenario must be a mapping of sections");
+    // yaml-cpp frees a document's nodes only with the document: a fresh base now and then keeps
+    // the replaced values from piling up (memory flat in the points).
+    if (g > 0 && g % 4096 == 0) doc = scenario_yaml::LoadYaml(base_text, base_file);
     std::vector<SampledValue> point;
     size_t rem = g;
-    std::vector<size_t> idx(sw.grid_sizes.size());
     for (size_t a = sw.grid_sizes.size(); a-- > 0;) {
       idx[a] = rem % sw.grid_sizes[a];
       rem /= sw.grid_sizes[a];
     }
-    for (size_t a = 0; a < idx.size(); ++a) {
-      const YAML::Node& v = grid_values[a][idx[a]];
-      SetAtPath(doc, sw.grid_paths[a], v, path, v);
-      point.push_back(ValueOf(sw.grid_paths[a], v));
+    for (size_t a = 0; a < idx.size(); ++a) point.push_back(ValueOf(sw.grid_paths[a], grid_values[a][idx[a]]));
+    ScenarioSpec spec;
+    try {
+      set_values(doc, false);
+      spec = scenario_yaml::ParseScenario(doc, base_file, base_dir, overrides);
+    } catch (const InputError&) {
+      // Again from a fresh base with the sweep's nodes: the same error, with the sweep file's
+      // line:column (or the base's).
+      YAML::Node fresh = scenario_yaml::LoadYaml(base_text, base_file);
+      set_values(fresh, true);
+      scenario_yaml::ParseScenario(fresh, base_file, base_dir, overrides);
+      throw;
     }
-    for (const auto& [k, v] : random) SetAtPath(doc, k, v, path, v);
-    ScenarioSpec spec = scenario_yaml::ParseScenario(doc, base_file, base_dir, overrides);
     if (g == 0)
       for (const auto& s : spec.sources) sw.sources.push_back(s);
     sw.grid_points.push_back(std::move(point));
-    sw.specs.push_back(std::move(spec));
+    if (keep_specs || g == 0) sw.specs.push_back(std::move(spec));
   }
   return sw;
 }
 
 }  // namespace
 
-Sweep LoadSweep(const std::string& path, std::optional<int64_t> count) {
+Sweep LoadSweep(const std::string& path, std::optional<int64_t> count, bool keep_specs) {
   try {
-    return LoadSweepImpl(path, count);
+    return LoadSweepImpl(path, count, keep_specs);
   } catch (const YAML::Exception& e) {
     // yaml-cpp errors not anticipated above (third-party errors are converted at the wrapper).
     throw InputError(Where(path, e.mark) + "invalid YAML: " + e.msg);

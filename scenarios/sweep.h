@@ -41,20 +41,25 @@ struct Sweep {
   std::vector<size_t> grid_sizes;         ///< values per grid axis
   std::vector<std::string> random_paths;  ///< random axes (key paths)
   std::vector<std::vector<SampledValue>> grid_points;  ///< per grid point: axis values
-  std::vector<ScenarioSpec> specs;        ///< per grid point: base + overrides, validated
+  std::vector<ScenarioSpec> specs;        ///< per grid point: base + overrides, validated (only the
+                                          ///< first when loaded with keep_specs = false)
+  int64_t points = 1;                     ///< grid points (1 for a plain scenario)
   std::vector<SourceFile> sources;        ///< scenario (+ sweep, model, catalog) with hashes
   std::string preflight_version;
   std::vector<std::pair<std::string, std::string>> dependencies;
 
   /// Total number of samples: grid points × samples.
-  int64_t Count() const { return static_cast<int64_t>(specs.size()) * samples; }
+  int64_t Count() const { return points * samples; }
 };
 
 /// Loads a sweep file (has `base:`) or a plain scenario. `count` overrides `samples:`.
 /// Every grid point is validated here, so sampling never fails on input.
 /// @throws InputError naming file:line:column and the key path (override values are reported
 /// against the sweep file).
-Sweep LoadSweep(const std::string& path, std::optional<int64_t> count = std::nullopt);
+/// Linear in the grid points (issue 24: 10^5 points validate in seconds). `keep_specs = false`
+/// (validation) validates every point but keeps only the first spec, so memory stays flat;
+/// SampleCase needs the specs.
+Sweep LoadSweep(const std::string& path, std::optional<int64_t> count = std::nullopt, bool keep_specs = true);
 
 /// Materializes sample k. @throws std::out_of_range when k is not in [0, Count()).
 CaseRecord SampleCase(const Sweep& sweep, int64_t k);

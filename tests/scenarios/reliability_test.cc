@@ -139,3 +139,39 @@ TEST(Reliability, TheWrongKeyIsNamed) {
 
 }  // namespace
 }  // namespace preflight
+
+namespace preflight {
+namespace {
+
+// Issue 24: the grid's values go into the points as copies (validation linear in the points);
+// a bad value on any point is still reported at its line and column in the sweep file, and every
+// point gets its own value (not the previous point's).
+TEST(Reliability, GridValuesAreLocatedAndPerPoint) {
+  const fs::path dir = fs::temp_directory_path() / ("preflight_rel3_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "base.yaml") << "version: 1\ncamera:\n  bias: 0.5\n";
+  std::ofstream(dir / "bad.yaml") << "version: 1\nbase: base.yaml\ngrid:\n  camera.gain: [0.4, 0.6]\n"
+                                  << "  camera.bias: [0.3, 0.4, 7]\n";
+  const std::string e = ErrorOf([&] { LoadSweep((dir / "bad.yaml").string()); });
+  EXPECT_NE(e.find("bad.yaml:5:27: camera.bias: value 7 is out of range (valid: 0.01 .. 0.99)"), std::string::npos) << e;
+  std::ofstream(dir / "good.yaml") << "version: 1\nbase: base.yaml\nset:\n  camera.exposure_ev: 0.5\ngrid:\n"
+                                   << "  camera.gain: [0.4, 0.6]\n  camera.bias: [0.3, 0.4, 0.7]\n";
+  const Sweep sw = LoadSweep((dir / "good.yaml").string());
+  ASSERT_EQ(sw.Count(), 6);
+  ASSERT_EQ(sw.specs.size(), 6u);
+  const double kBias[] = {0.3, 0.4, 0.7};
+  for (int64_t k = 0; k < 6; ++k) {
+    const CaseRecord c = SampleCase(sw, k);
+    EXPECT_DOUBLE_EQ(c.world.camera.gain, k < 3 ? 0.4 : 0.6) << k;
+    EXPECT_DOUBLE_EQ(c.world.camera.bias, kBias[k % 3]) << k;
+    EXPECT_DOUBLE_EQ(c.world.camera.exposure_ev, 0.5) << k;
+  }
+  // Validation keeps one spec, whatever the grid.
+  const Sweep v = LoadSweep((dir / "good.yaml").string(), std::nullopt, /*keep_specs=*/false);
+  EXPECT_EQ(v.Count(), 6);
+  EXPECT_EQ(v.specs.size(), 1u);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace preflight
