@@ -349,13 +349,18 @@ CaseRecord CaseFromJson(const std::string& text, const std::string& file_name) {
 CaseRecord LoadCase(const std::string& path) { return CaseFromJson(ReadFile(path), path); }
 
 
+std::vector<SourceFile> RecordedSources(std::vector<SourceFile> sources) {
+  for (SourceFile& s : sources) s.path = std::filesystem::path(s.path).filename().string();
+  return sources;
+}
+
 std::string CaseHash(const CaseRecord& c) { return Hex64(HashBytes(CaseToJson(c))); }
 
 CaseRecord CaseFromSpec(const ScenarioSpec& spec, uint64_t seed) {
   CaseRecord c;
   c.preflight_version = VersionString();
   c.dependencies = DependencyVersions();
-  c.sources = spec.sources;
+  c.sources = RecordedSources(spec.sources);
   c.source_hash = CombinedSourceHash(spec.sources);
   c.sweep_seed = c.seed = seed;
   c.sample_index = 0;

@@ -51,6 +51,10 @@ CaseRecord LoadCase(const std::string& path);
 /// Combined hash of source files: Hex64(HashBytes(hash1 + hash2 + ...)).
 std::string CombinedSourceHash(const std::vector<SourceFile>& sources);
 
+/// The sources as a case records them: each by its file name, with its hash — not the path as
+/// typed, so the same file reached by two paths gives the same case bytes (issue 24).
+std::vector<SourceFile> RecordedSources(std::vector<SourceFile> sources);
+
 /// Hex64 hash of the case JSON: the identity of the world recorded in every output.
 std::string CaseHash(const CaseRecord& c);
 

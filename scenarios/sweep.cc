@@ -346,7 +346,7 @@ CaseRecord SampleCase(const Sweep& sweep, int64_t k) {
   CaseRecord c;
   c.preflight_version = sweep.preflight_version;
   c.dependencies = sweep.dependencies;
-  c.sources = sweep.sources;
+  c.sources = RecordedSources(sweep.sources);
   c.source_hash = CombinedSourceHash(sweep.sources);
   c.sweep_seed = sweep.seed;
   c.sample_index = k;

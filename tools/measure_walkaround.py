@@ -46,7 +46,7 @@ def with_seed(name, seed, out):
 
 
 def sweep(path, out, count, jobs):
-    args = ["sweep", path, "--jobs", str(jobs), "--out", out]
+    args = ["sweep", path, "--jobs", str(jobs), "--out", out, "--overwrite"]  # a re-measurement replaces the last
     if count:
         args += ["--count", str(count)]
     run(args)
@@ -55,7 +55,7 @@ def sweep(path, out, count, jobs):
 
 def sweep_points(path, out, count):
     """case id -> sweep point (from `preflight sample` of the same sweep)."""
-    args = ["sample", path, "--out", out]
+    args = ["sample", path, "--out", out, "--overwrite"]
     if count:
         args += ["--count", str(count)]
     run(args)

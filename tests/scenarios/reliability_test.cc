@@ -175,3 +175,22 @@ TEST(Reliability, GridValuesAreLocatedAndPerPoint) {
 
 }  // namespace
 }  // namespace preflight
+
+namespace preflight {
+namespace {
+
+// Issue 24 §10: a case records its sources by file name and hash, not by the path as typed, so
+// the same sweep reached by two paths gives the same case bytes.
+TEST(Reliability, TheSameFileByTwoPathsGivesTheSameCase) {
+  const std::string a = std::string(PREFLIGHT_SOURCE_DIR) + "/scenarios/examples/lighting_sweep.yaml";
+  const std::string b = std::string(PREFLIGHT_SOURCE_DIR) + "/scenarios/../scenarios/examples/./lighting_sweep.yaml";
+  const CaseRecord ca = SampleCase(LoadSweep(a), 3), cb = SampleCase(LoadSweep(b), 3);
+  EXPECT_EQ(CaseToJson(ca), CaseToJson(cb));
+  ASSERT_FALSE(ca.sources.empty());
+  EXPECT_EQ(ca.sources.front().path, "lighting_sweep.yaml");
+  const CaseRecord sa = CaseFromSpec(LoadScenario(std::string(PREFLIGHT_SOURCE_DIR) + "/scenarios/examples/nominal_transit.yaml"), 1);
+  EXPECT_EQ(sa.sources.front().path, "nominal_transit.yaml");
+}
+
+}  // namespace
+}  // namespace preflight

@@ -64,5 +64,20 @@ tree_hashes "$work/res/out" | diff -q - "$work/ref.sha" > /dev/null || fail "the
 (cd "$work/res" && "$bin" "${args[@]}" --count 1 --overwrite --out out > ../over.log 2>&1) || fail "--overwrite: $(cat "$work/over.log")"
 [ ! -e "$work/res/out/scans/case-000005" ] || fail "--overwrite merged instead of replacing"
 [ -e "$work/res/out/scans/case-000000" ] || fail "--overwrite wrote nothing"
-rm -rf "$work"
 echo "ok: another command refused (exit 2), --overwrite replaced the folder"
+
+# `sample` resumes the same way: killed twice while writing 20 000 cases, then run to the end.
+mkdir -p "$work/sref" "$work/sres"
+sargs=(sample "$src/scenarios/examples/nominal_transit.yaml" --count 20000 --jobs 2 --out out)
+(cd "$work/sref" && "$bin" "${sargs[@]}" > /dev/null 2>&1) || fail "uninterrupted sample"
+skilled=0
+for d in 0.8 1.6; do
+  (cd "$work/sres" && timeout -s KILL $d "$bin" "${sargs[@]}" > /dev/null 2>&1)
+  [ $? -eq 137 ] && skilled=$((skilled + 1))
+done
+(cd "$work/sres" && "$bin" "${sargs[@]}" > ../sfinal.log 2>&1) || fail "final sample: $(cat "$work/sfinal.log")"
+tree_hashes "$work/sref/out" > "$work/sref.sha"
+tree_hashes "$work/sres/out" | diff -q - "$work/sref.sha" > /dev/null || fail "resumed sample differs"
+[ -z "$(find "$work/sres" -mindepth 1 -maxdepth 1 ! -name out)" ] || fail "sample left a staging folder"
+echo "ok: sample killed $skilled of 2 times, $(grep -o 'resuming: [0-9]* of [0-9]*' "$work/sfinal.log" || echo 'nothing resumed'); $(wc -l < "$work/sref.sha") files byte-identical"
+rm -rf "$work"
