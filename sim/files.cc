@@ -8,7 +8,9 @@
 
 #include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
+#include <iterator>
 #include <fstream>
 #include <sstream>
 
@@ -83,9 +85,24 @@ fs::path StagedDir::NormalizedOut(const fs::path& out) {
   if (p.empty() || (!ec && (abs == abs.root_path() || abs.relative_path().empty())))
     throw InputError("output folder '" + out.string() +
                      "' is the filesystem root (valid: a folder of its own, e.g. out/run)");
-  if (p == "." || p == "..")
-    throw InputError("output folder '" + out.string() +
-                     "' is the current or parent folder (valid: a folder of its own, e.g. out/run)");
+  // A folder that holds more than this run's outputs: an output folder may be replaced whole
+  // (--overwrite), so never a top-level folder (/tmp, /usr, /home), the home folder, or the
+  // current folder or one of its parents.
+  const fs::path cwd = fs::current_path(ec).lexically_normal();
+  const char* home = std::getenv("HOME");
+  const bool top = std::distance(abs.relative_path().begin(), abs.relative_path().end()) == 1;
+  const bool is_home = home && *home && fs::path(home).lexically_normal() == abs;
+  bool holds_cwd = false;
+  if (!cwd.empty()) {
+    const fs::path rel = cwd.lexically_relative(abs);
+    holds_cwd = !rel.empty() && *rel.begin() != "..";
+  }
+  if (top || is_home || holds_cwd || p == "." || p == "..")
+    throw InputError("output folder '" + out.string() + "' is " +
+                     (holds_cwd || p == "." || p == ".." ? std::string("the current folder or one of its parents")
+                      : is_home                           ? std::string("the home folder")
+                                                          : std::string("a top-level folder")) +
+                     " (valid: a folder of its own, e.g. out/run or /tmp/run)");
   return p;
 }
 

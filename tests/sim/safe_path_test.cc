@@ -34,5 +34,31 @@ TEST(StagedDir, RefusesTheFilesystemRoot) {
   }
 }
 
+// Issue 24: an output folder may be replaced whole (--overwrite), so it is never a folder that
+// holds more than the run: a top-level folder, the home folder, the current folder or a parent.
+TEST(StagedDir, RefusesFoldersThatHoldMoreThanTheRun) {
+  const std::string cwd = std::filesystem::current_path().string();
+  const std::string parent = std::filesystem::current_path().parent_path().string();
+  for (const std::string& bad : {std::string("/tmp"), std::string("/usr/"), std::string("/home"), cwd, parent,
+                                 std::string("."), std::string(".."), std::string("../")}) {
+    try {
+      StagedDir::NormalizedOut(bad);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("(valid: a folder of its own"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(StagedDir::NormalizedOut("/tmp/run/").string(), "/tmp/run");
+  EXPECT_EQ(StagedDir::NormalizedOut("out/run").string(), "out/run");
+  if (const char* home = std::getenv("HOME"); home && std::string(home).size() > 1) {
+    try {
+      StagedDir::NormalizedOut(home);
+      ADD_FAILURE() << "HOME accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("the home folder"), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace preflight
