@@ -112,9 +112,13 @@ fs::path StagedDir::StagingPath(const fs::path& final_dir) {
 }
 
 std::vector<std::pair<fs::path, long>> StagedDir::StagingFolders(const fs::path& final_dir) {
+  return Folders(final_dir, ".staging-");
+}
+
+std::vector<std::pair<fs::path, long>> StagedDir::Folders(const fs::path& final_dir, const std::string& kind) {
   std::vector<std::pair<fs::path, long>> out;
   const fs::path parent = final_dir.has_parent_path() ? final_dir.parent_path() : fs::path(".");
-  const std::string prefix = "." + final_dir.filename().string() + ".staging-";
+  const std::string prefix = "." + final_dir.filename().string() + kind;
   std::error_code ec;
   for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
@@ -159,12 +163,14 @@ static void PrepareParent(const fs::path& final_dir) {
 }
 
 // Interrupted runs leave their staging folder behind (issue 24): those of dead processes are removed.
+// So are the `.<out>.old-PID-N` folders a replacement killed half way left (CommitReplacing).
 static void RemoveStaleStaging(const fs::path& final_dir, const fs::path& keep) {
-  for (const auto& [path, pid] : StagedDir::StagingFolders(final_dir)) {
-    if (path == keep || StagedDir::ProcessAlive(pid)) continue;
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
+  for (const char* kind : {".staging-", ".old-"})
+    for (const auto& [path, pid] : StagedDir::Folders(final_dir, kind)) {
+      if (path == keep || StagedDir::ProcessAlive(pid)) continue;
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
 }
 
 StagedDir::StagedDir(fs::path final_dir) : final_dir_(NormalizedOut(final_dir)) {

@@ -55,6 +55,9 @@ class StagedDir {
   static std::filesystem::path StagingPath(const std::filesystem::path& final_dir);
   /// The staging folders of `final_dir` that exist beside it, with the PID in their name.
   static std::vector<std::pair<std::filesystem::path, long>> StagingFolders(const std::filesystem::path& final_dir);
+  /// The folders `.<name><kind>PID-N` beside `final_dir` (kind ".staging-" or ".old-"), with the PID.
+  static std::vector<std::pair<std::filesystem::path, long>> Folders(const std::filesystem::path& final_dir,
+                                                                     const std::string& kind);
   /// Whether `pid` is this process or a running preflight process (not a dead one's PID).
   static bool ProcessAlive(long pid);
 

@@ -89,6 +89,17 @@ TEST_F(Resume, AKilledRunIsAdoptedWithItsVerifiedCasesOnly) {
   EXPECT_EQ(Beside(), std::vector<std::string>{"out"}) << "no staging left beside the output";
 }
 
+// A kill inside Commit (between moving the old output aside and deleting it) leaves
+// `.out.old-PID-N`: the next run on that output removes it.
+TEST_F(Resume, AReplacementKilledHalfWayIsCleanedUp) {
+  fs::create_directories(root_ / ".out.old-999999999-3" / "scans");
+  WriteFileAtomic(root_ / ".out.old-999999999-3" / "scans" / "x", "old");
+  ResumableDir d(out_, a_, false);
+  WriteCase(d, "case-0", "zero");
+  d.Commit();
+  EXPECT_EQ(Beside(), std::vector<std::string>{"out"});
+}
+
 TEST_F(Resume, AnotherCommandsStagingIsRemovedNotAdopted) {
   {
     ResumableDir d(out_, a_, false);
