@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -659,26 +660,38 @@ ScenarioSpec ParseScenario(const YAML::Node& root, const std::string& file, cons
   if (const YAML::Node n = root["camera"]; n.IsDefined()) Read(ctx, n, "camera", FieldAny(), spec.camera);
   if (const YAML::Node n = root["scanner"]; n.IsDefined()) Read(ctx, n, "scanner", FieldAny(), spec.scanner);
 
-  // Station ids must be unique (they name the localization-error streams).
-  std::set<std::string> ids;
+  // Station ids must be unique (they name the localization-error streams); scan target ids too
+  // (they name the scan folders and failure records: issue 24, a second target with the same id
+  // overwrote the first's folder while the metrics counted two clouds). The error names both
+  // places.
+  auto where = [](const YAML::Node& n, const std::string& path) {
+    const YAML::Mark m = n.Mark();
+    return m.line >= 0 ? path + " (line " + std::to_string(m.line + 1) + ")" : path;
+  };
+  std::map<std::string, std::string> ids;  // station id -> where it was first given
   const YAML::Node robot = root["robot"];
-  for (const auto& c : spec.robot.checkpoints)
-    if (!ids.insert(c).second) ctx.Fail(robot["checkpoints"], "robot.checkpoints", "checkpoint '" + c + "' listed twice");
+  for (size_t i = 0; i < spec.robot.checkpoints.size(); ++i) {
+    const std::string& c = spec.robot.checkpoints[i];
+    const YAML::Node n = robot["checkpoints"].IsSequence() ? robot["checkpoints"][i] : robot["checkpoints"];
+    const std::string here = Index("robot.checkpoints", i);
+    if (!ids.emplace(c, where(n, here)).second)
+      ctx.Fail(n, here, "checkpoint '" + c + "' listed twice (first at " + ids[c] + ")");
+  }
   for (size_t i = 0; i < spec.robot.poses.size(); ++i) {
     auto& p = spec.robot.poses[i];
     if (p.id.empty()) p.id = "pose" + std::to_string(i);
-    if (!ids.insert(p.id).second) {
-      ctx.Fail(robot["poses"][i], Index("robot.poses", i), "pose id '" + p.id + "' is already used by a station");
-    }
+    const std::string here = Index("robot.poses", i);
+    if (!ids.emplace(p.id, where(robot["poses"][i], here)).second)
+      ctx.Fail(robot["poses"][i], here, "pose id '" + p.id + "' is already used by a station (at " + ids[p.id] + ")");
   }
-  // Scan target ids name the scan folders and failure records: unique too (issue 24: a second
-  // target with the same id overwrote the first's folder while the metrics counted two clouds).
-  std::set<std::string> target_ids;
+  std::map<std::string, std::string> target_ids;
   const YAML::Node scanner = root["scanner"];
   for (size_t i = 0; i < spec.scanner.targets.size(); ++i) {
     const std::string& id = spec.scanner.targets[i].id;
-    if (!target_ids.insert(id).second)
-      ctx.Fail(scanner["targets"][i], Index("scanner.targets", i), "target id '" + id + "' is already used by another target");
+    const std::string here = Index("scanner.targets", i);
+    if (!target_ids.emplace(id, where(scanner["targets"][i], here)).second)
+      ctx.Fail(scanner["targets"][i], here, "target id '" + id + "' is already used by another target (at " +
+                                                target_ids[id] + ")");
   }
   return spec;
 }

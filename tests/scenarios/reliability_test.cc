@@ -46,7 +46,26 @@ TEST(Reliability, TwoScanTargetsWithOneIdAreAnError) {
                      "    - {id: T1, center_A: [7.6, -1.7, 2.9]}\n",
                      "t.yaml");
   });
-  EXPECT_NE(e.find("t.yaml:5:7: scanner.targets[1]: target id 'T1' is already used"), std::string::npos) << e;
+  EXPECT_NE(e.find("t.yaml:5:7: scanner.targets[1]: target id 'T1' is already used by another target (at "
+                   "scanner.targets[0] (line 4))"),
+            std::string::npos)
+      << e;
+}
+
+// A checkpoint listed twice, and a pose reusing a checkpoint's id: both places named.
+TEST(Reliability, RepeatedStationIdsNameBothPlaces) {
+  const std::string c = ErrorOf([] {
+    LoadScenarioText("version: 1\nrobot:\n  checkpoints: [P1, P3,\n    P1]\n", "c.yaml");
+  });
+  EXPECT_NE(c.find("c.yaml:4:5: robot.checkpoints[2]: checkpoint 'P1' listed twice (first at robot.checkpoints[0] (line 3))"),
+            std::string::npos)
+      << c;
+  const std::string p = ErrorOf([] {
+    LoadScenarioText("version: 1\nrobot:\n  checkpoints: [P3]\n  poses:\n    - {id: P3, x_m: 1, y_m: 2}\n", "p.yaml");
+  });
+  EXPECT_NE(p.find("p.yaml:5:7: robot.poses[0]: pose id 'P3' is already used by a station (at robot.checkpoints[0] (line 3))"),
+            std::string::npos)
+      << p;
 }
 
 }  // namespace
