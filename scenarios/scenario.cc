@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -65,6 +66,24 @@ std::string Where(const std::string& file, const YAML::Mark& mark) {
 }
 
 YAML::Node LoadYaml(const std::string& text, const std::string& file) {
+  // YAML files are UTF-8 text (YAML 1.2 §5.2): an invalid byte anywhere is the file's error,
+  // located — not a number or key that yaml-cpp half-parses around it (a fuzzed sweep's grid
+  // value "0.5<0xNN> 1.0" reached a case record and broke its JSON round trip).
+  for (size_t i = 0, line = 1, col = 1; i < text.size();) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    const size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+    bool ok = n != 0 && i + n <= text.size();
+    for (size_t k = 1; ok && k < n; ++k) ok = (static_cast<unsigned char>(text[i + k]) >> 6) == 0x2;
+    if (!ok) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02X", c);
+      throw InputError(file + ":" + std::to_string(line) + ":" + std::to_string(col) + ": byte " + hex +
+                       " is not valid UTF-8 (valid: a UTF-8 text file)");
+    }
+    if (c == '\n') ++line, col = 1;
+    else ++col;
+    i += n;
+  }
   try {
     return YAML::Load(text);
   } catch (const YAML::Exception& e) {

@@ -52,6 +52,13 @@ TEST(Reliability, TwoScanTargetsWithOneIdAreAnError) {
       << e;
 }
 
+// An invalid UTF-8 byte anywhere in a YAML file is the file's error, located (a fuzzed grid value
+// "0.5<0xFF> 1.0" used to reach a case record).
+TEST(Reliability, InvalidUtf8IsLocated) {
+  const std::string e = ErrorOf([] { LoadScenarioText("version: 1\nseed: 4\xff\n", "u.yaml"); });
+  EXPECT_NE(e.find("u.yaml:2:8: byte 0xFF is not valid UTF-8"), std::string::npos) << e;
+}
+
 // A checkpoint listed twice, and a pose reusing a checkpoint's id: both places named.
 TEST(Reliability, RepeatedStationIdsNameBothPlaces) {
   const std::string c = ErrorOf([] {
