@@ -133,13 +133,12 @@ TEST(Fuzz, SweepLoaderOnlyThrowsInputError) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::vector<Example> sweeps;
+  // The bases are copied beside the mutated sweep, so its `base:` stays relative and the
+  // mutations do not depend on where the tree is checked out (they did: a clone whose path had
+  // one more character hit another input).
   for (const auto& e : ex) {
-    if (e.text.find("\nbase: ") == std::string::npos) continue;
-    Example s = e;
-    // Make the base path absolute so the mutated copy can live in a temporary folder.
-    const size_t p = s.text.find("\nbase: ") + 7;
-    s.text.insert(p, kExamples.string() + "/");
-    sweeps.push_back(s);
+    std::ofstream(dir / e.name, std::ios::binary) << e.text;
+    if (e.text.find("\nbase: ") != std::string::npos) sweeps.push_back(e);
   }
   ASSERT_GE(sweeps.size(), 2u);
   Rng rng(77);
