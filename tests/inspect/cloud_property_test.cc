@@ -33,6 +33,15 @@ constexpr double kLoopSpacing = 1.9e-3;
 constexpr double kMeanDepthErrGoal = 0.03;
 constexpr double kWorstDepthErrGoal = 0.08;
 
+// The scratch of a result when it has exactly one (else nullptr), and how many it has.
+const CloudDefect* TheScratch(const CloudInspectionResult& r, int* count) {
+  const CloudDefect* s = nullptr;
+  *count = 0;
+  for (const auto& d : r.defects)
+    if (d.type == CloudDefectType::kScratch) s = &d, ++*count;
+  return *count == 1 ? s : nullptr;
+}
+
 // A random dent or protrusion, 0.3–3 mm deep and 15–100 mm wide (the README's acceptance
 // range), cap or Gaussian, anywhere on the cylinder patch with room for the surface fit around
 // it; the patch is the hangar one-shot's footprint.
@@ -128,10 +137,8 @@ TEST(CloudProperty, BentScratchLengthHoldsForEverySeed) {
     }
     const auto r = insp.Inspect(MakeCloud(c), Eigen::Isometry3d::Identity());
     ASSERT_EQ(r.status, CloudInspectionStatus::kOk) << "seed " << seed << ": " << r.reason;
-    const CloudDefect* s = nullptr;
     int scratches = 0;
-    for (const auto& d : r.defects)
-      if (d.type == CloudDefectType::kScratch) s = &d, ++scratches;
+    const CloudDefect* s = TheScratch(r, &scratches);
     EXPECT_EQ(r.NumDefects(), 1) << "seed " << seed << ": " << r.reason;
     if (scratches != 1) {
       ADD_FAILURE() << "seed " << seed << ": " << scratches << " scratches; " << r.reason;
@@ -182,10 +189,8 @@ TEST(CloudProperty, RandomStraightScratchesAreFoundAlongTheirDirection) {
     c.grooves = {{x, y, angle, len, width, depth, true}};
     const auto r = insp.Inspect(MakeCloud(c), Eigen::Isometry3d::Identity());
     ASSERT_EQ(r.status, CloudInspectionStatus::kOk) << "seed " << seed << ": " << r.reason;
-    const CloudDefect* s = nullptr;
     int scratches = 0;
-    for (const auto& d : r.defects)
-      if (d.type == CloudDefectType::kScratch) s = &d, ++scratches;
+    const CloudDefect* s = TheScratch(r, &scratches);
     EXPECT_EQ(r.NumDefects(), 1) << "seed " << seed << ": " << r.reason;
     if (scratches != 1) {
       ADD_FAILURE() << "seed " << seed << ": " << scratches << " scratches (L " << len * 1e3 << " W " << width * 1e3

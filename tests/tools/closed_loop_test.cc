@@ -19,6 +19,11 @@ using testing_cli::TempDir;
 
 std::string Src(const std::string& rel) { return (fs::path(PREFLIGHT_SOURCE_DIR) / rel).string(); }
 
+// The issue-6 acceptance goal, the gate of both acceptance sweeps.
+constexpr const char* kAcceptanceGoal =
+    "fnr<=0,false_defects<=0,features_as_defects<=0,wrong_type<=0,duplicate_reports<=0,depth_err_mean_pct<=3,"
+    "depth_err_max_pct<=8";
+
 // The CI gate: every dent and protrusion of the acceptance envelope (0.3–3 mm deep, 15–100 mm
 // wide, fuselage and radome, σ = 0.1 mm, one-shot survey at 0.7 m) is found over 100 clouds
 // (200 defects), nothing false is reported, and the depth error is within the issue's 3 % mean
@@ -30,10 +35,8 @@ std::string Src(const std::string& rel) { return (fs::path(PREFLIGHT_SOURCE_DIR)
 TEST(ClosedLoopGate, AcceptanceSweepPasses) {
   const fs::path out = TempDir("gate_acceptance");
   const CliRun r = Preflight("sweep " + Src("scenarios/examples/hangar_acceptance_sweep.yaml") +
-                                 " --count 50 --jobs 2 --out " + out.string() +
-                                 " --gate \"fnr<=0,false_defects<=0,features_as_defects<=0,wrong_type<=0,"
-                                 "duplicate_reports<=0,depth_err_mean_pct<=3,depth_err_max_pct<=8,"
-                                 "survey_depth_err_max_pct<=16\"",
+                                 " --count 50 --jobs 2 --out " + out.string() + " --gate \"" + kAcceptanceGoal +
+                                 ",survey_depth_err_max_pct<=16\"",
                              "gate");
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("gate passed"), std::string::npos) << r.out;
@@ -56,9 +59,7 @@ TEST(ClosedLoopGate, AcceptanceSweepPasses) {
 TEST(ClosedLoopGate, WideAcceptanceSweepPasses) {
   const fs::path out = TempDir("gate_wide");
   const CliRun r = Preflight("sweep " + Src("scenarios/examples/hangar_wide_acceptance_sweep.yaml") +
-                                 " --jobs 2 --out " + out.string() +
-                                 " --gate \"fnr<=0,false_defects<=0,features_as_defects<=0,wrong_type<=0,"
-                                 "duplicate_reports<=0,depth_err_mean_pct<=3,depth_err_max_pct<=8\"",
+                                 " --jobs 2 --out " + out.string() + " --gate \"" + kAcceptanceGoal + "\"",
                              "gate");
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("gate passed"), std::string::npos) << r.out;
