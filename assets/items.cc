@@ -184,10 +184,28 @@ std::string ItemState::Choice(ItemType type, const std::string& key) const {
 }
 
 std::string ItemState::ToString() const {
+  // A choice parameter prints its name (shape=bag, as `--state` reads it), not its index. The
+  // state names a choice parameter belongs to are unique across item types; if two types ever
+  // shared one with different choices, the index is printed.
+  auto choice_name = [this](const std::string& key, double v) -> std::string {
+    const std::vector<std::string>* names = nullptr;
+    for (ItemType t : AllItemTypes())
+      for (const auto& spec : StatesOf(t))
+        if (spec.name == name)
+          for (const auto& p : spec.params)
+            if (p.key == key && !p.choices.empty()) {
+              if (names && *names != p.choices) return "";
+              names = &p.choices;
+            }
+    const double i = std::round(v);
+    if (!names || i != v || i < 0 || i >= static_cast<double>(names->size())) return "";
+    return (*names)[static_cast<size_t>(i)];
+  };
   std::string s = name;
   char sep = ':';
   for (const auto& [k, v] : params) {
-    s += sep + k + "=" + FormatNumber(v);
+    const std::string c = choice_name(k, v);
+    s += sep + k + "=" + (c.empty() ? FormatNumber(v) : c);
     sep = ',';
   }
   return s;

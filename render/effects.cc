@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -84,6 +85,10 @@ bool EffectsParams::IsValid(std::string* error) const {
   // Exposure and saturation.
   if (!InRange(exposure_ev, -10, 10))
     return Fail(error, "exposure_ev", exposure_ev, "valid range is [-10, 10] EV (0 = off)");
+  for (int i = 0; i < 3; ++i)
+    if (!InRange(veil_rgb[i], 0, 4))
+      return Fail(error, i == 0 ? "veil_rgb[0]" : i == 1 ? "veil_rgb[1]" : "veil_rgb[2]", veil_rgb[i],
+                  "valid range is [0, 4] (linear, 0 = off)");
   if (!InRange(bloom_strength, 0, 10))
     return Fail(error, "bloom_strength", bloom_strength, "valid range is [0, 10] (0 = off)");
   if (bloom_strength > 0 && !(InRange(bloom_radius_px, 0, 200) && bloom_radius_px > 0))
@@ -132,7 +137,8 @@ namespace {
 
 bool DefocusOn(const EffectsParams& p) { return p.defocus_mode != DefocusMode::kOff; }
 bool MotionOn(const EffectsParams& p) { return p.motion_length_px > 0; }
-bool ExposureOn(const EffectsParams& p) { return p.exposure_ev != 0 || p.bloom_strength > 0; }
+bool VeilOn(const EffectsParams& p) { return p.veil_rgb[0] != 0 || p.veil_rgb[1] != 0 || p.veil_rgb[2] != 0; }
+bool ExposureOn(const EffectsParams& p) { return p.exposure_ev != 0 || p.bloom_strength > 0 || VeilOn(p); }
 bool NoiseOn(const EffectsParams& p) {
   return p.full_well_e > 0 || p.read_noise_dn > 0 || p.black_level_dn > 0;
 }
@@ -1042,9 +1048,16 @@ void ApplyEffectsInto(const Image8& image, const std::vector<float>* depth_m,
     const bool bloom = ExposureOn(p) && p.bloom_strength > 0;
     if (ExposureOn(p)) {
       const float k = static_cast<float>(std::exp2(p.exposure_ev));
-      exposure_row = [&, k, bloom](int y) {
+      const std::array<float, 3> veil = {static_cast<float>(p.veil_rgb[0]), static_cast<float>(p.veil_rgb[1]),
+                                         static_cast<float>(p.veil_rgb[2])};
+      const bool veiled = VeilOn(p);
+      exposure_row = [&, k, bloom, veil, veiled](int y) {
         float* d = lin.data.data() + y * row_len;
-        if (bloom)
+        if (veiled) {
+          const float hi = bloom ? std::numeric_limits<float>::infinity() : 1.0f;
+          for (int x = 0; x < w; ++x)
+            for (int ch = 0; ch < c; ++ch) d[x * c + ch] = std::min((d[x * c + ch] + veil[ch]) * k, hi);
+        } else if (bloom)
           for (size_t i = 0; i < row_len; ++i) d[i] *= k;
         else
           for (size_t i = 0; i < row_len; ++i) d[i] = std::min(d[i] * k, 1.0f);

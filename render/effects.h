@@ -7,7 +7,8 @@
 ///   1. defocus blur     (auto-focus not settled: uniform disc, or depth-dependent thin lens)
 ///   2. motion blur      (linear kernel: length px + angle)
 ///   3. vignetting       (cos⁴ or polynomial falloff; optical, so before the sensor)
-///   4. exposure         (EV shift) and sensor saturation (clip at full well, optional bloom)
+///   4. exposure         (veiling glare added to the irradiance, EV shift) and sensor saturation
+///                        (clip at full well, optional bloom)
 ///   5. sensor noise     (black level offset; shot noise, Poisson-like, signal dependent; read
 ///                        noise, Gaussian)
 ///   6. bias / gain      (Schlick's brightness/contrast; the thesis's dataset augmentation §2.7.1)
@@ -83,6 +84,11 @@ struct EffectsParams {
   // --- 3. Exposure and saturation ----------------------------------------------------------
   /// Exposure shift in stops, [-10, 10]: linear values are multiplied by 2^exposure_ev; 0 = off.
   double exposure_ev = 0;
+  /// Veiling glare: light scattered by the lens and dome (from the sun or another bright source
+  /// near the field of view) spread uniformly over the sensor, in linear light at the input's
+  /// exposure, per channel (RGB; a grey image uses the first); added before the EV shift.
+  /// Each in [0, 4]; 0 = off.
+  double veil_rgb[3] = {0, 0, 0};
   /// Bloom: fraction of the energy above saturation that bleeds into neighbours, [0, 10]; 0 = off.
   double bloom_strength = 0;
   /// Bloom spread (Gaussian sigma) in px, (0, 200].

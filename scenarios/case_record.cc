@@ -167,7 +167,12 @@ struct In {
         in.Value(*it, Join(path, key), *a);
         in.Check(spec, Join(path, key), *a);
       } else if (j.find(key) == j.end() && AddedLater(Join(path, key))) {
-        return;  // a record written before the key existed: the default, as it ran
+        // A record written before the key existed: the value it ran with (the default, unless
+        // the key came with a default that changes what such a record did).
+        if constexpr (std::is_same_v<A, double>) {
+          if (Join(path, key) == "world.camera.veiling_glare") a = 0.0;  // issue 23: no glare before it
+        }
+        return;
       } else {
         in.Value(in.Key(j, path, key), Join(path, key), a);
         in.Check(spec, Join(path, key), a);
@@ -208,6 +213,7 @@ struct In {
   static bool AddedLater(const std::string& key_path) {
     static const char* const kAdded[] = {
         "world.camera.defocus_settles_after",  // issue 16: the auto-focus settles; default 0 = never
+        "world.camera.veiling_glare",          // issue 23: veiling glare; records before it ran with 0
     };
     for (const char* k : kAdded)
       if (key_path == k) return true;

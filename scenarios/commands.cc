@@ -282,7 +282,7 @@ std::string ExplainCase(const CaseRecord& c) {
   if (cam.bias != 0.5 || cam.gain != 0.5)
     active.push_back("Schlick bias " + Fmt("%.3f", cam.bias) + " gain " + Fmt("%.3f", cam.gain));
   s << "\nCamera effects: distortion " << (cam.distortion ? "on" : "off") << ", auto exposure "
-    << (cam.auto_exposure ? "on" : "off") << ", noise shot x" << Fmt("%.2f", cam.noise.shot_scale) << " read "
+    << (cam.auto_exposure ? "on" : "off") << ", veiling glare " << Fmt("%.2f", cam.veiling_glare) << "x the eye's, noise shot x" << Fmt("%.2f", cam.noise.shot_scale) << " read "
     << Fmt("%.2f", cam.noise.read_sigma_dn) << " DN, JPEG " << (cam.jpeg_quality ? std::to_string(cam.jpeg_quality) : std::string("off"))
     << ", vignetting " << Fmt("%.2f", cam.vignetting) << "\n";
   s << "  degradations: " << (active.empty() ? std::string("none") : JoinList(active)) << "\n";

@@ -387,8 +387,14 @@ struct CameraT {
   P<S, int64_t> defocus_settles_after = 0;
   P<S, double> motion_blur_px = 0.0;    ///< blur length
   P<S, double> motion_blur_angle_deg = 0.0;
+  /// The camera's metering loop (render/auto_exposure.h): true = each photo's exposure is the
+  /// condition's nominal one shifted by the settled centre-weighted meter; false = the nominal
+  /// exposure (a camera on manual exposure set for the condition).
   P<S, bool> auto_exposure = true;
-  P<S, double> exposure_ev = 0.0;       ///< on top of auto exposure
+  P<S, double> exposure_ev = 0.0;       ///< on top of auto exposure (exposure compensation)
+  /// Veiling glare of lens and dome from the sun, as a multiple of the CIE disability-glare law
+  /// of the human eye (L_veil = 10 E / θ², scenarios/view.cc); 0 = off.
+  P<S, double> veiling_glare = 0.25;
   P<S, double> saturation_level = 1.0;  ///< fraction of full scale where the sensor clips
   NoiseT<S> noise;
   P<S, int64_t> jpeg_quality = 90;      ///< 0 = no JPEG compression
@@ -405,6 +411,7 @@ struct CameraT {
     PREFLIGHT_FIELD(motion_blur_angle_deg, FieldRange(-180, 180));
     PREFLIGHT_FIELD(auto_exposure, FieldAny());
     PREFLIGHT_FIELD(exposure_ev, FieldRange(-8, 8));
+    PREFLIGHT_FIELD(veiling_glare, FieldRange(0, 4));
     PREFLIGHT_FIELD(saturation_level, FieldRange(0.05, 1));
     PREFLIGHT_FIELD(noise, FieldAny());
     PREFLIGHT_FIELD(jpeg_quality, FieldRange(0, 100));

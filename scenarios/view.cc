@@ -1,10 +1,13 @@
 #include "scenarios/view.h"
 
+#include <algorithm>
+
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "assets/a320.h"
+#include "render/ray/raycaster.h"
 #include "scenarios/json_util.h"
 #include "scenarios/world.h"
 #include "sim/error.h"
@@ -18,6 +21,43 @@ namespace {
 using nlohmann::ordered_json;
 using Clock = std::chrono::steady_clock;
 constexpr double kDeg = M_PI / 180.0;
+
+// Veiling glare (issue 23): the CIE disability-glare law of the human eye (Stiles–Holladay,
+// CIE 146:2002 for young eyes) gives the veil's equivalent luminance L_v = 10·E/θ² (cd/m², E in
+// lux at the pupil, θ in degrees from the line of sight, valid ≈ 1°–30° and used to 90°). A
+// white diffuser of reflectance ρ facing the same sun has L_w = ρ·E_sun/π, so the veil relative
+// to it is 10π·cosθ/(ρ·θ²) (E = E_sun·cosθ at the lens). In the chain's linear light, white
+// paint (ρ ≈ 0.8) facing the clear-day sun reads 0.9 (osmesa_rasterizer.cc ComputeLighting),
+// so the veil is camera.veiling_glare · 0.9 · 10π·cosθ/(0.8·θ²) · the sun at nominal exposure.
+// camera.veiling_glare scales the eye's law to the lens and dome (default 0.25: an owner's
+// choice for a clean outdoor dome camera; a dusty dome scatters more); θ is floored at 1°
+// (inside the sun's glow) and the veil at the chain's 4.
+constexpr double kWhiteInSun = 0.9, kWhiteReflectance = 0.8, kVeilMax = 4.0;
+double VeilFactor(double theta_deg) {
+  if (!(theta_deg < 90)) return 0;
+  const double t = std::max(theta_deg, 1.0);
+  return kWhiteInSun * 10.0 * M_PI * std::cos(theta_deg * kDeg) / (kWhiteReflectance * t * t);
+}
+
+// Fraction of the sun's disc (0.53° across) seen from p_A past the aircraft: 19 rays (centre and
+// two rings) towards points of the disc.
+double SunVisibleFraction(const RayCaster& caster, const Eigen::Vector3d& p_A, const Eigen::Vector3d& sun_A) {
+  const double r = 0.2665 * kDeg;
+  const Eigen::Vector3d u = sun_A.unitOrthogonal(), w = sun_A.cross(u);
+  int seen = 0, n = 0;
+  auto cast = [&](double a, double rad) {
+    Ray ray;
+    ray.origin_A = p_A;
+    ray.dir_A = (sun_A + std::tan(rad) * (std::cos(a) * u + std::sin(a) * w)).normalized();
+    ray.tnear = 0.01;
+    ++n;
+    if (!caster.Occluded(ray)) ++seen;
+  };
+  cast(0, 0);
+  for (int k = 0; k < 6; ++k) cast(k * M_PI / 3, 0.5 * r);
+  for (int k = 0; k < 12; ++k) cast(k * M_PI / 6 + M_PI / 12, 0.95 * r);
+  return double(seen) / n;
+}
 
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -67,6 +107,7 @@ ordered_json EffectsJson(const EffectsParams& e, uint64_t seed) {
   j["motion_length_px"] = e.motion_length_px;
   j["motion_angle_deg"] = e.motion_angle_deg;
   j["exposure_ev"] = e.exposure_ev;
+  j["veil_rgb"] = {e.veil_rgb[0], e.veil_rgb[1], e.veil_rgb[2]};
   j["bloom_strength"] = e.bloom_strength;
   j["bloom_radius_px"] = e.bloom_radius_px;
   j["full_well_e"] = e.full_well_e;
@@ -109,6 +150,11 @@ ViewPlan PlanView(const CaseRecord& record, const PtzCameraConfig& camera, const
     p.effects.defocus_radius_px = 0;
   }
   p.effects_seed = DeriveSeed(record.seed, "camera/" + station.id + "/" + view);
+  p.auto_exposure = WorldAutoExposure(world);
+  const RasterEnvironment env = WorldRasterEnvironment(world, record.seed);
+  const double el = env.sun_elevation_rad, az = env.sun_azimuth_rad;
+  p.sun_dir_A = Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+  p.sun_glare_rgb = world.camera.veiling_glare * SunAtNominalExposure(env);
   return p;
 }
 
@@ -121,6 +167,7 @@ struct ViewRenderer::Impl {
   bool have_model = false, have_env = false;
   std::unique_ptr<Aircraft> aircraft;
   std::unique_ptr<Rasterizer> raster;
+  std::unique_ptr<RayCaster> sun_caster;  // the aircraft, for the sun's visibility (built on first need)
   double build_ms = 0;
 };
 
@@ -140,6 +187,7 @@ void ViewRenderer::SetCase(const CaseRecord& record) {
     m.aircraft = std::make_unique<Aircraft>(BuildA320(params, world.items));
     if (!m.raster) m.raster = MakeRasterizer(m.options);
     m.raster->SetModel(m.aircraft->model);
+    m.sun_caster.reset();
     m.params = params;
     m.items = world.items;
     m.have_model = true;
@@ -178,6 +226,26 @@ RenderedView ViewRenderer::Render(const ViewPlan& plan, bool timings) {
   img.data = v.frame.rgb;
   v.effects = plan.effects;
   v.effects_seed = plan.effects_seed;
+  v.sun_angle_deg = std::acos(std::clamp(plan.X_AC_true.rotation().col(2).dot(plan.sun_dir_A), -1.0, 1.0)) / kDeg;
+  const double factor = VeilFactor(v.sun_angle_deg);
+  if (factor > 0 && plan.sun_glare_rgb.maxCoeff() > 0) {
+    Impl& m = *impl_;
+    if (!m.sun_caster) {
+      RayCasterOptions o;
+      o.build_quality = BuildQuality::kLow;
+      m.sun_caster = std::make_unique<RayCaster>(m.aircraft->model, o);
+    }
+    v.sun_visible_fraction = SunVisibleFraction(*m.sun_caster, plan.X_AC_true.translation(), plan.sun_dir_A);
+    for (int ch = 0; ch < 3; ++ch)
+      v.effects.veil_rgb[ch] = std::min(kVeilMax, plan.sun_glare_rgb[ch] * factor * v.sun_visible_fraction);
+  }
+  // The meter sees the veil too (it is light on the sensor): meter the frame as the sensor gets it.
+  v.auto_exposure = MeterExposure(img, v.effects, plan.auto_exposure);
+  // The chain takes [-10, 10] EV; the world's own shift is validated inside it, so only the
+  // loop's share is cut at the edge (and the record says what was applied).
+  const double ev = std::clamp(v.effects.exposure_ev + v.auto_exposure.correction_ev, -10.0, 10.0);
+  v.auto_exposure.correction_ev = ev - v.effects.exposure_ev;
+  v.effects.exposure_ev = ev;
   v.photo = ApplyEffects(img, &v.frame.depth, v.effects, v.effects_seed, timings ? &v.effects_timings : nullptr);
   v.effects_ms = MsSince(t0);
   return v;
@@ -237,6 +305,14 @@ std::string FrameJson(const CaseRecord& rec, const std::string& input, const Vie
   j["sampled"] = c["sampled"];
   j["world"] = c["world"];
   j["camera_effects"] = EffectsJson(view.effects, view.effects_seed);
+  const AutoExposureReading& ae = view.auto_exposure;
+  j["auto_exposure"] = {{"enabled", ae.enabled}, {"target", plan.auto_exposure.target},
+                        {"tolerance_ev", plan.auto_exposure.tolerance_ev},
+                        {"max_correction_ev", plan.auto_exposure.max_correction_ev},
+                        {"meter", ae.meter}, {"error_ev", ae.error_ev}, {"correction_ev", ae.correction_ev},
+                        {"clipped_fraction", ae.clipped_fraction}};
+  j["veiling_glare"] = {{"sun_angle_deg", view.sun_angle_deg}, {"sun_visible_fraction", view.sun_visible_fraction},
+                        {"veil_rgb", {view.effects.veil_rgb[0], view.effects.veil_rgb[1], view.effects.veil_rgb[2]}}};
   j["focus_settled"] = plan.focus_settled;
   return j.dump(2) + "\n";
 }

@@ -18,6 +18,7 @@
 #include <memory>
 #include <string>
 
+#include "render/auto_exposure.h"
 #include "render/effects.h"
 #include "render/raster/rasterizer.h"
 #include "scenarios/case_record.h"
@@ -39,8 +40,14 @@ struct ViewPlan {
   CameraIntrinsics K;               ///< intrinsics of the reached zoom step
   Eigen::Isometry3d X_AC_true = Eigen::Isometry3d::Identity();      ///< renders the image
   Eigen::Isometry3d X_AC_believed = Eigen::Isometry3d::Identity();  ///< the commanded state from the believed pose
-  EffectsParams effects;            ///< the world's camera section
+  EffectsParams effects;            ///< the world's camera section (nominal exposure)
   uint64_t effects_seed = 0;
+  /// camera.auto_exposure: the settled metering loop shifts effects.exposure_ev per frame.
+  AutoExposureParams auto_exposure;
+  /// The sun for the veiling glare: direction (unit, A) and its irradiance × nominal exposure
+  /// (linear RGB, SunAtNominalExposure), times camera.veiling_glare; zero = no glare.
+  Eigen::Vector3d sun_dir_A = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d sun_glare_rgb = Eigen::Vector3d::Zero();
   /// The auto-focus has settled: defocus blur is off for this capture (camera.defocus_settles_after).
   bool focus_settled = false;
 };
@@ -58,6 +65,11 @@ struct RenderedView {
   RasterFrame frame;   ///< rgb before effects, instance ids, depth, visible items
   EffectsParams effects;  ///< the effects chain exactly as applied to this photo
   uint64_t effects_seed = 0;
+  AutoExposureReading auto_exposure;  ///< what the meter read; its shift is in effects.exposure_ev
+  /// The veiling glare of this photo (its veil is effects.veil_rgb): the sun's angle from the
+  /// optical axis and the fraction of the sun's disc the camera sees past the aircraft.
+  double sun_angle_deg = 180;
+  double sun_visible_fraction = 0;
   double effects_ms = 0;
   EffectsTimings effects_timings;
 };

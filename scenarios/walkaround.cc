@@ -208,6 +208,11 @@ ItemOutcome RunItem(ViewRenderer& renderer, const CaseRecord& record, const std:
     render_s += Seconds(t0);
     wi.image_hash = Hex64(HashBytes(std::string_view(reinterpret_cast<const char*>(rv.photo.data.data()),
                                                      rv.photo.data.size())));
+    wi.exposure_ev = rv.effects.exposure_ev;
+    wi.auto_exposure = rv.auto_exposure;
+    wi.sun_angle_deg = rv.sun_angle_deg;
+    wi.sun_visible_fraction = rv.sun_visible_fraction;
+    wi.veil_rgb = {rv.effects.veil_rgb[0], rv.effects.veil_rgb[1], rv.effects.veil_rgb[2]};
     std::vector<uint8_t> mask(rv.frame.instance.size());
     int px = 0;
     int x0 = rv.frame.width, y0 = rv.frame.height, x1 = -1, y1 = -1;

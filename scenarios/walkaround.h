@@ -46,6 +46,12 @@ struct WalkImage {
   int item_pixels = 0;            ///< visible pixels of the item (true mask)
   std::array<int, 4> item_bbox{{0, 0, -1, -1}};
   double detection_iou = std::numeric_limits<double>::quiet_NaN();  ///< NaN when nothing was detected
+  /// The exposure the photo was taken with (EV on the condition's rendering, the metering loop's
+  /// shift included), the meter's reading, and the veiling glare (RenderedView).
+  double exposure_ev = 0;
+  AutoExposureReading auto_exposure;
+  double sun_angle_deg = 180, sun_visible_fraction = 0;
+  std::array<double, 3> veil_rgb{{0, 0, 0}};
   Image8 photo;                   ///< kept only when WalkaroundOptions::keep_images
 };
 

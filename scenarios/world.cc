@@ -156,6 +156,12 @@ EffectsParams WorldEffectsParams(const ResolvedWorld& world, double focal_length
   return p;
 }
 
+AutoExposureParams WorldAutoExposure(const ResolvedWorld& world) {
+  AutoExposureParams a;
+  a.enabled = world.camera.auto_exposure;
+  return a;
+}
+
 PtzCameraConfig WorldPtzCamera(const ResolvedWorld& world) {
   PtzCameraConfig cam = BuiltinPtzCamera();
   cam.t_RM.z() = world.robot.camera_height_m;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "assets/a320.h"
+#include "render/auto_exposure.h"
 #include "render/effects.h"
 #include "render/raster/rasterizer.h"
 #include "scenarios/scenario.h"
@@ -62,10 +63,15 @@ RasterEnvironment WorldRasterEnvironment(const ResolvedWorld& world, uint64_t se
 /// (8-bit DN) -> 12-bit DN (× 4095/255), and a black level of twice that; vignetting v -> polynomial gain 1 − v·ρ² (1 − v at the
 /// corner); bias, gain, jpeg_quality as is. `focal_length_px` is recorded for depth defocus and
 /// cos⁴ vignetting (unused by the modes chosen here, kept for completeness).
-/// `camera.auto_exposure` has no effect here: the rasterizer always auto-exposes for the
-/// condition (RasterEnvironment::exposure = 1); exposure_ev is applied on top.
+/// The exposure here is the condition's nominal one (the rasterizer's, RasterEnvironment::exposure
+/// = 1) shifted by exposure_ev; with camera.auto_exposure the harness adds, per frame, the shift
+/// of the camera's metering loop (WorldAutoExposure, render/auto_exposure.h).
 /// @throws InputError "camera.<key>: <problem>" when the mapped parameters are invalid.
 EffectsParams WorldEffectsParams(const ResolvedWorld& world, double focal_length_px);
+
+/// The camera's metering auto-exposure (render/auto_exposure.h): enabled by camera.auto_exposure;
+/// target, band and range are the camera's (kAutoExposure* in world.cc, with their calibration).
+AutoExposureParams WorldAutoExposure(const ResolvedWorld& world);
 
 /// The built-in PTZ camera mounted at the world's camera height (robot.camera_height_m), with the
 /// world's pointing error: pan/tilt quantization step robot.pointing_error.quantization_deg and

@@ -20,9 +20,10 @@ instance ids of `instance.png`; nothing is read from the renderer's internals.
              (median over the outline) and the plate and skin DN; covered (types 1 and 2): the
              cover's and the frame's mean colour and their CIELAB Delta E.
   backlight  scenarios/examples/failure_tyre_backlight.yaml from its station under_fuselage
-             (sun 5-15 deg high, ahead): the same contrast on the outer tyre against the noise,
-             the tyre's rib DN and the sky's (top 60 rows), with camera.auto_exposure on (the
-             example) and off.
+             (sun 1-4 deg high, 12-18 deg from the axis): the same contrast on the outer tyre
+             against the noise, the tyre's rib DN and the sky's (top 60 rows), with
+             camera.auto_exposure on (the example), off, and on with veiling_glare 1.0; the
+             metering shift and the glare from each frame.json.
 """
 import argparse
 import json
@@ -205,13 +206,17 @@ def centre_weighted_luminance(img, step=8, sigma=0.35):
 def measure_backlight(args):
     src = os.path.join(ROOT, "scenarios", "examples", "failure_tyre_backlight.yaml")
     print("\n| failure_tyre_backlight.yaml | seed | sun az / el (deg) | outer tyre DN | sky DN (top rows) | "
-          "groove contrast DN | noise DN | contrast / noise | centre-weighted luminance (EV to 0.18) |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for ae in (True, False):
-        text = open(src).read()
-        if not ae:
-            text += "camera:\n  auto_exposure: false\n"
-        d = os.path.join(args.out, "backlight", "ae_on" if ae else "ae_off")
+          "groove contrast DN | noise DN | contrast / noise | centre-weighted luminance of image.png (EV to 0.18) | "
+          "metering shift (EV) | sun from axis / visible / veil (G) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    # The camera as configured (metering auto-exposure, veiling glare 0.25), on manual exposure,
+    # and with a dusty dome (4x the default glare).
+    variants = [("auto_exposure on", "ae_on", ""),
+                ("auto_exposure off", "ae_off", "camera:\n  auto_exposure: false\n"),
+                ("auto_exposure on, veiling_glare 1.0", "ae_on_glare1", "camera:\n  veiling_glare: 1.0\n")]
+    for label, sub, extra in variants:
+        text = open(src).read() + extra
+        d = os.path.join(args.out, "backlight", sub)
         os.makedirs(d, exist_ok=True)
         path = os.path.join(d, "scenario.yaml")
         open(path, "w").write(text)
@@ -227,9 +232,12 @@ def measure_backlight(args):
             env = frame["world"]["environment"]
             sun_s = "%.1f / %.1f" % (env["sun_azimuth_deg"], env["sun_elevation_deg"])
             cw = centre_weighted_luminance(img)
-            print("| auto_exposure %s | %d | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.3f (%+.2f) |" %
-                  ("on" if ae else "off", seed, sun_s, level, sky_dn, c, noise, c / noise if noise > 0 else float("nan"),
-                   cw, math.log2(0.18 / cw)))
+            ae = frame.get("auto_exposure", {})
+            vg = frame.get("veiling_glare", {})
+            print("| %s | %d | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.3f (%+.2f) | %+.2f | %.1f° / %.2f / %.4f |" %
+                  (label, seed, sun_s, level, sky_dn, c, noise, c / noise if noise > 0 else float("nan"),
+                   cw, math.log2(0.18 / cw), ae.get("correction_ev", 0.0), vg.get("sun_angle_deg", float("nan")),
+                   vg.get("sun_visible_fraction", float("nan")), (vg.get("veil_rgb") or [0, 0, 0])[1]))
 
 
 SP_YAML = """version: 1

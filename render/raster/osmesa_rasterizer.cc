@@ -603,6 +603,17 @@ Lighting ComputeLighting(const RasterEnvironment& e, const Eigen::AlignedBox3d& 
   return l;
 }
 
+}  // namespace
+
+Eigen::Vector3d SunAtNominalExposure(const RasterEnvironment& e) {
+  if (e.site == RasterSite::kHangar || e.time == RasterTime::kNight || !(e.sun_elevation_rad > 0)) return Eigen::Vector3d::Zero();
+  const Lighting l = ComputeLighting(e, Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()));
+  // Clear day, high sun: sun_e 2.3 at exposure 0.5.
+  return (l.sun_e * l.exposure).cast<double>() / (2.3 * 0.5);
+}
+
+namespace {
+
 // One cascade of the sun shadow: a square region [x0, x0 + size) x [0, size) of the shared
 // shadow atlas (one depth texture for both cascades, so a pixel samples one texture once,
 // whichever cascade it picks: llvmpipe would run the lookups of both branches otherwise).

@@ -171,6 +171,13 @@ class Rasterizer {
   virtual RasterFrame DoRender(const CameraIntrinsics& intrinsics, const Eigen::Isometry3d& X_AC) = 0;
 };
 
+/// The sun as the camera sees it at the condition's nominal exposure (the shading's own
+/// constants): its irradiance on a surface facing it times the exposure, linear RGB, relative to
+/// the clear-day sun 34° or more above the horizon (1: white paint facing it reads ≈ 0.9). Warmer
+/// and weaker near the horizon, 0.1× under overcast; zero at night, in the hangar (no sun) and
+/// with the sun below the horizon. For the camera's veiling glare (scenarios/view.cc).
+Eigen::Vector3d SunAtNominalExposure(const RasterEnvironment& environment);
+
 /// Creates the OSMesa (llvmpipe, GL 3.3 core) backend.
 /// @throws InputError on invalid options; RuntimeFailure if no context can be created.
 std::unique_ptr<Rasterizer> MakeRasterizer(const RasterOptions& options = {});

@@ -35,17 +35,15 @@ TEST(ItemStates, ParseFillsDefaultsAndConvertsUnits) {
 }
 
 TEST(ItemStates, ToStringRoundTrips) {
+  // Every state, choice parameters included: they print by name (shape=bag), as --state reads them.
   for (ItemType t : AllItemTypes())
     for (const auto& spec : StatesOf(t)) {
       const ItemState s = MakeItemState(t, spec.name, {});
-      // Choice params print as indices; ParseItemState takes names for those, so compare
-      // through MakeItemState for those.
-      bool has_choice = false;
-      for (const auto& p : spec.params) has_choice |= !p.choices.empty();
-      if (!has_choice) {
-        EXPECT_EQ(ParseItemState(t, s.ToString()), s) << s.ToString();
-      }
+      EXPECT_EQ(ParseItemState(t, s.ToString()), s) << s.ToString();
     }
+  const ItemState fo = ParseItemState(ItemType::kEngine, "foreign_object:shape=bottle,size_mm=200");
+  EXPECT_NE(fo.ToString().find("shape=bottle"), std::string::npos) << fo.ToString();
+  EXPECT_EQ(fo.ToString().find("shape=3"), std::string::npos) << fo.ToString();
 }
 
 TEST(ItemStates, BadInputNamesValueAndChoices) {
