@@ -863,4 +863,62 @@ RunCollector::Summary RunCollector::Finish(const MetricsProvenance& prov, const 
   return sum;
 }
 
+std::vector<std::string> SummaryLines(const RunCollector::Summary& s, const std::string& out, bool timings) {
+  // Numbers as the CLI prints them ("undefined" where the report shows "–").
+  auto F = [](double v, int prec) {
+    if (!std::isfinite(v)) return std::string("undefined");
+    std::ostringstream ss;
+    ss << std::fixed << std::setprecision(prec) << v;
+    return ss.str();
+  };
+  std::vector<std::string> lines;
+  const RunMetrics& m = s.metrics;
+  std::string msg = "wrote " + out + ":";
+  const bool clouds = m.clouds > 0 || s.items == 0;
+  if (clouds)
+    msg += " " + std::to_string(m.clouds) + " clouds, " + std::to_string(m.detected) + "/" + std::to_string(m.defects) +
+           " defects found, " + std::to_string(m.false_defects) + " false defects, " +
+           std::to_string(m.features_as_defects) + " features as defects, depth error " + F(m.depth_err_mean_pct, 2) +
+           " % mean / " + F(m.depth_err_max_pct, 2) + " % max, " + std::to_string(s.failing_scans) + " failing scan(s)";
+  if (s.items > 0) {
+    auto v = [&s](const std::string& k) {
+      const auto it = s.walkaround.find(k);
+      return it == s.walkaround.end() ? std::nan("") : it->second;
+    };
+    msg += std::string(clouds ? "\n" : " ") + "walk-around: " + std::to_string(s.items) + " items, detection " + F(100 * v("walkaround.detection"), 1) +
+           " %, TP " + F(v("walkaround.tp"), 0) + " FP " + F(v("walkaround.fp"), 0) + " TN " + F(v("walkaround.tn"), 0) +
+           " FN " + F(v("walkaround.fn"), 0) + ", " + std::to_string(s.failing_items) + " failing item(s)";
+    if (!s.not_inspected.empty())
+      msg += "; " + std::to_string(s.not_inspected.size()) + " item(s) without an image inspector yet";
+  }
+  if (timings && clouds)
+    msg += "\ntimings per cloud: scan " + F(m.scan_mean_s * 1e3, 1) + " ms, inspect " + F(m.inspect_mean_s * 1e3, 1) +
+           " ms (D1 " + F(m.d1_mean_s * 1e3, 1) + ", D2 " + F(m.d2_mean_s * 1e3, 1) + ", D3 " + F(m.d3_mean_s * 1e3, 1) +
+           ", D4 " + F(m.d4_mean_s * 1e3, 1) + ", C1 " + F(m.c1_mean_s * 1e3, 1) + ", C2 " + F(m.c2_mean_s * 1e3, 1) +
+           ", C3 " + F(m.c3_mean_s * 1e3, 1) + ", C4 " + F(m.c4_mean_s * 1e3, 1) + "), close-ups " +
+           F(m.closeup_mean_s * 1e3, 1) + " ms (" + std::to_string(m.closeups) + " in all: " +
+           std::to_string(m.closeups_merged) + " merged, " + std::to_string(m.closeups_refuted) + " refuted)";
+  if (timings && s.items > 0) {
+    msg += "\ntimings per walk-around item (" + F(s.item_images_mean, 1) + " images): render " +
+           F(s.item_render_mean_s * 1e3, 1) + " ms, robot " + F(s.item_inspect_mean_s * 1e3, 1) + " ms (";
+    bool first = true;
+    for (const auto& [k, v] : s.item_stage_mean_s) {
+      msg += std::string(first ? "" : ", ") + k + " " + F(v * 1e3, 1);
+      first = false;
+    }
+    msg += ")";
+  }
+  lines.push_back(msg);
+  if (!s.gate_passed) {
+    std::string g = "gate FAILED:";
+    for (const GateResult& r : s.gate)
+      if (!r.passed) g += " " + r.term.text + " (value " + F(r.value, 4) + ")";
+    lines.push_back(g);
+  } else if (!s.gate.empty()) {
+    lines.push_back("gate passed");
+  }
+  return lines;
+}
+
+
 }  // namespace preflight

@@ -102,4 +102,9 @@ class RunCollector {
   std::map<int64_t, std::vector<std::string>> not_inspected_;
 };
 
+/// What `run`, `sweep`, `reproduce` and `merge` print on stdout for a finished run written to
+/// `out`: the totals (and the per-stage timings when `timings`), then "gate FAILED: …" with the
+/// failing values or "gate passed" when there is a gate.
+std::vector<std::string> SummaryLines(const RunCollector::Summary& summary, const std::string& out, bool timings);
+
 }  // namespace preflight

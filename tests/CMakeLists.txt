@@ -103,3 +103,13 @@ if(TARGET preflight)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/resume_kill_test.sh $<TARGET_FILE:preflight>
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/resume_kill)
 endif()
+
+# Issue 20 acceptance: a sweep as a Slurm job array + merge on a single-node Slurm this test starts
+# (tests/slurm/cluster.sh, as root), equal to the one-process sweep; a cancelled task resumed.
+if(TARGET preflight)
+  add_test(NAME slurm/SlurmCluster.ArrayMergeEqualsOneProcessAndResumesACancelledTask
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_test.sh $<TARGET_FILE:preflight>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/slurm_cluster)
+  set_tests_properties(slurm/SlurmCluster.ArrayMergeEqualsOneProcessAndResumesACancelledTask PROPERTIES
+                       TIMEOUT 1200 RUN_SERIAL TRUE)
+endif()

@@ -4,18 +4,22 @@
 //
 // Exit codes: 0 done (and the gate, if any, passed); 1 the gate failed (failing numbers printed);
 // 2 bad input; 3 environment failure. `reproduce` exits 1 when the replay differs from the record.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iomanip>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "scenarios/campaign.h"
 #include "scenarios/commands.h"
 #include "scenarios/json_parse.h"
+#include "scenarios/merge.h"
 #include "scenarios/runner.h"
 #include "scenarios/sweep.h"
 #include "scenarios/walkaround_report.h"
@@ -64,6 +68,7 @@ struct LoopArgs {
   bool has_count = false;
   bool overwrite = false, force = false;
   bool all_scans = false;
+  bool for_merge = false;
   bool no_closeup = false;
   double closeup_standoff = CloseupPolicy{}.standoff;
   bool no_walkaround = false, no_refocus = false, no_recentre = false;
@@ -124,52 +129,8 @@ bool ZeroTimings() {
 }
 
 int Report(const RunCollector::Summary& s, const std::string& out, bool timings) {
-  const RunMetrics& m = s.metrics;
-  std::string msg = "wrote " + out + ":";
-  const bool clouds = m.clouds > 0 || s.items == 0;
-  if (clouds)
-    msg += " " + std::to_string(m.clouds) + " clouds, " + std::to_string(m.detected) + "/" + std::to_string(m.defects) +
-           " defects found, " + std::to_string(m.false_defects) + " false defects, " +
-           std::to_string(m.features_as_defects) + " features as defects, depth error " + F(m.depth_err_mean_pct, 2) +
-           " % mean / " + F(m.depth_err_max_pct, 2) + " % max, " + std::to_string(s.failing_scans) + " failing scan(s)";
-  if (s.items > 0) {
-    auto v = [&s](const std::string& k) {
-      const auto it = s.walkaround.find(k);
-      return it == s.walkaround.end() ? std::nan("") : it->second;
-    };
-    msg += std::string(clouds ? "\n" : " ") + "walk-around: " + std::to_string(s.items) + " items, detection " + F(100 * v("walkaround.detection"), 1) +
-           " %, TP " + F(v("walkaround.tp"), 0) + " FP " + F(v("walkaround.fp"), 0) + " TN " + F(v("walkaround.tn"), 0) +
-           " FN " + F(v("walkaround.fn"), 0) + ", " + std::to_string(s.failing_items) + " failing item(s)";
-    if (!s.not_inspected.empty())
-      msg += "; " + std::to_string(s.not_inspected.size()) + " item(s) without an image inspector yet";
-  }
-  if (timings && clouds)
-    msg += "\ntimings per cloud: scan " + F(m.scan_mean_s * 1e3, 1) + " ms, inspect " + F(m.inspect_mean_s * 1e3, 1) +
-           " ms (D1 " + F(m.d1_mean_s * 1e3, 1) + ", D2 " + F(m.d2_mean_s * 1e3, 1) + ", D3 " + F(m.d3_mean_s * 1e3, 1) +
-           ", D4 " + F(m.d4_mean_s * 1e3, 1) + ", C1 " + F(m.c1_mean_s * 1e3, 1) + ", C2 " + F(m.c2_mean_s * 1e3, 1) +
-           ", C3 " + F(m.c3_mean_s * 1e3, 1) + ", C4 " + F(m.c4_mean_s * 1e3, 1) + "), close-ups " +
-           F(m.closeup_mean_s * 1e3, 1) + " ms (" + std::to_string(m.closeups) + " in all: " +
-           std::to_string(m.closeups_merged) + " merged, " + std::to_string(m.closeups_refuted) + " refuted)";
-  if (timings && s.items > 0) {
-    msg += "\ntimings per walk-around item (" + F(s.item_images_mean, 1) + " images): render " +
-           F(s.item_render_mean_s * 1e3, 1) + " ms, robot " + F(s.item_inspect_mean_s * 1e3, 1) + " ms (";
-    bool first = true;
-    for (const auto& [k, v] : s.item_stage_mean_s) {
-      msg += std::string(first ? "" : ", ") + k + " " + F(v * 1e3, 1);
-      first = false;
-    }
-    msg += ")";
-  }
-  PrintOut(msg);
-  if (!s.gate_passed) {
-    std::string g = "gate FAILED:";
-    for (const GateResult& r : s.gate)
-      if (!r.passed) g += " " + r.term.text + " (value " + F(r.value, 4) + ")";
-    PrintOut(g);
-    return 1;
-  }
-  if (!s.gate.empty()) PrintOut("gate passed");
-  return 0;
+  for (const std::string& line : SummaryLines(s, out, timings)) PrintOut(line);
+  return s.gate_passed ? 0 : 1;
 }
 
 int RunRun(const LoopArgs& a) {
@@ -200,37 +161,54 @@ int RunRun(const LoopArgs& a) {
   return Report(sum, a.out, a.timings);
 }
 
+// The identity inputs of `sweep` (sim/resume.h): everything the output bytes depend on.
+SweepInputs InputsOf(const LoopArgs& a, const Sweep& sw, const RunOptions& o, const Shard& shard) {
+  SweepInputs in;
+  in.file = a.file;
+  in.source_hash = CombinedSourceHash(sw.sources);
+  in.seed = sw.seed;
+  in.samples = sw.Count();
+  in.shard = std::to_string(shard.index) + "/" + std::to_string(shard.count);
+  in.run_options = RunOptionsJson(o);
+  in.all_scans = a.all_scans;
+  in.gate = a.gate;
+  in.zero_timings = ZeroTimings();
+  in.for_merge = a.for_merge;
+  return in;
+}
+
+void CheckJobs(int jobs) {
+  if (jobs < 1 || jobs > 64) throw InputError("--jobs " + std::to_string(jobs) + " is out of range (valid: 1 .. 64)");
+}
+
 int RunSweep(const LoopArgs& a) {
   const RunOptions o = a.Options();
-  if (a.jobs < 1 || a.jobs > 64) throw InputError("--jobs " + std::to_string(a.jobs) + " is out of range (valid: 1 .. 64)");
+  CheckJobs(a.jobs);
   const std::vector<GateTerm> gate = a.gate.empty() ? std::vector<GateTerm>{} : ParseGate(a.gate);
   const Shard shard = Shard::Parse(a.shard);
   const Sweep sw = LoadSweep(a.file, a.has_count ? std::optional<int64_t>(ParseCount(a.count_text)) : std::nullopt);
   const std::vector<int64_t> ks = ShardIndices(sw.Count(), shard);
+  const SweepInputs inputs = InputsOf(a, sw, o, shard);
   RunOutputOptions ro;
   ro.all_scans = a.all_scans;
-  ro.title = "preflight sweep: " + CaseIdOf(a.file) + " (shard " + a.shard + ")";
-  ro.command = "preflight sweep " + a.file + " --out " + a.out + " --shard " + a.shard;
-  ro.zero_timings = ZeroTimings();
-  // The command's identity (sim/resume.h): everything the output bytes depend on.
-  nlohmann::ordered_json id;
-  id["file"] = a.file;
-  id["source_hash"] = CombinedSourceHash(sw.sources);
-  id["seed"] = sw.seed;
-  id["samples"] = sw.Count();
-  id["shard"] = std::to_string(shard.index) + "/" + std::to_string(shard.count);
-  id["run_options"] = nlohmann::ordered_json::parse(RunOptionsJson(o));
-  id["all_scans"] = a.all_scans;
-  id["gate"] = a.gate;
-  id["zero_timings"] = ro.zero_timings;
-  ResumableDir dir(a.out, CommandIdentity{"sweep", id.dump()}, a.overwrite);
+  ro.title = SweepTitle(a.file, a.shard);
+  ro.command = SweepCommandLine(a.file, a.out, a.shard);
+  ro.zero_timings = inputs.zero_timings;
+  ResumableDir dir(a.out, inputs.Identity(), a.overwrite);
   RunCollector col(&dir.dir(), ro, o);
+  // Every case's outcome as bytes (sample index -> key, payload), for the merge parts.
+  std::map<int64_t, std::pair<std::string, std::string>> kept;
+  std::mutex kept_mutex;
   std::vector<int64_t> todo;
   for (const int64_t k : ks) {
     const std::string key = fs::path(CaseFileName(k)).stem().string();
     const auto it = dir.finished().find(key);
-    if (it == dir.finished().end()) todo.push_back(k);
-    else col.Restore(it->second);
+    if (it == dir.finished().end()) {
+      todo.push_back(k);
+    } else {
+      col.Restore(it->second);
+      if (a.for_merge) kept[k] = {key, it->second};
+    }
   }
   ProgressMeter progress("sweep", static_cast<int64_t>(ks.size()), static_cast<int64_t>(ks.size() - todo.size()),
                          a.out, a.force);
@@ -239,6 +217,10 @@ int RunSweep(const LoopArgs& a) {
     std::vector<std::pair<std::string, std::string>> files;
     for (const auto& f : added.files) files.emplace_back(f, "");
     progress.Done(dir.FinishCase(outcome.case_id, files, added.payload));
+    if (a.for_merge) {
+      std::lock_guard<std::mutex> lock(kept_mutex);
+      kept[order] = {outcome.case_id, added.payload};
+    }
   };
   auto make = [&](size_t i) {
     return CampaignCase{todo[i], fs::path(CaseFileName(todo[i])).stem().string(), SampleCase(sw, todo[i])};
@@ -251,12 +233,19 @@ int RunSweep(const LoopArgs& a) {
   MetricsProvenance prov;
   prov.preflight_version = VersionString();
   prov.input = a.file;
-  prov.source_hash = CombinedSourceHash(sw.sources);
+  prov.source_hash = inputs.source_hash;
   prov.seed = sw.seed;
   prov.shard = a.shard;
   const auto sum = col.Finish(prov, gate);
+  if (a.for_merge) WriteShardParts(dir.dir(), inputs.Identity(), inputs, kept);
   dir.Commit();
-  return Report(sum, a.out, a.timings);
+  const int code = Report(sum, a.out, a.timings);
+  if (a.for_merge && code == 1) {
+    // A shard's gate covers only its own cases: the sweep's verdict is the merge's (issue 20).
+    PrintOut("(--for-merge: the gate of this shard alone; `preflight merge` judges the whole sweep's gate)");
+    return 0;
+  }
+  return code;
 }
 
 int RunReproduce(const LoopArgs& a) {
@@ -387,25 +376,37 @@ void SetupRun(CLI::App& root, int* exit_code) {
   });
 }
 
-void SetupSweep(CLI::App& root, int* exit_code) {
-  auto a = std::make_shared<LoopArgs>();
-  CLI::App* cmd = root.add_subcommand(
-      "sweep", "Closed loop over a sweep (or a scenario with --count): metrics, JUnit, report, failure records; "
-               "--gate fails the exit code");
+// The sweep's options on `cmd` (the command, and the parser of `preflight slurm sweep … -- ARGS`).
+void AddSweepOptions(CLI::App* cmd, LoopArgs* a) {
   cmd->add_option("SWEEP", a->file, "Sweep or scenario YAML")->required();
   cmd->add_option("--shard", a->shard, "i/n: run the samples k with k mod n == i (default 0/1)");
   cmd->add_option("--jobs", a->jobs, "Cases in parallel (outputs do not depend on it; default 1)");
-  auto* count = cmd->add_option("--count", a->count_text, "Samples (overrides the sweep's samples:)");
+  cmd->add_option("--count", a->count_text, "Samples (overrides the sweep's samples:)");
   cmd->add_flag("--overwrite", a->overwrite,
                 "Replace an --out folder written by another command whole (default: refused; the same command "
                 "resumes a killed run)");
   cmd->add_flag("--force", a->force, "Run even when the estimated output does not fit on the disk");
   cmd->add_flag("--all-scans", a->all_scans, "Write scans/ for every scan (default: failing scans only)");
+  cmd->add_flag("--for-merge", a->for_merge,
+                "Also keep every case's outcome (DIR/shard/) so that `preflight merge` can join this shard with the "
+                "others into the unsharded sweep's outputs; the exit code then ignores the gate (merge judges it)");
   a->AddCommon(cmd);
-  auto* alpha = cmd->get_option("--alpha-deg");
-  cmd->callback([a, count, alpha, exit_code] {
-    a->has_count = count->count() > 0;
-    a->has_alpha = alpha->count() > 0;
+}
+
+// After parsing: which of the options were given.
+void NoteGiven(CLI::App* cmd, LoopArgs* a) {
+  a->has_count = cmd->get_option("--count")->count() > 0;
+  a->has_alpha = cmd->get_option("--alpha-deg")->count() > 0;
+}
+
+void SetupSweep(CLI::App& root, int* exit_code) {
+  auto a = std::make_shared<LoopArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "sweep", "Closed loop over a sweep (or a scenario with --count): metrics, JUnit, report, failure records; "
+               "--gate fails the exit code");
+  AddSweepOptions(cmd, a.get());
+  cmd->callback([a, cmd, exit_code] {
+    NoteGiven(cmd, a.get());
     *exit_code = RunSweep(*a);
   });
 }
@@ -425,6 +426,33 @@ void SetupReproduce(CLI::App& root, int* exit_code) {
 }
 
 }  // namespace
+
+// Declared in tools/cmd_slurm.cc (its only user).
+CommandIdentity SweepShardIdentity(const std::string& file, const std::vector<std::string>& args,
+                                   const std::string& shard) {
+  for (const std::string& x : args)
+    for (const char* own : {"--shard", "--out", "--jobs", "--for-merge", "--overwrite"})
+      if (x == own || x.rfind(std::string(own) + "=", 0) == 0)
+        throw InputError(std::string("sweep argument '") + x + "': set by the job script itself (valid after --: the "
+                         "sweep's other options, e.g. --count N --gate EXPR --all-scans)");
+  CLI::App app("preflight sweep");
+  LoopArgs a;
+  AddSweepOptions(&app, &a);
+  std::vector<std::string> argv = {file};
+  argv.insert(argv.end(), args.begin(), args.end());
+  argv.insert(argv.end(), {"--out", "unused", "--shard", shard, "--for-merge"});
+  std::reverse(argv.begin(), argv.end());  // CLI11 takes them last first
+  try {
+    app.parse(argv);
+  } catch (const CLI::ParseError& e) {
+    throw InputError(std::string("sweep arguments: ") + e.what() + " (valid: the options of `preflight sweep --help`)");
+  }
+  NoteGiven(&app, &a);
+  const RunOptions o = a.Options();
+  if (!a.gate.empty()) ParseGate(a.gate);
+  const Sweep sw = LoadSweep(a.file, a.has_count ? std::optional<int64_t>(ParseCount(a.count_text)) : std::nullopt, false);
+  return InputsOf(a, sw, o, Shard::Parse(shard)).Identity();
+}
 
 PREFLIGHT_COMMAND(50, "run", SetupRun);
 PREFLIGHT_COMMAND(51, "sweep", SetupSweep);
