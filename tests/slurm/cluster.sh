@@ -12,23 +12,25 @@ dir=${2:-}
 
 stop() {
   [ -f "$dir/pids" ] || return 0
-  # Reverse order of start: slurmd, slurmctld, munged.
+  if [ -f "$dir/slurm.conf" ]; then
+    # The cluster's jobs first (scancel, then the processes of any left, by the pids slurmd lists).
+    export SLURM_CONF="$dir/slurm.conf"
+    timeout 10 scancel --full --quiet --user=root 2>/dev/null
+    for _ in $(seq 40); do
+      [ -z "$(timeout 5 squeue -h -o %i 2>/dev/null)" ] && break
+      sleep 0.25
+    done
+    for pid in $(timeout 5 scontrol listpids 2>/dev/null | awk 'NR > 1 && $1 ~ /^[0-9]+$/ {print $1}'); do
+      kill -KILL "$pid" 2>/dev/null
+    done
+  fi
+  # The daemons, in reverse order of start: slurmd, slurmctld, munged.
   for pid in $(tac "$dir/pids"); do
     kill -TERM "$pid" 2>/dev/null
   done
   for pid in $(cat "$dir/pids"); do
     for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
     kill -KILL "$pid" 2>/dev/null
-  done
-  # Job steps slurmd started (slurmstepd and the tasks) are children of no recorded pid: find
-  # them by the cluster's own spool folder in their command line... slurmstepd has none, so by
-  # their parent chain: every process whose environment names this SLURM_CONF.
-  for p in /proc/[0-9]*; do
-    pid=${p#/proc/}
-    [ "$pid" = "$$" ] && continue
-    if tr '\0' '\n' < "$p/environ" 2>/dev/null | grep -qx "SLURM_CONF=$dir/slurm.conf"; then
-      kill -KILL "$pid" 2>/dev/null
-    fi
   done
   rm -f "$dir/pids"
 }

@@ -5,9 +5,10 @@
 #  (a) `preflight slurm sweep` of scenarios/examples/slurm_small_sweep.yaml (hangar scan +
 #      walk-around) in 4 array tasks + its merge job (afterok) gives the bytes of the same sweep
 #      run in one process, and the same gate verdict (the gate fails in both: exit 1);
-#  (b) one task cancelled while it runs (scancel) leaves no shard folder, `preflight merge`
-#      refuses naming that shard, `--resume` submits only it and a new merge, and the result is
-#      again byte-identical.
+#  (b) one task cancelled while it runs (scancel; after its first case, during its second) leaves
+#      no shard folder but a staging folder, `preflight merge` refuses naming that shard,
+#      `--resume` submits only it (which resumes the finished case) and a new merge, and the
+#      result is again byte-identical.
 # Usage: slurm_test.sh PREFLIGHT_BINARY SOURCE_DIR WORK_DIR
 set -u
 bin=$(readlink -f "$1")
@@ -92,18 +93,25 @@ t0=$(date +%s)
   > "$work/submit_b.log" 2>&1 || fail "slurm sweep --submit (b): $(cat "$work/submit_b.log")"
 ids "$work/submit_b.log"
 victim=""
-for _ in $(seq 240); do
-  # A task that has been running a moment (past its start-up, before its end).
-  victim=$(squeue -h -r -j "$array" -t RUNNING -o '%K %M' | awk '$2 ~ /^0:0[2-9]$/ {print $1; exit}')
+for _ in $(seq 1200); do
+  # A running task that has finished one case of its two (its resume journal is not empty) and
+  # is on the next: killed there, it leaves a staging folder with one finished case.
+  for k in $(squeue -h -r -j "$array" -t RUNNING -o %K); do
+    # Shards 0 and 1 hold two of the 6 cases (k mod 4), shards 2 and 3 one.
+    if [ "$k" -le 1 ] && [ -n "$(find "$out/shards" -path "*/.$k.staging-*/.journal/*" -type f -size +0 2>/dev/null)" ]; then
+      victim=$k
+      break
+    fi
+  done
   [ -n "$victim" ] && break
-  sleep 0.25
+  sleep 0.1
 done
-[ -n "$victim" ] || fail "no running task of array $array to cancel"
+[ -n "$victim" ] || fail "no running task of array $array with a finished case to cancel"
 scancel "${array}_${victim}"
 echo "(b) cancelled task ${array}_${victim}"
 wait_array_gone "$array" 600
 [ ! -e "$out/shards/$victim" ] || fail "the cancelled task left shards/$victim (a shard must appear whole or not at all)"
-ls -a "$out/shards" | grep -q "^\.$victim\.staging-" || echo "(b) note: the cancelled task left no staging folder (killed before its first write)"
+ls -a "$out/shards" | grep -q "^\.$victim\.staging-" || fail "the cancelled task left no staging folder"
 [ "$(state "$merge")" = PENDING ] || fail "merge job $merge is $(state "$merge"), expected PENDING (dependency never satisfied)"
 "$bin" merge "$out"/shards/* --out "$out" > "$work/refused.log" 2>&1
 rc=$?
@@ -119,6 +127,8 @@ ids "$work/resume.log"
 grep -q "submitted array job $array (tasks $victim)" "$work/resume.log" || fail "--resume did not submit exactly task $victim"
 s=$(wait_job "$merge" 600)
 echo "(b) resumed: merge job $merge $s after $(( $(date +%s) - t0 )) s"
+grep -q "resuming: 1 of 2 cases already finished" "$out/slurm/logs/sweep-${array}_${victim}.out" \
+  || fail "the resubmitted task did not resume the cancelled one's finished case: $(cat "$out/slurm/logs/sweep-${array}_${victim}.out")"
 [ "$(state "$old_merge")" = CANCELLED ] || fail "the old merge job $old_merge is $(state "$old_merge"), expected CANCELLED"
 merge_exit=$(scontrol show job "$merge" -o | grep -o ' ExitCode=[0-9]*' | cut -d= -f2)
 [ "$merge_exit" = "$rc_single" ] || fail "(b) merge exit $merge_exit, one process $rc_single"
