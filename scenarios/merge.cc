@@ -258,6 +258,16 @@ std::string SweepCommandLine(const std::string& file, const std::string& out, co
   return "preflight sweep " + file + " --out " + out + " --shard " + shard;
 }
 
+MetricsProvenance SweepProvenance(const SweepInputs& in, const std::string& shard) {
+  MetricsProvenance prov;
+  prov.preflight_version = VersionString();
+  prov.input = in.file;
+  prov.source_hash = in.source_hash;
+  prov.seed = in.seed;
+  prov.shard = shard;
+  return prov;
+}
+
 void WriteShardParts(StagedDir& dir, const CommandIdentity& identity, const SweepInputs& inputs,
                      const std::map<int64_t, std::pair<std::string, std::string>>& cases) {
   std::vector<FileEntry> files;
@@ -424,13 +434,7 @@ MergeResult MergeShards(const MergeOptions& opt) {
     }
     res.cases += static_cast<int64_t>(s->cases.size());
   }
-  MetricsProvenance prov;
-  prov.preflight_version = VersionString();
-  prov.input = whole.file;
-  prov.source_hash = whole.source_hash;
-  prov.seed = whole.seed;
-  prov.shard = whole.shard;
-  res.summary = col.Finish(prov, gate);
+  res.summary = col.Finish(SweepProvenance(whole, whole.shard), gate);
   // command.json: the shards' own, with the whole sweep's identity (the bytes `sweep` writes).
   ordered_json cmd = ordered_json::parse(ref->command_json);
   cmd["identity"] = identity.Hash();

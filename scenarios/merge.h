@@ -9,7 +9,7 @@
 ///   shard/shard.json   format "preflight-shard/1": the shard's identity (= its command.json),
 ///                      the cases it holds, the hash of shard/cases.bin, and every case file
 ///                      (path relative to the shard folder, Hex64 hash, size)
-///   shard/cases.bin    per case, in sample order: "<key>\n<payload bytes>\n<payload>" — the
+///   shard/cases.bin    per case, in sample order: "<key>\n<length>\n<payload>" — the
 ///                      RunCollector payload the sweep's resume journal also keeps
 /// The whole folder appears at once when the shard's sweep ends (sim/resume.h): a shard killed,
 /// timed out or preempted has no folder (only a `.<name>.staging-PID-N` beside it, which the same
@@ -54,6 +54,10 @@ struct SweepInputs {
 /// --out and --shard as given.
 std::string SweepTitle(const std::string& file, const std::string& shard);
 std::string SweepCommandLine(const std::string& file, const std::string& out, const std::string& shard);
+
+/// The provenance a sweep's metrics.json and report.html show: this preflight, the inputs' file,
+/// source hash and seed, and the shard as given.
+MetricsProvenance SweepProvenance(const SweepInputs& inputs, const std::string& shard);
 
 /// Folder (inside a shard's output) and file names of the merge parts.
 inline constexpr const char* kShardPartsDir = "shard";

@@ -230,13 +230,7 @@ int RunSweep(const LoopArgs& a) {
   RunCampaign(first, make, o, 1, sink);
   RunCampaign(
       todo.size() - first, [&](size_t i) { return make(i + first); }, o, a.jobs, sink);
-  MetricsProvenance prov;
-  prov.preflight_version = VersionString();
-  prov.input = a.file;
-  prov.source_hash = inputs.source_hash;
-  prov.seed = sw.seed;
-  prov.shard = a.shard;
-  const auto sum = col.Finish(prov, gate);
+  const auto sum = col.Finish(SweepProvenance(inputs, a.shard), gate);
   if (a.for_merge) WriteShardParts(dir.dir(), inputs.Identity(), inputs, kept);
   dir.Commit();
   const int code = Report(sum, a.out, a.timings);
@@ -428,8 +422,7 @@ void SetupReproduce(CLI::App& root, int* exit_code) {
 }  // namespace
 
 // Declared in tools/cmd_slurm.cc (its only user).
-CommandIdentity SweepShardIdentity(const std::string& file, const std::vector<std::string>& args,
-                                   const std::string& shard) {
+SweepInputs SweepShardInputs(const std::string& file, const std::vector<std::string>& args, const std::string& shard) {
   for (const std::string& x : args)
     for (const char* own : {"--shard", "--out", "--jobs", "--for-merge", "--overwrite"})
       if (x == own || x.rfind(std::string(own) + "=", 0) == 0)
@@ -451,7 +444,7 @@ CommandIdentity SweepShardIdentity(const std::string& file, const std::vector<st
   const RunOptions o = a.Options();
   if (!a.gate.empty()) ParseGate(a.gate);
   const Sweep sw = LoadSweep(a.file, a.has_count ? std::optional<int64_t>(ParseCount(a.count_text)) : std::nullopt, false);
-  return InputsOf(a, sw, o, Shard::Parse(shard)).Identity();
+  return InputsOf(a, sw, o, Shard::Parse(shard));
 }
 
 PREFLIGHT_COMMAND(50, "run", SetupRun);

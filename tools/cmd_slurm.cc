@@ -33,10 +33,9 @@
 
 namespace preflight::cli {
 
-// Defined in tools/cmd_run.cc: the identity of `preflight sweep FILE ARGS --shard SHARD --for-merge`,
-// ARGS parsed and checked as the sweep does. @throws InputError for bad arguments or files.
-CommandIdentity SweepShardIdentity(const std::string& file, const std::vector<std::string>& args,
-                                   const std::string& shard);
+// Defined in tools/cmd_run.cc: the identity inputs of `preflight sweep FILE ARGS --shard SHARD
+// --for-merge`, ARGS parsed and checked as the sweep does. @throws InputError for bad arguments or files.
+SweepInputs SweepShardInputs(const std::string& file, const std::vector<std::string>& args, const std::string& shard);
 
 namespace {
 namespace fs = std::filesystem;
@@ -212,10 +211,15 @@ int RunSlurm(const SlurmArgs& a) {
   const std::string out = StagedDir::NormalizedOut(Absolute(a.out)).string();
   CheckOutFolder(out);
   // The sweep's arguments are checked now, with the sweep's own parser (a typo fails here).
+  // (The sweep is read once; the shards' identities differ only in their shard.)
   std::vector<CommandIdentity> identities;
-  if (a.kind == "sweep")
-    for (int i = 0; i < a.tasks; ++i)
-      identities.push_back(SweepShardIdentity(file, a.passthrough, std::to_string(i) + "/" + std::to_string(a.tasks)));
+  if (a.kind == "sweep") {
+    SweepInputs in = SweepShardInputs(file, a.passthrough, "0/" + std::to_string(a.tasks));
+    for (int i = 0; i < a.tasks; ++i) {
+      in.shard = std::to_string(i) + "/" + std::to_string(a.tasks);
+      identities.push_back(in.Identity());
+    }
+  }
   const fs::path shards = fs::path(out) / "shards";
   std::error_code ec;
   const bool have_shards = fs::is_directory(shards, ec) && fs::directory_iterator(shards, ec) != fs::directory_iterator();

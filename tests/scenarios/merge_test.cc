@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -22,6 +24,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr int64_t kSamples = 11;
+int64_t g_samples = kSamples;  // the scale test's sweep is bigger
 
 fs::path Scratch(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("preflight_merge_test_" + std::to_string(::getpid())) / name;
@@ -96,7 +99,7 @@ SweepInputs Inputs(const std::string& shard, bool for_merge) {
   in.file = "/abs/slurm_small_sweep.yaml";
   in.source_hash = "0123456789abcdef";
   in.seed = 7;
-  in.samples = kSamples;
+  in.samples = g_samples;
   in.shard = shard;
   in.run_options = RunOptionsJson(RunOptions{});
   in.gate = "fnr<=0.6,walkaround.fnr<=0";
@@ -120,13 +123,7 @@ void Sweep(const SweepInputs& in, const fs::path& out, const std::string& out_as
     const RunCollector::Added a = col.Add(k, Outcome(k));
     kept[k] = {Key(k), a.payload};
   }
-  MetricsProvenance prov;
-  prov.preflight_version = VersionString();
-  prov.input = in.file;
-  prov.source_hash = in.source_hash;
-  prov.seed = in.seed;
-  prov.shard = in.shard;
-  col.Finish(prov, ParseGate(in.gate));
+  col.Finish(SweepProvenance(in, in.shard), ParseGate(in.gate));
   if (in.for_merge) WriteShardParts(dir.dir(), in.Identity(), in, kept);
   dir.Commit();
 }
@@ -334,6 +331,31 @@ TEST(Merge, SweepInputsRoundTripAndKeepTheOldBytesWithoutForMerge) {
   EXPECT_NE(a.Json().find("\"for_merge\":true"), std::string::npos);
   EXPECT_EQ(a.Whole().shard, "0/1");
   EXPECT_THROW(SweepInputs::Parse("{\"file\": 1}", "test"), InputError);
+}
+
+// README "Scale-out on Slurm": the merge time of 1 000 shards (2 000 cases; synthesized outcomes
+// of one scan and one walk-around item each, no case files to copy). The bound is a labelled
+// regression bound, not a goal: 100x the 0.6 s measured on the 2-core development machine at
+// load 6.
+TEST(Merge, AThousandShardsMergeWithinTheRegressionBound) {
+  g_samples = 2000;
+  const fs::path root = Scratch("thousand");
+  const int n = 1000;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> shards = Shards(root, n);
+  const auto t1 = std::chrono::steady_clock::now();
+  MergeOptions o;
+  o.shards = shards;
+  o.out = (root / "merged").string();
+  const MergeResult r = MergeShards(o);
+  const auto t2 = std::chrono::steady_clock::now();
+  g_samples = kSamples;
+  EXPECT_EQ(r.cases, 2000);
+  const double write_s = std::chrono::duration<double>(t1 - t0).count();
+  const double merge_s = std::chrono::duration<double>(t2 - t1).count();
+  std::printf("1000 shards of 2 cases: synthesized in %.2f s, merged in %.2f s\n", write_s, merge_s);
+  RecordProperty("merge_1000_shards_s", std::to_string(merge_s));
+  EXPECT_LT(merge_s, 60.0) << "regression bound (100x the measured time)";
 }
 
 }  // namespace
