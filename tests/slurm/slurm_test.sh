@@ -5,10 +5,11 @@
 #  (a) `preflight slurm sweep` of scenarios/examples/slurm_small_sweep.yaml (hangar scan +
 #      walk-around) in 4 array tasks + its merge job (afterok) gives the bytes of the same sweep
 #      run in one process, and the same gate verdict (the gate fails in both: exit 1);
-#  (b) one task cancelled while it runs (scancel; after its first case, during its second) leaves
-#      no shard folder but a staging folder, `preflight merge` refuses naming that shard,
-#      `--resume` submits only it (which resumes the finished case) and a new merge, and the
-#      result is again byte-identical.
+#  (b) one task preempted after its first case (scontrol requeue: killed and queued again) resumes
+#      that case by itself; cancelled then while it runs its second (scancel), it leaves no shard
+#      folder but a staging folder, `preflight merge` refuses naming that shard, `--resume`
+#      submits only it (which resumes the finished case again) and a new merge, and the result
+#      is again byte-identical.
 # Usage: slurm_test.sh PREFLIGHT_BINARY SOURCE_DIR WORK_DIR
 set -u
 bin=$(readlink -f "$1")
@@ -78,7 +79,7 @@ ids "$work/submit_a.log"
 grep -q "^#SBATCH --array=0-3$" "$out/slurm/sweep.sbatch" || fail "sweep.sbatch has no --array=0-3"
 scontrol show job "$merge" -o | grep -q "Dependency=afterok:${array}" || fail "merge job does not depend on afterok:$array"
 s=$(wait_job "$merge" 600)
-echo "(a) merge job $merge: $s after $(( $(date +%s) - t0 )) s"
+echo "(a) merge job $merge: $s (the gate fails: exit 1, as in one process) after $(( $(date +%s) - t0 )) s"
 merge_exit=$(scontrol show job "$merge" -o | grep -o ' ExitCode=[0-9]*' | cut -d= -f2)
 [ "$merge_exit" = "$rc_single" ] || fail "merge exit $merge_exit, one process $rc_single: $(cat "$out"/slurm/logs/merge-*.out)"
 for i in 0 1 2 3; do [ -f "$out/shards/$i/shard/shard.json" ] || fail "shard $i missing"; done
@@ -87,7 +88,7 @@ diff "$work/single.sha" "$work/a.sha" > "$work/a.diff" || fail "(a) merged tree 
 echo "(a) ok: $(wc -l < "$work/a.sha") files byte-identical to the one-process sweep, same exit code $rc_single"
 mv "$out" "$work/merged_a"
 
-# ---- (b) a task cancelled while it runs; merge refuses; --resume -------------------------
+# ---- (b) a task preempted, then cancelled while it runs; merge refuses; --resume ----------
 t0=$(date +%s)
 "$bin" slurm sweep "$sweep" --tasks 4 --cpus-per-task 1 --time 15 --out "$out" --submit -- --gate "$gate" \
   > "$work/submit_b.log" 2>&1 || fail "slurm sweep --submit (b): $(cat "$work/submit_b.log")"
@@ -106,9 +107,25 @@ for _ in $(seq 1200); do
   [ -n "$victim" ] && break
   sleep 0.1
 done
-[ -n "$victim" ] || fail "no running task of array $array with a finished case to cancel"
+[ -n "$victim" ] || fail "no running task of array $array with a finished case to preempt"
+# Preempted first: requeued (Slurm kills it and queues it again), then started at once (a requeue
+# delays the restart by a begin time); the same command resumes the finished case by itself.
+scontrol requeue "${array}_${victim}" || fail "scontrol requeue ${array}_${victim}"
+for _ in $(seq 300); do
+  [ "$(squeue -h -r -j "${array}_${victim}" -o '%T %r')" = "PENDING BeginTime" ] && break
+  sleep 0.1
+done
+scontrol update JobId="${array}_${victim}" StartTime=now || fail "scontrol update StartTime=now"
+echo "(b) preempted (requeued) task ${array}_${victim}"
+log="$out/slurm/logs/sweep-${array}_${victim}.out"
+for _ in $(seq 1200); do
+  grep -q "resuming: 1 of 2 cases already finished" "$log" 2>/dev/null && break
+  sleep 0.1
+done
+grep -q "resuming: 1 of 2 cases already finished" "$log" || fail "the requeued task did not resume its finished case: $(cat "$log")"
+# Then cancelled while it runs the second case.
 scancel "${array}_${victim}"
-echo "(b) cancelled task ${array}_${victim}"
+echo "(b) the requeued task resumed 1 of 2 cases; cancelled it (${array}_${victim})"
 wait_array_gone "$array" 600
 [ ! -e "$out/shards/$victim" ] || fail "the cancelled task left shards/$victim (a shard must appear whole or not at all)"
 ls -a "$out/shards" | grep -q "^\.$victim\.staging-" || fail "the cancelled task left no staging folder"
@@ -126,7 +143,7 @@ cat "$work/resume.log"
 ids "$work/resume.log"
 grep -q "submitted array job $array (tasks $victim)" "$work/resume.log" || fail "--resume did not submit exactly task $victim"
 s=$(wait_job "$merge" 600)
-echo "(b) resumed: merge job $merge $s after $(( $(date +%s) - t0 )) s"
+echo "(b) resumed: merge job $merge $s (the gate fails: exit 1, as in one process) after $(( $(date +%s) - t0 )) s"
 grep -q "resuming: 1 of 2 cases already finished" "$out/slurm/logs/sweep-${array}_${victim}.out" \
   || fail "the resubmitted task did not resume the cancelled one's finished case: $(cat "$out/slurm/logs/sweep-${array}_${victim}.out")"
 [ "$(state "$old_merge")" = CANCELLED ] || fail "the old merge job $old_merge is $(state "$old_merge"), expected CANCELLED"
