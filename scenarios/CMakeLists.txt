@@ -10,9 +10,12 @@ if(SCENARIOS_SOURCES)
       list(APPEND _scen_public ${lib})
     endif()
   endforeach()
+  # SHA-256 of the dataset manifest (scenarios/dataset.cc).
+  find_package(OpenSSL REQUIRED COMPONENTS Crypto)
   preflight_library(preflight_scenarios SOURCES ${SCENARIOS_SOURCES}
     PUBLIC ${_scen_public}
-    PRIVATE yaml-cpp nlohmann_json::nlohmann_json Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)
+    PRIVATE yaml-cpp nlohmann_json::nlohmann_json Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs
+            OpenSSL::Crypto)
   # OpenCV (cloud pictures in reports) stays in .cc files.
   target_include_directories(preflight_scenarios SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()

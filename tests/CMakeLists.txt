@@ -103,3 +103,18 @@ if(TARGET preflight)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/resume_kill_test.sh $<TARGET_FILE:preflight>
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/resume_kill)
 endif()
+
+# Issue 19: the dataset read by an independent reader (Python json + a pycocotools-style RLE
+# decoder + OpenCV's Python imread + hashlib), shard + merge byte-identical, resume after kills.
+find_program(PREFLIGHT_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(TARGET preflight AND PREFLIGHT_PYTHON3)
+  add_test(NAME tools/DatasetReader.CocoMasksMatchInstanceAndShardsMergeByteIdentical
+           COMMAND ${PREFLIGHT_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/dataset_reader_test.py
+                   $<TARGET_FILE:preflight> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dataset_reader)
+  set_tests_properties(tools/DatasetReader.CocoMasksMatchInstanceAndShardsMergeByteIdentical PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+if(TARGET preflight)
+  add_test(NAME tools/DatasetResume.KilledMidSampleEndsByteIdentical
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/dataset_resume_kill_test.sh $<TARGET_FILE:preflight>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dataset_resume_kill)
+endif()

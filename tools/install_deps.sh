@@ -14,6 +14,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libpng-dev libtiff-dev libjpeg62-turbo-dev
+  libssl-dev python3-numpy
 )
 
 missing=()
