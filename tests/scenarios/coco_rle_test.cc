@@ -94,7 +94,9 @@ TEST(CocoRle, RandomMasksRoundTripThroughAnIndependentDecoder) {
       for (int x = 0; x < w; ++x)
         if (m[y * w + x]) ++area, xmin = std::min(xmin, x), xmax = std::max(xmax, x), ymin = std::min(ymin, y), ymax = std::max(ymax, y);
     EXPECT_EQ(rle.Area(), area);
-    if (area) EXPECT_EQ(rle.Bbox(), (std::array<int, 4>{xmin, ymin, xmax - xmin + 1, ymax - ymin + 1})) << trial;
+    if (area) {
+      EXPECT_EQ(rle.Bbox(), (std::array<int, 4>{xmin, ymin, xmax - xmin + 1, ymax - ymin + 1})) << trial;
+    }
   }
 }
 

@@ -39,19 +39,22 @@ TEST(DatasetItems, EveryImageItemOfTheVisitedCheckpoints) {
 // (4 sigma of a binomial: a false failure once in ~16 000 runs per type; the seeds are fixed,
 // so the test is deterministic), states are valid and the cases stay valid case records.
 TEST(DatasetPositives, AchievedFractionPerTypeMatchesTheRequest) {
+  const Sweep sw = LoadSweep(kTransit, 300);
+  // The checkpoints' item lists do not depend on the case (the believed catalog moves positions).
+  const CaseRecord c0 = SampleCase(sw, 0);
+  std::vector<std::string> ids;
+  for (const auto& [cp, id] : DatasetItems(c0, WorldBelievedCatalog(c0.world, c0.seed))) ids.push_back(id);
   for (const double f : {0.0, 0.3, 0.5, 1.0}) {
-    const Sweep sw = LoadSweep(kTransit, 300);
     std::map<ItemType, std::pair<int, int>> per_type;  // (items, irregular)
     for (int64_t k = 0; k < sw.Count(); ++k) {
       CaseRecord c = SampleCase(sw, k);
-      const Catalog cat = WorldBelievedCatalog(c.world, c.seed);
-      std::vector<std::string> ids;
-      for (const auto& [cp, id] : DatasetItems(c, cat)) ids.push_back(id);
       CaseRecord again = c;
       ApplyPositives(&c, ids, f);
       ApplyPositives(&again, ids, f);
       ASSERT_EQ(c, again) << "not deterministic";
-      if (k < 3) ASSERT_EQ(CaseFromJson(CaseToJson(c), "x.json"), c) << "not a valid case record";
+      if (k < 3) {
+        ASSERT_EQ(CaseFromJson(CaseToJson(c), "x.json"), c) << "not a valid case record";
+      }
       std::set<std::string> unique(ids.begin(), ids.end());
       for (const std::string& id : unique) {
         const ItemType t = c.world.item_types.at(id);

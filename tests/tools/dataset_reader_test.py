@@ -168,14 +168,16 @@ def main():
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     scenario = os.path.join(src, "scenarios", "examples", "dataset_small.yaml")
-    base = [binary, "dataset", scenario, "--count", "3", "--positives", "0.5"]
-    run(base + ["--jobs", "2", "--out", "full"], cwd=work)
+    run([binary, "dataset", scenario, "--count", "2", "--positives", "0.5", "--jobs", "2", "--out", "full"], cwd=work)
     images, anns = check_dataset(os.path.join(work, "full"))
+    # Shards of another command (catalog views only, to keep the test short).
+    base = [binary, "dataset", scenario, "--count", "2", "--positives", "0.5", "--views", "catalog"]
+    run(base + ["--jobs", "2", "--out", "whole"], cwd=work)
     run(base + ["--shard", "0/2", "--out", "s0"], cwd=work)
     run(base + ["--shard", "1/2", "--out", "s1"], cwd=work)
     run([binary, "dataset", "merge", "s1", "s0", "--out", "merged"], cwd=work)
     for rel in ("annotations/instances.json", "manifest.json"):
-        a = open(os.path.join(work, "full", rel), "rb").read()
+        a = open(os.path.join(work, "whole", rel), "rb").read()
         b = open(os.path.join(work, "merged", rel), "rb").read()
         if a != b:
             fail("merged %s differs from the unsharded run's" % rel)

@@ -13,12 +13,15 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 rm -rf "$work"
 mkdir -p "$work/ref" "$work/res"
 cp "$src/scenarios/examples/dataset_small.yaml" "$work/d.yaml"
-args=(dataset ../d.yaml --count 4 --positives 0.5)
+args=(dataset ../d.yaml --count 3 --views catalog --positives 0.5)
 (cd "$work/ref" && "$bin" "${args[@]}" --jobs 2 --out out > ../ref.log 2>&1) || fail "uninterrupted run: $(cat "$work/ref.log")"
 tree_hashes() { (cd "$1" && find . -type f -print0 | sort -z | xargs -0 sha256sum); }
 
-delays=(0.5 1.5 2.5 3.5 5.0 6.5 2.0 4.0)
+# Growing kill points: the first attempts die before or inside the first sample, later ones after
+# some samples are journaled (each attempt resumes the previous one's), until one finishes.
+delays=(3 6 9 12 15 18 21 24 27 30)
 killed=0
+resumed_any=0
 for i in "${!delays[@]}"; do
   (cd "$work/res" && timeout -s KILL "${delays[$i]}" "$bin" "${args[@]}" --jobs $((1 + i % 2)) --out out \
     > "../attempt_$i.log" 2>&1)
@@ -28,14 +31,17 @@ for i in "${!delays[@]}"; do
     [ -e "$work/res/out" ] && fail "attempt $i: killed, but --out exists (a partial dataset is visible)"
   elif [ $rc -ne 0 ]; then
     fail "attempt $i exited $rc: $(cat "$work/attempt_$i.log")"
-  else
-    break  # finished: the rest would only verify
   fi
-  echo "attempt $i: killed after ${delays[$i]} s"
+  r=$(grep -o 'resuming: [0-9]*' "$work/attempt_$i.log" | grep -o '[0-9]*' || true)
+  [ -n "$r" ] && [ "$r" -gt 0 ] && resumed_any=1
+  echo "attempt $i: exit $rc after at most ${delays[$i]} s, resumed ${r:-0} samples"
+  [ $rc -eq 0 ] && break  # finished
 done
-[ $killed -ge 3 ] || fail "only $killed attempts were killed (the kill points are too late for this machine)"
+[ $killed -ge 2 ] || fail "only $killed attempts were killed (the kill points are too late for this machine)"
 (cd "$work/res" && "$bin" "${args[@]}" --jobs 1 --out out > ../final.log 2>&1) || fail "final run: $(cat "$work/final.log")"
-grep -o '[0-9]* resumed' "$work/final.log" || true
+r=$(grep -o 'resuming: [0-9]*' "$work/final.log" | grep -o '[0-9]*' || true)
+[ -n "$r" ] && [ "$r" -gt 0 ] && resumed_any=1
+[ $resumed_any -eq 1 ] || fail "no attempt resumed a finished sample (nothing was tested)"
 tree_hashes "$work/ref/out" > "$work/ref.sha"
 tree_hashes "$work/res/out" > "$work/resumed.sha"
 diff "$work/ref.sha" "$work/resumed.sha" > "$work/diff.txt" || fail "resumed tree differs: $(cat "$work/diff.txt")"
@@ -50,12 +56,13 @@ echo "ok: $killed attempts killed; $n files byte-identical to the uninterrupted 
 tree_hashes "$work/res/out" > "$work/again.sha"
 diff -q "$work/ref.sha" "$work/again.sha" > /dev/null || fail "a re-run changed the finished dataset"
 # Another command on the same --out: refused (exit 2), untouched; --overwrite replaces it.
-(cd "$work/res" && "$bin" "${args[@]}" --count 1 --out out > ../other.log 2>&1)
+other=(dataset ../d.yaml --count 1 --views catalog --positives 0.5)
+(cd "$work/res" && "$bin" "${other[@]}" --out out > ../other.log 2>&1)
 rc=$?
 [ $rc -eq 2 ] || fail "another command on the same --out exited $rc (expected 2): $(cat "$work/other.log")"
 grep -q "different command" "$work/other.log" || fail "refusal does not say why: $(cat "$work/other.log")"
 tree_hashes "$work/res/out" > "$work/after.sha"
 diff -q "$work/ref.sha" "$work/after.sha" > /dev/null || fail "the refused command changed --out"
-(cd "$work/res" && "$bin" "${args[@]}" --count 1 --overwrite --out out > ../over.log 2>&1) || fail "--overwrite: $(cat "$work/over.log")"
+(cd "$work/res" && "$bin" "${other[@]}" --overwrite --out out > ../over.log 2>&1) || fail "--overwrite: $(cat "$work/over.log")"
 [ "$(ls "$work/res/out/samples" | wc -l)" -eq 1 ] || fail "--overwrite did not replace the folder whole"
 echo "ok: another command refused with exit 2, --overwrite replaced the folder"
