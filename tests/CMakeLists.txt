@@ -112,9 +112,18 @@ if(TARGET preflight AND PREFLIGHT_PYTHON3)
            COMMAND ${PREFLIGHT_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/dataset_reader_test.py
                    $<TARGET_FILE:preflight> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dataset_reader)
   set_tests_properties(tools/DatasetReader.CocoMasksMatchInstanceAndShardsMergeByteIdentical PROPERTIES SKIP_RETURN_CODE 77)
+  add_test(NAME tools/DatasetReader.Open3dReadsThePlyCloudsWithTheirLabels
+           COMMAND ${PREFLIGHT_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/dataset_cloud_reader.py
+                   $<TARGET_FILE:preflight> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dataset_cloud_reader)
+  set_tests_properties(tools/DatasetReader.Open3dReadsThePlyCloudsWithTheirLabels PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 if(TARGET preflight)
   add_test(NAME tools/DatasetResume.KilledMidSampleEndsByteIdentical
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/dataset_resume_kill_test.sh $<TARGET_FILE:preflight>
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dataset_resume_kill)
+endif()
+# The --clouds test reads the PCD files with PCL's own reader.
+if(TARGET tools_dataset_cloud_test)
+  target_include_directories(tools_dataset_cloud_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(tools_dataset_cloud_test PRIVATE ${PCL_LIBRARIES})
 endif()

@@ -14,7 +14,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libpng-dev libtiff-dev libjpeg62-turbo-dev
-  libssl-dev python3-numpy
+  libssl-dev python3-numpy python3-opencv python3-open3d
 )
 
 missing=()
