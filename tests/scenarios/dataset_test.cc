@@ -2,6 +2,7 @@
 // checked by tests/tools/dataset_reader_test.py (an independent reader) and the CLI tests.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -21,6 +22,28 @@ TEST(DatasetSha256, KnownVectors) {
   // FIPS 180-2 examples.
   EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+TEST(DatasetPolygons, OuterContoursOfEachComponent) {
+  // Two components: a 4x3 rectangle at (2, 1) and a single pixel (dropped: under 3 points).
+  const int w = 10, h = 6;
+  std::vector<uint8_t> m(w * h, 0);
+  for (int y = 1; y <= 3; ++y)
+    for (int x = 2; x <= 5; ++x) m[y * w + x] = 1;
+  m[5 * w + 9] = 1;
+  const auto polys = MaskPolygons(m, w, h);
+  ASSERT_EQ(polys.size(), 1u);
+  // CHAIN_APPROX_SIMPLE keeps the 4 corners of the rectangle (pixel centres), as x, y pairs.
+  ASSERT_EQ(polys[0].size(), 8u);
+  double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
+  for (size_t i = 0; i < polys[0].size(); i += 2) {
+    xmin = std::min(xmin, polys[0][i]), xmax = std::max(xmax, polys[0][i]);
+    ymin = std::min(ymin, polys[0][i + 1]), ymax = std::max(ymax, polys[0][i + 1]);
+  }
+  EXPECT_EQ(xmin, 2);
+  EXPECT_EQ(xmax, 5);
+  EXPECT_EQ(ymin, 1);
+  EXPECT_EQ(ymax, 3);
 }
 
 TEST(DatasetItems, EveryImageItemOfTheVisitedCheckpoints) {
