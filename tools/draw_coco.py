@@ -9,27 +9,14 @@ import argparse
 import json
 import os
 
+import sys
+
 import cv2
 import numpy as np
 
-
-def rle_decode(seg):
-    """COCO compressed RLE (pycocotools maskApi.c rleFrString + rleDecode) to an h x w 0/1 array."""
-    h, w = seg["size"]
-    s, counts, p = seg["counts"], [], 0
-    while p < len(s):
-        x, k, more = 0, 0, True
-        while more:
-            c = ord(s[p]) - 48
-            x |= (c & 0x1F) << (5 * k)
-            more = bool(c & 0x20)
-            p, k = p + 1, k + 1
-            if not more and (c & 0x10):
-                x |= -1 << (5 * k)
-        counts.append(x + (counts[-2] if len(counts) > 2 else 0))
-    values = np.zeros(len(counts), dtype=np.uint8)
-    values[1::2] = 1
-    return np.repeat(values, counts).reshape((w, h)).T
+# The COCO RLE decoder of the independent reader test (Python, not preflight's C++ encoder).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "tools"))
+from dataset_reader_test import rle_decode  # noqa: E402
 
 
 def main():

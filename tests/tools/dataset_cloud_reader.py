@@ -9,7 +9,6 @@ Usage: dataset_cloud_reader.py PREFLIGHT SOURCE_DIR WORK_DIR
 import json
 import os
 import shutil
-import subprocess
 import sys
 
 try:
@@ -18,11 +17,7 @@ try:
 except ImportError as e:  # a reader that is truly absent: ctest SKIP_RETURN_CODE 77
     print("SKIP: %s (install python3-open3d)" % e)
     sys.exit(77)
-
-
-def fail(msg):
-    print("FAIL: " + msg, file=sys.stderr)
-    sys.exit(1)
+from dataset_reader_test import fail, run  # noqa: E402  (same folder)
 
 
 def body(path, end_marker):
@@ -38,10 +33,7 @@ def main():
     with open(os.path.join(work, "clouds.yaml"), "w") as f:
         f.write("version: 1\nbase: %s/scenarios/examples/hangar_skin_scan.yaml\nseed: 3\nsamples: 1\n"
                 "set:\n  robot.checkpoints: [P1]\n" % src)
-    r = subprocess.run([binary, "dataset", "clouds.yaml", "--clouds", "--views", "catalog", "--out", "out"], cwd=work,
-                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    if r.returncode != 0:
-        fail("dataset exited %d: %s" % (r.returncode, r.stderr))
+    run([binary, "dataset", "clouds.yaml", "--clouds", "--views", "catalog", "--out", "out"], cwd=work)
     root = os.path.join(work, "out")
     man = json.load(open(os.path.join(root, "manifest.json")))
     if not man["clouds"]:

@@ -185,4 +185,5 @@ def main():
     print("ok: %d images, %d annotations checked against instance/; shards 0/2 + 1/2 merged byte-identical" % (images, anns))
 
 
-main()
+if __name__ == "__main__":
+    main()
