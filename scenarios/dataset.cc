@@ -111,7 +111,8 @@ struct DatasetSpec {
   std::string file_name;  // the sweep's file name (not the path as typed)
   std::string source_hash;
   uint64_t sweep_seed = 0;
-  int64_t total = 0;
+  int64_t samples = 1;  // per grid point (--count)
+  int64_t total = 0;    // grid points x samples
   Views views;
   bool clouds = false;
   std::string image_format = "png";
@@ -123,6 +124,7 @@ struct DatasetSpec {
     j["file"] = file_name;
     j["source_hash"] = source_hash;
     j["sweep_seed"] = sweep_seed;
+    j["samples_per_point"] = samples;
     j["total_samples"] = total;
     j["views"] = views.canonical;
     j["clouds"] = clouds;
@@ -133,7 +135,7 @@ struct DatasetSpec {
   }
   // The command line that makes this dataset (without --out, --jobs, --shard).
   std::string Command() const {
-    std::string c = "preflight dataset " + file_name + " --count " + std::to_string(total) + " --views " +
+    std::string c = "preflight dataset " + file_name + " --count " + std::to_string(samples) + " --views " +
                     views.canonical + " --image-format " + image_format;
     if (positives) c += " --positives " + FormatFraction(*positives);
     if (clouds) c += " --clouds";
@@ -613,6 +615,7 @@ DatasetSpec SpecFromJson(const nlohmann::json& j, const std::string& where) {
     s.file_name = j.at("file").get<std::string>();
     s.source_hash = j.at("source_hash").get<std::string>();
     s.sweep_seed = j.at("sweep_seed").get<uint64_t>();
+    s.samples = j.at("samples_per_point").get<int64_t>();
     s.total = j.at("total_samples").get<int64_t>();
     s.views = ParseViews(j.at("views").get<std::string>());
     s.clouds = j.at("clouds").get<bool>();
@@ -714,6 +717,7 @@ DatasetReport WriteDataset(const DatasetOptions& o) {
   spec.file_name = fs::path(sw.file).filename().string();
   spec.source_hash = CombinedSourceHash(sw.sources);
   spec.sweep_seed = sw.seed;
+  spec.samples = sw.samples;
   spec.total = sw.Count();
   const std::vector<int64_t> ks = ShardIndices(spec.total, shard);
   const std::string shard_text = std::to_string(shard.index) + "/" + std::to_string(shard.count);
