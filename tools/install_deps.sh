@@ -15,6 +15,7 @@ PACKAGES=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libpng-dev libtiff-dev libjpeg62-turbo-dev
   slurm-wlm munge  # tests/slurm/: a single-node Slurm the test starts (issue 20)
+  libssl-dev python3-numpy python3-opencv python3-open3d
 )
 
 missing=()
