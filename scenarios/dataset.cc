@@ -861,9 +861,28 @@ DatasetReport MergeDatasets(const std::vector<std::string>& inputs, const std::s
 
   const fs::path out = StagedDir::NormalizedOut(out_dir);
   std::error_code ec;
+  // --out may be the folder of `preflight slurm dataset` (issue 20): it holds shards/ (the inputs)
+  // and slurm/ (the scripts and logs), which the merge keeps, and maybe the dataset outputs of an
+  // earlier merge of the same shards, which it replaces. Anything else is refused.
+  static const std::set<std::string> kDatasetNames = {"images", "instance", "depth", "clouds", "cases", "samples",
+                                                      "annotations", "manifest.json", "command.json"};
+  static const std::set<std::string> kKeptNames = {"shards", "slurm"};
+  bool slurm_layout = false, has_outputs = false;
   if (fs::exists(out, ec)) {
     if (!fs::is_directory(out, ec)) throw InputError("output path '" + out.string() + "' exists and is not a folder");
-    if (!overwrite && fs::directory_iterator(out, ec) != fs::directory_iterator())
+    std::string foreign;
+    for (fs::directory_iterator it(out, ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      if (name.rfind('.', 0) == 0) continue;  // staging folders (sim/files.h)
+      if (kKeptNames.count(name)) slurm_layout = true;
+      else if (kDatasetNames.count(name)) has_outputs = true;
+      else if (foreign.empty()) foreign = name;
+    }
+    if (!overwrite && !foreign.empty())
+      throw InputError("output folder '" + out.string() + "' holds '" + foreign +
+                       "', which is not a dataset output (valid: a new folder, or the `preflight slurm dataset` folder "
+                       "holding only shards/, slurm/ and this dataset's outputs); use another --out, or --overwrite");
+    if (!overwrite && has_outputs && !slurm_layout)
       throw InputError("output folder '" + out.string() + "' is not empty; use another --out, or --overwrite to replace it whole");
   }
   StagedDir dir(out);
@@ -887,7 +906,16 @@ DatasetReport MergeDatasets(const std::vector<std::string>& inputs, const std::s
   cmd["preflight_version"] = VersionString();
   cmd["inputs"] = {{"dataset", spec->Command()}, {"shards", inputs}};
   dir.Write("command.json", DumpJson(cmd, 2));
-  dir.CommitReplacing();
+  if (slurm_layout) {
+    // Keep shards/ and slurm/; replace this dataset's outputs (a re-run of the merge job).
+    for (const std::string& name : kDatasetNames) {
+      fs::remove_all(out / name, ec);
+      if (ec) throw RuntimeFailure("cannot replace '" + (out / name).string() + "': " + ec.message());
+    }
+    dir.Commit();
+  } else {
+    dir.CommitReplacing();
+  }
   r.summary = "merged " + std::to_string(inputs.size()) + " shards: " + std::to_string(r.images) + " images, " +
               std::to_string(r.annotations) + " annotations of " + std::to_string(r.samples) + " samples to " +
               out_dir + r.summary;

@@ -151,4 +151,32 @@ merge_exit=$(scontrol show job "$merge" -o | grep -o ' ExitCode=[0-9]*' | cut -d
 [ "$merge_exit" = "$rc_single" ] || fail "(b) merge exit $merge_exit, one process $rc_single"
 tree "$out" > "$work/b.sha"
 diff "$work/single.sha" "$work/b.sha" > "$work/b.diff" || fail "(b) merged tree differs: $(cat "$work/b.diff")"
-echo "ok: (a) and (b) byte-identical to the one-process sweep ($(wc -l < "$work/b.sha") files); test took $(( $(date +%s) - t_start )) s"
+echo "ok: (a) and (b) byte-identical to the one-process sweep ($(wc -l < "$work/b.sha") files)"
+
+# (c) A dataset as a job array (`preflight slurm dataset`): the merge job's dataset equals the
+# one-process dataset file for file (command.json aside: the merge's names its shards).
+ds="$src/scenarios/examples/dataset_small.yaml"
+ds_args=(--count 2 --views catalog --positives 0.5)
+dsout="$work/ds/out"
+mkdir -p "$work/ds"
+t0=$(date +%s)
+"$bin" dataset "$ds" "${ds_args[@]}" --jobs 2 --out "$dsout" > "$work/ds_single.log" 2>&1 \
+  || fail "one-process dataset: $(cat "$work/ds_single.log")"
+mv "$dsout" "$work/ds_single"
+"$bin" slurm dataset "$ds" --tasks 2 --cpus-per-task 1 --time 15 --out "$dsout" --submit -- "${ds_args[@]}" \
+  > "$work/submit_c.log" 2>&1 || fail "slurm dataset --submit: $(cat "$work/submit_c.log")"
+cat "$work/submit_c.log"
+ids "$work/submit_c.log"
+[ -n "$array" ] && [ -n "$merge" ] || fail "(c) no job ids printed"
+s=$(wait_job "$merge" 900)
+[ "$s" = COMPLETED ] || fail "(c) dataset merge job $merge: $s: $(cat "$dsout"/slurm/logs/*merge*.out 2>/dev/null)"
+for f in annotations/instances.json manifest.json; do
+  cmp -s "$work/ds_single/$f" "$dsout/$f" || fail "(c) $f differs from the one-process dataset's"
+done
+dstree() { (cd "$1" && find . -path ./shards -prune -o -path ./slurm -prune -o -type f ! -name command.json -print0 | sort -z | xargs -0 sha256sum); }
+dstree "$work/ds_single" > "$work/ds_single.sha"
+dstree "$dsout" > "$work/c.sha"
+[ "$(wc -l < "$work/c.sha")" -ge 10 ] || fail "(c) the merged dataset has only $(wc -l < "$work/c.sha") files"
+diff "$work/ds_single.sha" "$work/c.sha" > "$work/c.diff" || fail "(c) merged dataset differs: $(head -5 "$work/c.diff")"
+echo "(c) ok: the dataset array's merge equals the one-process dataset ($(wc -l < "$work/c.sha") files) after $(( $(date +%s) - t0 )) s"
+echo "ok: (a), (b) and (c); test took $(( $(date +%s) - t_start )) s"
