@@ -54,6 +54,20 @@ double PolygonIou(const std::vector<Eigen::Vector2d>& polygon, const std::vector
   return uni > 0 ? static_cast<double>(inter) / uni : 0.0;
 }
 
+// Item types whose true region is everything inside their outline: a static port is its red
+// frame and what the frame encloses (the skin between frame and plate is no part, but a detection
+// of the frame's square is the item, §3.7.1.1).
+bool FillsItsOutline(ItemType type) { return type == ItemType::kStaticPort; }
+
+// Fills the holes of a 0/1 mask (every external contour filled); returns the new pixel count.
+int FillHoles(std::vector<uint8_t>* mask, int w, int h) {
+  cv::Mat m(h, w, CV_8U, mask->data());
+  std::vector<std::vector<cv::Point>> cs;
+  cv::findContours(m.clone(), cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::drawContours(m, cs, -1, cv::Scalar(1), cv::FILLED);
+  return cv::countNonZero(m);
+}
+
 }  // namespace
 
 const char* DetectionClassName(DetectionClass c) {
@@ -219,6 +233,7 @@ ItemOutcome RunItem(ViewRenderer& renderer, const CaseRecord& record, const std:
         x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
       }
     }
+    if (px && FillsItsOutline(true_item.type)) px = FillHoles(&mask, rv.frame.width, rv.frame.height);
     wi.item_pixels = px;
     if (px) wi.item_bbox = {x0, y0, x1, y1};
     t0 = Clock::now();

@@ -74,5 +74,7 @@ std::unique_ptr<ItemInspector> MakeImageInspector(ItemType type);
 
 /// Oxygen bay (thesis §3.6.1), inspect/image/oxygen_bay.cc.
 std::unique_ptr<ItemInspector> MakeOxygenBayInspector();
+/// Static port (thesis §3.7.1), inspect/image/static_port.cc.
+std::unique_ptr<ItemInspector> MakeStaticPortInspector();
 
 }  // namespace preflight
