@@ -88,6 +88,42 @@ void BM_WalkaroundRobotSide(benchmark::State& state) {
 }
 BENCHMARK(BM_WalkaroundRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
+// The static port inspector (thesis §3.7.1, issue 18): the robot's side alone, as
+// BM_WalkaroundRobotSide, on the left forward port at P4 (Arg 0 uncovered, 1 covered by a type-1
+// pad), clear day, believed pose within 0.5 m / 5°.
+void BM_StaticPortRobotSide(benchmark::State& state) {
+  const std::string yaml = std::string("version: 1\nseed: 3\nrobot:\n  checkpoints: [P4]\n"
+                                       "  pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}\n"
+                                       "items:\n  static_port_left_fwd: ") +
+                           (state.range(0) ? "covered_type1" : "uncovered") +
+                           "\nenvironment: {site: tarmac, time: day, sky: clear}\n";
+  const CaseRecord record = CaseFromSpec(LoadScenarioText(yaml, "bench.yaml"), 3);
+  const RobotPrior prior = MakeRobotPrior(record);
+  const PtzCameraConfig camera = WorldPtzCamera(record.world);
+  ViewRenderer renderer{LoopRasterOptions()};
+  renderer.SetCase(record);
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const std::string id = "static_port_left_fwd";
+  const ItemOutcome rec = RunItem(renderer, record, "bench", prior.View(), camera, "P4", id, o);
+  std::map<std::string, double> stages;
+  int images = 0, n = 0;
+  for (auto _ : state) {
+    ItemAcquisition acq(prior.View(), BelievedPoseOf(FindStation(record.world, "P4")), "P4", id, o.acquisition);
+    ItemAcquisition::ImageRequest r = acq.Next(nullptr);
+    size_t k = 0;
+    while (!r.done && k < rec.images.size()) r = acq.Next(&rec.images[k++].photo);
+    for (const ImageRecord& ir : acq.result().images)
+      for (const auto& [name, sec] : ir.timings_s) stages[name] += sec;
+    images += static_cast<int>(k);
+    ++n;
+  }
+  state.counters["images"] = n ? static_cast<double>(images) / n : 0;
+  state.counters["s_per_image"] = benchmark::Counter(images, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  for (const auto& [name, sec] : stages) state.counters[name + "_ms"] = images ? 1e3 * sec / images : 0;
+}
+BENCHMARK(BM_StaticPortRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
 }  // namespace
 }  // namespace preflight
 

@@ -183,7 +183,7 @@ int RunRun(const LoopArgs& a) {
   if (outcome.scans.empty() && outcome.items.empty())
     throw InputError("'" + a.file + "' has no scanner.targets and no walk-around item with an image inspector at its "
                      "robot.checkpoints: nothing to run (valid: a hangar scenario, or robot.checkpoints with the oxygen "
-                     "bay's P3)");
+                     "bay's P3 or the static ports' P4 / P12)");
   StagedDir dir(a.out);
   RunOutputOptions ro;
   ro.title = "preflight run: " + CaseIdOf(a.file);

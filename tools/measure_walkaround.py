@@ -10,10 +10,15 @@ Runs, with the built CLI (build/tools/preflight):
   - scenarios/examples/walkaround_lighting_sweep.yaml (clear, overcast, dusk, night, hangar) with
     its own seed and a held-out seed, broken down by condition;
   - scenarios/examples/oxygen_bay_angle_sweep.yaml (the CLOSED/OPEN curve against the opening angle);
-  - scenarios/examples/failure_autofocus_blur.yaml with the thesis's loop (--no-refocus) and ours.
+  - scenarios/examples/failure_autofocus_blur.yaml with the thesis's loop (--no-refocus) and ours;
+  - scenarios/examples/walkaround_static_port_sweep.yaml (issue 18: four static ports, five lighting
+    conditions, 0.5 m / 15° and 1 m / 20°) with its seed and the held-out seeds, by condition, with
+    the thesis's UNCOVERED/COVERED cue alone (solidity of the growth inside the frame < 0.9, read
+    from each verdict's reason) beside the inspector's.
 
 Held-out sweep seeds, chosen once (session 9) and never used while developing the inspector:
-pose 7101 and 7102, lighting 7103. The README reports the worst over the sweep's seed and these.
+pose 7101 and 7102, lighting 7103; static ports 8181 and 8182 (session 11, issue 18). The README
+reports the worst over the sweep's seed and these.
 """
 import argparse
 import json
@@ -25,7 +30,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.join(ROOT, "build", "tools", "preflight")
 EX = os.path.join(ROOT, "scenarios", "examples")
-HELD_OUT = {"pose_robustness_sweep.yaml": [7101, 7102], "walkaround_lighting_sweep.yaml": [7103]}
+HELD_OUT = {"pose_robustness_sweep.yaml": [7101, 7102], "walkaround_lighting_sweep.yaml": [7103],
+            "walkaround_static_port_sweep.yaml": [8181, 8182]}
 
 
 def run(args):
@@ -118,12 +124,66 @@ def summarize(rows):
     return out
 
 
+def static_port_summary(rows):
+    """Detection and UNCOVERED/COVERED rates over static-port verdict rows, ours and the thesis's cue."""
+    rs = [r for r in rows if r["verification"] == "uncovered_covered"]
+    n = len(rs)
+    pos = sum(r["truth_irregular"] for r in rs)
+    out = {"items": n, "pos": pos, "neg": n - pos}
+    for k, c in (("detection", "success"), ("false", "false"), ("not_found", "not_found")):
+        out[k] = sum(r["detection"] == c for r in rs) / n if n else None
+    tp, fp = sum(r["tp"] for r in rs), sum(r["fp"] for r in rs)
+    tn, fn = sum(r["tn"] for r in rs), sum(r["fn"] for r in rs)
+    out["fpr"] = fp / (fp + tn) if fp + tn else None
+    out["fnr"] = fn / (fn + tp) if fn + tp else None
+    ttp = tfp = ttn = tfn = 0  # the thesis's solidity alone, on the same detections
+    for r in rs:
+        mt = re.search(r"thesis, grown inside the frame: ([0-9.]+)", r.get("reason", ""))
+        if r["outcome"] == "not_found" or not mt:
+            continue
+        said = float(mt.group(1)) < 0.9
+        ttp += said and r["truth_irregular"]
+        tfp += said and not r["truth_irregular"]
+        ttn += (not said) and not r["truth_irregular"]
+        tfn += (not said) and r["truth_irregular"]
+    out["t_fpr"] = tfp / (tfp + ttn) if tfp + ttn else None
+    out["t_fnr"] = tfn / (tfn + ttp) if tfn + ttp else None
+    return out
+
+
+def static_port_row(label, t):
+    return "| %s | %d (%d / %d) | %s | %s | %s | %s / %s | %s / %s |" % (
+        label, t["items"], t["pos"], t["neg"], pct(t["detection"]), pct(t["false"]), pct(t["not_found"]),
+        pct(t["fpr"]), pct(t["fnr"]), pct(t["t_fpr"]), pct(t["t_fnr"]))
+
+
+def measure_static_ports(a):
+    name = "walkaround_static_port_sweep.yaml"
+    print("\n| sweep | items (covered / uncovered) | detection | false det. | not found | UNCOVERED/COVERED FPR / FNR "
+          "| thesis solidity alone FPR / FNR |\n|---|---|---|---|---|---|---|")
+    for seed in [None] + HELD_OUT[name]:
+        path = os.path.join(EX, name) if seed is None else with_seed(name, seed, a.out)
+        tag = "%s%s" % (name[:-5], "" if seed is None else " (held-out seed %d)" % seed)
+        out = os.path.join(a.out, os.path.basename(path)[:-5])
+        m = sweep(path, out, a.count, a.jobs)
+        print(static_port_row(tag, static_port_summary(m["walkaround"]["verdicts"])))
+        pts = sweep_points(path, out + ".cases", a.count)
+        def cond(p, v):
+            e = str(p.get("environment", ""))
+            f = lambda k: (re.search(k + r": *(\w+)", e) or [None, "?"])[1]
+            r = str(p.get("robot.pose_error", ""))
+            g = re.search(r"disk_radius_m: *([0-9.]+)", r)
+            return "%s/%s/%s, %s m" % (f("site"), f("time"), f("sky"), g.group(1) if g else "?")
+        for g, rows in sorted(by_group(m, pts, cond).items()):
+            print(static_port_row("  " + g, static_port_summary(rows)))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--count", type=int, default=0, help="samples per grid point (default: the sweep's)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default="/tmp/walk_measure")
-    ap.add_argument("--only", default="pose,lighting,angle,blur", help="comma-separated parts to run")
+    ap.add_argument("--only", default="pose,lighting,angle,blur,static_port", help="comma-separated parts to run")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     head = ("| sweep | items | detection | false det. | not found | CLOSED/OPEN FPR / FNR | LATCHED FPR / FNR | "
@@ -149,6 +209,8 @@ def main():
                     return "%s/%s/%s" % (f("site"), f("time"), f("sky"))
                 for g, rows in sorted(by_group(m, pts, env).items()):
                     print(row("  " + g, summarize(rows)))
+    if "static_port" in parts:
+        measure_static_ports(a)
     if "angle" not in parts and "blur" not in parts:
         return
     # The CLOSED/OPEN curve.
