@@ -63,16 +63,15 @@ void BM_WalkaroundItemEndToEnd(benchmark::State& state) {
 }
 BENCHMARK(BM_WalkaroundItemEndToEnd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 
-void BM_WalkaroundRobotSide(benchmark::State& state) {
-  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed_latched");
-  WalkaroundOptions o;
-  o.keep_images = true;
-  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, "P3", "oxygen_bay", o);
+// The robot's side replayed on the images of one recorded RunItem (the acquisition fed the same
+// photos); counters: images, wall seconds per image, per-stage milliseconds per image.
+void ReplayRobotSide(benchmark::State& state, const RobotPrior& prior, const CaseRecord& record,
+                     const std::string& station, const std::string& item, const ItemOutcome& rec,
+                     const AcquisitionOptions& acquisition) {
   std::map<std::string, double> stages;
   int images = 0, n = 0;
   for (auto _ : state) {
-    ItemAcquisition acq(f.prior.View(), BelievedPoseOf(FindStation(f.record.world, "P3")), "P3", "oxygen_bay",
-                        o.acquisition);
+    ItemAcquisition acq(prior.View(), BelievedPoseOf(FindStation(record.world, station)), station, item, acquisition);
     ItemAcquisition::ImageRequest r = acq.Next(nullptr);
     size_t k = 0;
     while (!r.done && k < rec.images.size()) r = acq.Next(&rec.images[k++].photo);
@@ -85,6 +84,14 @@ void BM_WalkaroundRobotSide(benchmark::State& state) {
   // Wall seconds per image (the loop's total time over the images it took).
   state.counters["s_per_image"] = benchmark::Counter(images, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   for (const auto& [name, s] : stages) state.counters[name + "_ms"] = images ? 1e3 * s / images : 0;
+}
+
+void BM_WalkaroundRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed_latched");
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, "P3", "oxygen_bay", o);
+  ReplayRobotSide(state, f.prior, f.record, "P3", "oxygen_bay", rec, o.acquisition);
 }
 BENCHMARK(BM_WalkaroundRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
@@ -104,23 +111,8 @@ void BM_StaticPortRobotSide(benchmark::State& state) {
   renderer.SetCase(record);
   WalkaroundOptions o;
   o.keep_images = true;
-  const std::string id = "static_port_left_fwd";
-  const ItemOutcome rec = RunItem(renderer, record, "bench", prior.View(), camera, "P4", id, o);
-  std::map<std::string, double> stages;
-  int images = 0, n = 0;
-  for (auto _ : state) {
-    ItemAcquisition acq(prior.View(), BelievedPoseOf(FindStation(record.world, "P4")), "P4", id, o.acquisition);
-    ItemAcquisition::ImageRequest r = acq.Next(nullptr);
-    size_t k = 0;
-    while (!r.done && k < rec.images.size()) r = acq.Next(&rec.images[k++].photo);
-    for (const ImageRecord& ir : acq.result().images)
-      for (const auto& [name, sec] : ir.timings_s) stages[name] += sec;
-    images += static_cast<int>(k);
-    ++n;
-  }
-  state.counters["images"] = n ? static_cast<double>(images) / n : 0;
-  state.counters["s_per_image"] = benchmark::Counter(images, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  for (const auto& [name, sec] : stages) state.counters[name + "_ms"] = images ? 1e3 * sec / images : 0;
+  const ItemOutcome rec = RunItem(renderer, record, "bench", prior.View(), camera, "P4", "static_port_left_fwd", o);
+  ReplayRobotSide(state, prior, record, "P4", "static_port_left_fwd", rec, o.acquisition);
 }
 BENCHMARK(BM_StaticPortRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 

@@ -43,8 +43,9 @@ struct StaticPortParams {
   /// flag (0.035–0.09 m of the 0.28 m frame) that touch the frame, keeps the frame's square.
   double open_frac = 0.4;
   /// Closing of each red component before its holes are filled, × the projected side: bridges a
-  /// frame broken where a spot washes it out (on a night render a 10 px gap of a 115 px frame).
-  double close_frac = 0.15;
+  /// frame broken where a spot washes it out (on a night render a 10 px gap of a 115 px frame) or
+  /// where a cover's strap of another colour crosses it (0.035 m of the 0.28 m frame).
+  double close_frac = 0.2;
   /// §3.7.1.1 "square-like quadrilateral (≈ 90° angles)": RDP of the hull to 4 vertices (ε ×
   /// perimeter), each angle within this of the projected frame's angle at that corner (perspective
   /// makes the square a trapezoid: the thesis compared with 90°, ours with the projection).
@@ -188,6 +189,25 @@ int RingCount(const cv::Mat& mask, const std::vector<cv::Point>& outline, const 
   return counts[counts.size() / 2];
 }
 
+// Opening (open = true) or closing of a binary mask (255 = set) by a disc of radius r, by two
+// Euclidean distance transforms: O(pixels) whatever r (cv::morphologyEx with a 190 px ellipse
+// took 300 ms per image at the inspection zoom).
+cv::Mat DiscMorphology(const cv::Mat& mask, double r, bool open) {
+  cv::Mat d, first, out;
+  if (open) {
+    cv::distanceTransform(mask, d, cv::DIST_L2, cv::DIST_MASK_5);
+    first = d > r;  // erosion
+    cv::distanceTransform(~first, d, cv::DIST_L2, cv::DIST_MASK_5);
+    out = d <= r;  // dilation of the erosion
+  } else {
+    cv::distanceTransform(~mask, d, cv::DIST_L2, cv::DIST_MASK_5);
+    first = d <= r;  // dilation
+    cv::distanceTransform(first, d, cv::DIST_L2, cv::DIST_MASK_5);
+    out = d > r;  // erosion of the dilation
+  }
+  return out;
+}
+
 /// A frame candidate in the search window's coordinates.
 struct FrameCandidate {
   std::vector<cv::Point> outline;  ///< filled frame, opened (cover tails removed)
@@ -303,9 +323,9 @@ ViewAnalysis StaticPortInspector::Analyze(const ItemContext& ctx, const ViewInpu
   const int q_rings = RingCount(image::WrapImage(proj.mask), query, q_centre, {0, 0});
   const double q_elong = Elongation(query);
   const int ksize = std::max(3, static_cast<int>(std::lround(p_.open_frac * side)) | 1);
-  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, {ksize, ksize});
+
   const int csize = std::max(3, static_cast<int>(std::lround(p_.close_frac * side)) | 1);
-  const cv::Mat close_kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, {csize, csize});
+
   for (int l = 1; l < n; ++l) {
     const int bw = stats.at<int>(l, cv::CC_STAT_WIDTH), bh = stats.at<int>(l, cv::CC_STAT_HEIGHT);
     const double bbox_area = static_cast<double>(bw) * bh;
@@ -316,7 +336,7 @@ ViewAnalysis StaticPortInspector::Analyze(const ItemContext& ctx, const ViewInpu
     cv::Mat comp = labels(pad) == l;
     const double red_area = stats.at<int>(l, cv::CC_STAT_AREA);
     // A frame broken by a pixel (a glint, a rivet, the effects' noise) still encloses its interior.
-    cv::morphologyEx(comp, comp, cv::MORPH_CLOSE, close_kernel);
+    comp = DiscMorphology(comp, 0.5 * csize, false);
     std::vector<std::vector<cv::Point>> outer;
     cv::findContours(comp.clone(), outer, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
     cv::Mat filled = cv::Mat::zeros(comp.size(), CV_8U);
@@ -326,7 +346,7 @@ ViewAnalysis StaticPortInspector::Analyze(const ItemContext& ctx, const ViewInpu
       ++rejected;
       continue;
     }
-    cv::morphologyEx(filled, filled, cv::MORPH_OPEN, kernel);
+    filled = DiscMorphology(filled, 0.5 * ksize, true);
     std::vector<std::vector<cv::Point>> cs;
     cv::findContours(filled, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE, pad.tl());
     for (auto& c : cs) {
