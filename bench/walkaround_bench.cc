@@ -63,16 +63,15 @@ void BM_WalkaroundItemEndToEnd(benchmark::State& state) {
 }
 BENCHMARK(BM_WalkaroundItemEndToEnd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 
-void BM_WalkaroundRobotSide(benchmark::State& state) {
-  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed_latched");
-  WalkaroundOptions o;
-  o.keep_images = true;
-  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, "P3", "oxygen_bay", o);
+// The robot's side replayed on the images of one recorded RunItem (the acquisition fed the same
+// photos); counters: images, wall seconds per image, per-stage milliseconds per image.
+void ReplayRobotSide(benchmark::State& state, const RobotPrior& prior, const CaseRecord& record,
+                     const std::string& station, const std::string& item, const ItemOutcome& rec,
+                     const AcquisitionOptions& acquisition) {
   std::map<std::string, double> stages;
   int images = 0, n = 0;
   for (auto _ : state) {
-    ItemAcquisition acq(f.prior.View(), BelievedPoseOf(FindStation(f.record.world, "P3")), "P3", "oxygen_bay",
-                        o.acquisition);
+    ItemAcquisition acq(prior.View(), BelievedPoseOf(FindStation(record.world, station)), station, item, acquisition);
     ItemAcquisition::ImageRequest r = acq.Next(nullptr);
     size_t k = 0;
     while (!r.done && k < rec.images.size()) r = acq.Next(&rec.images[k++].photo);
@@ -86,7 +85,36 @@ void BM_WalkaroundRobotSide(benchmark::State& state) {
   state.counters["s_per_image"] = benchmark::Counter(images, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   for (const auto& [name, s] : stages) state.counters[name + "_ms"] = images ? 1e3 * s / images : 0;
 }
+
+void BM_WalkaroundRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed_latched");
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, "P3", "oxygen_bay", o);
+  ReplayRobotSide(state, f.prior, f.record, "P3", "oxygen_bay", rec, o.acquisition);
+}
 BENCHMARK(BM_WalkaroundRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
+// The static port inspector (thesis §3.7.1, issue 18): the robot's side alone, as
+// BM_WalkaroundRobotSide, on the left forward port at P4 (Arg 0 uncovered, 1 covered by a type-1
+// pad), clear day, believed pose within 0.5 m / 5°.
+void BM_StaticPortRobotSide(benchmark::State& state) {
+  const std::string yaml = std::string("version: 1\nseed: 3\nrobot:\n  checkpoints: [P4]\n"
+                                       "  pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}\n"
+                                       "items:\n  static_port_left_fwd: ") +
+                           (state.range(0) ? "covered_type1" : "uncovered") +
+                           "\nenvironment: {site: tarmac, time: day, sky: clear}\n";
+  const CaseRecord record = CaseFromSpec(LoadScenarioText(yaml, "bench.yaml"), 3);
+  const RobotPrior prior = MakeRobotPrior(record);
+  const PtzCameraConfig camera = WorldPtzCamera(record.world);
+  ViewRenderer renderer{LoopRasterOptions()};
+  renderer.SetCase(record);
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(renderer, record, "bench", prior.View(), camera, "P4", "static_port_left_fwd", o);
+  ReplayRobotSide(state, prior, record, "P4", "static_port_left_fwd", rec, o.acquisition);
+}
+BENCHMARK(BM_StaticPortRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
 }  // namespace
 }  // namespace preflight
