@@ -17,14 +17,33 @@ args=(dataset ../d.yaml --count 3 --views catalog --positives 0.5)
 (cd "$work/ref" && "$bin" "${args[@]}" --jobs 2 --out out > ../ref.log 2>&1) || fail "uninterrupted run: $(cat "$work/ref.log")"
 tree_hashes() { (cd "$1" && find . -type f -print0 | sort -z | xargs -0 sha256sum); }
 
-# Growing kill points: the first attempts die before or inside the first sample, later ones after
-# some samples are journaled (each attempt resumes the previous one's), until one finishes.
-delays=(3 6 9 12 15 18 21 24 27 30)
+# Kill points by progress, not by the clock (a fixed delay misses the window on a fast or a loaded
+# host): attempt 0 dies before any sample is finished; every later attempt is killed as soon as it
+# has journaled one more finished sample (so the next sample is being written, with 2 jobs by the
+# other worker) and resumes the previous attempts' samples, until one finishes by itself.
+journal_size() {
+  find "$work/res" -maxdepth 3 -path '*staging*/.journal/*' -type f -printf '%s\n' 2>/dev/null |
+    awk '{s += $1} END {print s + 0}'
+}
 killed=0
 resumed_any=0
-for i in "${!delays[@]}"; do
-  (cd "$work/res" && timeout -s KILL "${delays[$i]}" "$bin" "${args[@]}" --jobs $((1 + i % 2)) --out out \
-    > "../attempt_$i.log" 2>&1)
+for i in 0 1 2 3 4 5 6 7 8 9; do
+  before=$(journal_size)
+  (cd "$work/res" && exec "$bin" "${args[@]}" --jobs $((1 + i % 2)) --out out > "../attempt_$i.log" 2>&1) &
+  pid=$!
+  if [ $i -eq 0 ]; then
+    sleep 1
+    kill -KILL $pid 2>/dev/null
+  else
+    while kill -0 $pid 2>/dev/null; do
+      if [ "$(journal_size)" -gt "$before" ]; then
+        kill -KILL $pid 2>/dev/null
+        break
+      fi
+      sleep 0.05
+    done
+  fi
+  wait $pid
   rc=$?
   if [ $rc -eq 137 ]; then
     killed=$((killed + 1))
@@ -34,7 +53,7 @@ for i in "${!delays[@]}"; do
   fi
   r=$(grep -o 'resuming: [0-9]*' "$work/attempt_$i.log" | grep -o '[0-9]*' || true)
   [ -n "$r" ] && [ "$r" -gt 0 ] && resumed_any=1
-  echo "attempt $i: exit $rc after at most ${delays[$i]} s, resumed ${r:-0} samples"
+  echo "attempt $i: exit $rc, resumed ${r:-0} samples"
   [ $rc -eq 0 ] && break  # finished
 done
 [ $killed -ge 2 ] || fail "only $killed attempts were killed (the kill points are too late for this machine)"
