@@ -7,6 +7,7 @@ namespace preflight {
 std::unique_ptr<ItemInspector> MakeImageInspector(ItemType type) {
   switch (type) {
     case ItemType::kOxygenBay: return MakeOxygenBayInspector();
+    case ItemType::kEngine: return MakeEngineInspector();
     default: return nullptr;  // §3.6.2–3.7: added by the next issues on this frame
   }
 }

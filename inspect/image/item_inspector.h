@@ -74,5 +74,7 @@ std::unique_ptr<ItemInspector> MakeImageInspector(ItemType type);
 
 /// Oxygen bay (thesis §3.6.1), inspect/image/oxygen_bay.cc.
 std::unique_ptr<ItemInspector> MakeOxygenBayInspector();
+/// Engine (thesis §3.6.4), inspect/image/engine.cc.
+std::unique_ptr<ItemInspector> MakeEngineInspector();
 
 }  // namespace preflight
