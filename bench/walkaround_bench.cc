@@ -7,6 +7,9 @@
 //     (the acquisition replayed from the recorded images). Its counters give the per-image
 //     inspector time (target ≤ 50 ms per 1920×1080 image) and the per-stage split.
 //
+//   BM_EngineRobotSide: the same for the engine at P6 (thesis §3.6.4; arg 0 clear, 1 missing
+//     blade): Hough circle, centre refinement, the concentric circles and their DFT / sector tests.
+//
 //   build/bench/preflight_walkaround_bench
 #include <benchmark/benchmark.h>
 
@@ -24,11 +27,10 @@
 namespace preflight {
 namespace {
 
-CaseRecord OxygenBayCase(const std::string& state) {
-  const std::string yaml = std::string("version: 1\nseed: 3\nrobot:\n  checkpoints: [P3]\n"
-                                       "  pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}\n"
-                                       "items:\n  oxygen_bay: ") +
-                           state + "\nenvironment: {site: tarmac, time: day, sky: clear}\n";
+CaseRecord ItemCase(const std::string& checkpoint, const std::string& item, const std::string& state) {
+  const std::string yaml = "version: 1\nseed: 3\nrobot:\n  checkpoints: [" + checkpoint + "]\n" +
+                           "  pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}\n" + "items:\n  " +
+                           item + ": " + state + "\nenvironment: {site: tarmac, time: day, sky: clear}\n";
   return CaseFromSpec(LoadScenarioText(yaml, "bench.yaml"), 3);
 }
 
@@ -43,7 +45,9 @@ struct Fixture {
   RobotPrior prior;
   PtzCameraConfig camera;
   ViewRenderer renderer{LoopRasterOptions()};
-  explicit Fixture(const std::string& state) : record(OxygenBayCase(state)), prior(MakeRobotPrior(record)) {
+  std::string checkpoint, item;
+  Fixture(const std::string& state, const std::string& cp = "P3", const std::string& id = "oxygen_bay")
+      : record(ItemCase(cp, id, state)), prior(MakeRobotPrior(record)), checkpoint(cp), item(id) {
     camera = WorldPtzCamera(record.world);
     renderer.SetCase(record);
   }
@@ -63,15 +67,14 @@ void BM_WalkaroundItemEndToEnd(benchmark::State& state) {
 }
 BENCHMARK(BM_WalkaroundItemEndToEnd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 
-void BM_WalkaroundRobotSide(benchmark::State& state) {
-  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed_latched");
+void RobotSide(benchmark::State& state, Fixture& f) {
   WalkaroundOptions o;
   o.keep_images = true;
-  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, "P3", "oxygen_bay", o);
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
   std::map<std::string, double> stages;
   int images = 0, n = 0;
   for (auto _ : state) {
-    ItemAcquisition acq(f.prior.View(), BelievedPoseOf(FindStation(f.record.world, "P3")), "P3", "oxygen_bay",
+    ItemAcquisition acq(f.prior.View(), BelievedPoseOf(FindStation(f.record.world, f.checkpoint)), f.checkpoint, f.item,
                         o.acquisition);
     ItemAcquisition::ImageRequest r = acq.Next(nullptr);
     size_t k = 0;
@@ -86,7 +89,17 @@ void BM_WalkaroundRobotSide(benchmark::State& state) {
   state.counters["s_per_image"] = benchmark::Counter(images, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   for (const auto& [name, s] : stages) state.counters[name + "_ms"] = images ? 1e3 * s / images : 0;
 }
+void BM_WalkaroundRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed_latched");
+  RobotSide(state, f);
+}
 BENCHMARK(BM_WalkaroundRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
+void BM_EngineRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "{state: missing_blade, blade_index: 5}" : "clear", "P6", "engine_left");
+  RobotSide(state, f);
+}
+BENCHMARK(BM_EngineRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
 }  // namespace
 }  // namespace preflight

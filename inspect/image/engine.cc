@@ -30,6 +30,9 @@ struct EngineParams {
   int blades = 36;                  ///< §3.6.4.3 A320 CFM56: 36 blades, 10° apart
   int samples_per_circle = 720;     ///< 20 samples per blade period
   double work_fan_radius_px = 220;  ///< images are scaled so that the fan is at most this (speed)
+  double hough_fan_radius_px = 90;  ///< the Hough circles run on a copy where the fan is this big
+  int max_candidates = 80;          ///< plausible Hough circles verified by their blade periodicity
+  bool thesis_circle = false;       ///< choose the circle most similar to the projection (published)
   double blur_sigma_px = 1.5;       ///< §3.6.4.2 Gaussian filter before Hough (at the work scale)
   double min_radius_frac = 0.7, max_radius_frac = 1.4;  ///< Hough radius range × projected fan radius
   int hough_canny = 100, hough_votes = 30;               ///< cv::HoughCircles param1 / param2
@@ -81,8 +84,10 @@ struct CircleResult {
   double peak_ratio = 0;           ///< median over windows of |X[expected]| / max other |X[k]|
 };
 
-CircleResult AnalyzeCircle(const std::vector<float>& sig, const EngineParams& p) {
+/// `ok[k]`: sector k lies inside the image (a fan cut by the frame is analysed where it is seen).
+CircleResult AnalyzeCircle(const std::vector<float>& sig, const std::vector<bool>& ok, const EngineParams& p) {
   const int n = static_cast<int>(sig.size()), per = n / p.blades, W = per * p.dft_window_periods;
+  auto at = [&](int k) { return static_cast<size_t>(((k % p.blades) + p.blades) % p.blades); };
   CircleResult r;
   r.thesis_break.assign(p.blades, false);
   r.sector_break.assign(p.blades, false);
@@ -92,6 +97,9 @@ CircleResult AnalyzeCircle(const std::vector<float>& sig, const EngineParams& p)
   std::vector<double> ratios;
   cv::Mat win(1, W, CV_32F), spec;
   for (int k = 0; k < p.blades; ++k) {
+    bool inside = true;
+    for (int j = 0; j < p.dft_window_periods; ++j) inside = inside && ok[at(k + j)];
+    if (!inside) continue;
     for (int i = 0; i < W; ++i) win.at<float>(0, i) = sig[static_cast<size_t>((k * per + i) % n)];
     win -= cv::mean(win)[0];
     cv::dft(win, spec, cv::DFT_COMPLEX_OUTPUT);
@@ -108,8 +116,10 @@ CircleResult AnalyzeCircle(const std::vector<float>& sig, const EngineParams& p)
     if (best != p.dft_window_periods)
       for (int j = 0; j < p.dft_window_periods; ++j) r.thesis_break[static_cast<size_t>((k + j) % p.blades)] = true;
   }
-  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
-  r.peak_ratio = ratios[ratios.size() / 2];
+  if (!ratios.empty()) {
+    std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+    r.peak_ratio = ratios[ratios.size() / 2];
+  }
   // Ours: z-scored sectors against the median sector.
   std::vector<std::vector<float>> z(p.blades, std::vector<float>(per));
   for (int k = 0; k < p.blades; ++k) {
@@ -123,14 +133,18 @@ CircleResult AnalyzeCircle(const std::vector<float>& sig, const EngineParams& p)
   // The template of sector k: the per-sample median of its neighbours k±1..k±3 (the blades'
   // look changes around the fan with the light and the twist seen in perspective; the median of
   // six neighbours is unmoved by an object or a gap covering two of them).
-  std::vector<float> col(6);
+  std::vector<float> col;
+  std::vector<double> nb;
   for (int k = 0; k < p.blades; ++k) {
+    if (!ok[at(k)]) continue;
     double e = 0;
     for (int i = 0; i < per; ++i) {
-      int m = 0;
-      for (int j : {-3, -2, -1, 1, 2, 3}) col[m++] = z[static_cast<size_t>((k + j + p.blades) % p.blades)][i];
-      std::nth_element(col.begin(), col.begin() + 3, col.end());
-      const double t = 0.5 * (col[3] + *std::max_element(col.begin(), col.begin() + 3));
+      col.clear();
+      for (int j : {-3, -2, -1, 1, 2, 3})
+        if (ok[at(k + j)]) col.push_back(z[at(k + j)][i]);
+      if (col.size() < 3) break;
+      std::nth_element(col.begin(), col.begin() + col.size() / 2, col.end());
+      const double t = col[col.size() / 2];
       e += (z[k][i] - t) * (z[k][i] - t);
     }
     r.residual[k] = std::sqrt(e / per);
@@ -138,12 +152,13 @@ CircleResult AnalyzeCircle(const std::vector<float>& sig, const EngineParams& p)
   // A break stands out of its neighbourhood: residual above the floor and `sector_ratio_threshold`
   // × the median residual of its six neighbours (a region where the light makes every sector
   // differ from its neighbours is not a defect: measured on renders, see EngineParams).
-  std::vector<double> nb(6);
   for (int k = 0; k < p.blades; ++k) {
-    int m = 0;
-    for (int j : {-3, -2, -1, 1, 2, 3}) nb[m++] = r.residual[static_cast<size_t>((k + j + p.blades) % p.blades)];
-    std::nth_element(nb.begin(), nb.begin() + 3, nb.end());
-    r.ratio[k] = r.residual[k] / std::max(0.1, nb[3]);
+    nb.clear();
+    for (int j : {-3, -2, -1, 1, 2, 3})
+      if (ok[at(k + j)]) nb.push_back(r.residual[at(k + j)]);
+    if (!ok[at(k)] || nb.size() < 3) continue;
+    std::nth_element(nb.begin(), nb.begin() + nb.size() / 2, nb.end());
+    r.ratio[k] = r.residual[k] / std::max(0.1, nb[nb.size() / 2]);
     r.sector_break[k] = r.residual[k] > p.sector_residual_threshold && r.ratio[k] > p.sector_ratio_threshold;
   }
   return r;
@@ -203,10 +218,10 @@ cv::Point2d RefineCentre(const cv::Mat& img, cv::Point2d c, double R, int blades
   for (int k = 0; k < 6; ++k) radii.push_back(R * (0.5 + 0.07 * k));
   const int n = 8 * blades;
   double best = BladePower(img, c, radii, blades, n);
-  for (double step : {0.02 * R, 0.006 * R, 0.002 * R}) {
+  for (double step : {0.03 * R, 0.01 * R, 0.003 * R}) {
     const cv::Point2d c0 = c;
-    for (int dy = -5; dy <= 5; ++dy)
-      for (int dx = -5; dx <= 5; ++dx) {
+    for (int dy = -3; dy <= 3; ++dy)
+      for (int dx = -3; dx <= 3; ++dx) {
         const cv::Point2d q = c0 + cv::Point2d(dx * step, dy * step);
         const double pw = BladePower(img, q, radii, blades, n);
         if (pw > best) best = pw, c = q;
@@ -309,22 +324,40 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
   cv::Mat work, blurred;
   cv::resize(gray(roi), work, cv::Size(), s, s, cv::INTER_AREA);
   cv::GaussianBlur(work, blurred, cv::Size(0, 0), p_.blur_sigma_px);
-  std::vector<cv::Vec3f> circles;
   const double rw = r_fan * s;
-  cv::HoughCircles(blurred, circles, cv::HOUGH_GRADIENT, 1, 0.05 * rw, p_.hough_canny, p_.hough_votes,
-                   static_cast<int>(p_.min_radius_frac * rw), static_cast<int>(p_.max_radius_frac * rw));
+  // Hough on a further reduced copy (the fan ≈ `hough_fan_radius_px`): speed; the centre is
+  // refined at the work scale below.
+  const double hs = std::min(1.0, p_.hough_fan_radius_px / rw);
+  cv::Mat hough_img;
+  cv::resize(blurred, hough_img, cv::Size(), hs, hs, cv::INTER_AREA);
+  std::vector<cv::Vec3f> circles;
+  cv::HoughCircles(hough_img, circles, cv::HOUGH_GRADIENT, 1, 0.05 * rw * hs, p_.hough_canny, p_.hough_votes,
+                   static_cast<int>(p_.min_radius_frac * rw * hs), static_cast<int>(p_.max_radius_frac * rw * hs));
+  for (auto& c : circles) c /= hs;
   a.timings_s["hough"] = Seconds(t);
-  // Chosen: the circle most similar to the projection (radius, then distance within δ).
+  // §3.6.4.2 (thesis): the circle most similar to the projection (radius, then distance within
+  // δ). Ours (used): among the plausible circles (size, within δ), the one whose centre shows the
+  // strongest 36-blade periodicity — with the pose 1 m / 7° off, the circle nearest the
+  // projection was the spinner's or the lip's on renders, not the fan's.
+  t = Clock::now();
   const cv::Point2d c_proj((c_fan.x - roi.x) * s, (c_fan.y - roi.y) * s);
   const double delta = std::max(1.0, view.position_uncertainty_px * s);
+  const cv::Vec3f* thesis_circle = nullptr;
   const cv::Vec3f* chosen = nullptr;
-  double best = std::numeric_limits<double>::infinity();
+  double best = std::numeric_limits<double>::infinity(), best_power = -1;
+  int plausible = 0;
   for (const auto& c : circles) {
     const double d = cv::norm(cv::Point2d(c[0], c[1]) - c_proj);
     if (d > delta + 0.3 * rw) continue;
     const double score = std::abs(c[2] - rw) / rw + 0.5 * d / (delta + rw);
-    if (score < best) best = score, chosen = &c;
+    if (score < best) best = score, thesis_circle = &c;
+    if (++plausible > p_.max_candidates) continue;
+    const double pw = BladePower(blurred, cv::Point2d(c[0], c[1]), {0.55 * c[2], 0.7 * c[2], 0.85 * c[2]}, p_.blades,
+                                 8 * p_.blades);
+    if (pw > best_power) best_power = pw, chosen = &c;
   }
+  if (p_.thesis_circle) chosen = thesis_circle;
+  a.timings_s["choose"] = Seconds(t);
   char buf[640];
   if (!chosen) {
     std::snprintf(buf, sizeof buf, "no Hough circle of the projected fan size (%.0f px) within %.0f px of its projection "
@@ -337,7 +370,7 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
   const double R = (*chosen)[2];
   det.found = true;
   det.centre_px = Eigen::Vector2d(roi.x + centre_w.x / s, roi.y + centre_w.y / s);
-  det.score = best;
+  det.score = 1 - best_power;
   for (int k = 0; k < 48; ++k) {
     const double ang = 2 * M_PI * k / 48;
     det.contour_px.emplace_back(det.centre_px.x() + R / s * std::cos(ang), det.centre_px.y() + R / s * std::sin(ang));
@@ -386,13 +419,22 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
   cv::Mat polar;
   const int n = p_.samples_per_circle, nr = std::max(32, static_cast<int>(std::lround(R)));
   cv::warpPolar(eq, polar, cv::Size(nr, n), centre, R, cv::INTER_LINEAR | cv::WARP_POLAR_LINEAR);
+  cv::Mat valid_polar;  // 255 where the circle's sample is inside the image (eq covers the clipped ROI)
+  cv::warpPolar(cv::Mat(eq.size(), CV_8U, cv::Scalar(255)), valid_polar, cv::Size(nr, n), centre, R,
+                cv::INTER_NEAREST | cv::WARP_POLAR_LINEAR);
+  const int per = n / p_.blades;
+  int cut_sectors = 0;
   std::vector<CircleResult> res;
   for (int c = 0; c < p_.circles; ++c) {
     const double rr = r_in + (r_out - r_in) * c / std::max(1, p_.circles - 1);
     const int col = std::clamp(static_cast<int>(std::lround(rr / R * nr)), 0, nr - 1);
     std::vector<float> sig(static_cast<size_t>(n));
     for (int i = 0; i < n; ++i) sig[static_cast<size_t>(i)] = polar.at<uchar>(i, col);
-    res.push_back(AnalyzeCircle(SmoothCircular(sig, p_.smooth_sigma), p_));
+    std::vector<bool> ok(static_cast<size_t>(p_.blades), true);
+    for (int i = 0; i < n; ++i)
+      if (valid_polar.at<uchar>(i, col) == 0) ok[static_cast<size_t>(std::min(p_.blades - 1, i / per))] = false;
+    cut_sectors += static_cast<int>(std::count(ok.begin(), ok.end(), false));
+    res.push_back(AnalyzeCircle(SmoothCircular(sig, p_.smooth_sigma), ok, p_));
   }
   a.timings_s["signals"] = Seconds(t);
 
@@ -430,17 +472,24 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
   std::snprintf(buf, sizeof buf,
                 "%s: %s sector %d (%.0f-%.0f deg) broken on %d consecutive circles of %d (threshold %d, max sector "
                 "residual ratio to its neighbours %.2f, threshold %.2f, floor %.2f); thesis DFT: dominant bin != %d on %d consecutive circles (%s), median "
-                "peak ratio |X[%d]|/max other %.2f (min circle %.2f); centre refined %.0f px from the Hough circle's (blade power %.2f), two-lines centre %s",
+                "peak ratio |X[%d]|/max other %.2f (min circle %.2f); centre refined %.0f px from the Hough circle's (blade power %.2f), two-lines centre %s; %.0f %% of the sectors outside the image",
                 v.outcome == Outcome::kIrregular ? "UNCLEAR" : "CLEAR", p_.thesis_decision ? "thesis" : "ours",
                 used.sector, 10.0 * used.sector, 10.0 * (used.sector + 1), used.length, p_.circles,
                 p_.min_consecutive_circles, max_resid, p_.sector_ratio_threshold, p_.sector_residual_threshold, p_.dft_window_periods,
                 thesis.length, thesis_unclear ? "UNCLEAR" : "CLEAR", p_.dft_window_periods,
                 ratios[ratios.size() / 2], ratios.front(), cv::norm(c_refined - centre_w) / s, blade_power,
                 lines_ok ? (std::to_string(static_cast<int>(std::lround(cv::norm(c_lines - c_refined) / s))) + " px away").c_str()
-                         : "not found");
+                         : "not found",
+                100.0 * cut_sectors / (p_.circles * p_.blades));
   v.reason = buf;
-  std::snprintf(buf, sizeof buf, "Hough circle r %.0f px (projected fan %.0f px), %.0f px from the projection",
-                R / s, r_fan, cv::norm(centre_w - c_proj) / s);
+  std::snprintf(buf, sizeof buf,
+                "Hough circle r %.0f px (projected fan %.0f px), %.0f px from the projection, blade periodicity %.2f "
+                "(best of %d plausible circles); the thesis's circle (nearest the projection) %s",
+                R / s, r_fan, cv::norm(centre_w - c_proj) / s, best_power, plausible,
+                thesis_circle == chosen ? "is the same"
+                                        : ("is " + std::to_string(static_cast<int>(std::lround(
+                                                       cv::norm(cv::Point2d((*thesis_circle)[0], (*thesis_circle)[1]) - centre_w) / s))) +
+                                           " px away").c_str());
   det.reason = buf;
   a.evidence.push_back(v);
   a.timings_s["total"] = Seconds(t_all);
