@@ -46,11 +46,19 @@ struct EngineParams {
   /// 5 consecutive circles, a missing blade reads 3–12 on 21 of 24.
   double sector_residual_threshold = 0.6;
   double sector_ratio_threshold = 2.5;
+  /// Ours, for objects wider than a blade gap (the neighbours' profile is the object's too): the
+  /// fraction of the AC power at the blade frequency over three sectors below this breaks the
+  /// sector. On renders a large object reads 0–0.12, lit blades 0.3–0.95, but shadowed or
+  /// oblique blades of clear fans also 0–0.3 over long runs. On the development sweep
+  /// (walkaround_engine_sweep.yaml, seed 1701, 15 cases): 0.12 → TP 19 FP 5 FN 3, 0.08 (run 8)
+  /// → TP 14 FP 2 FN 8, 0.05 → TP 16 FP 2 FN 6 (chosen), 0 (off) → TP 4 FP 0 FN 18.
+  double min_periodicity = 0.05;
   /// §3.6.4.3 "only defect present on many consecutive circles is reported": a sector broken on
   /// at least this many consecutive circles (of `circles`, a quarter of the blade span) = UNCLEAR.
   int min_consecutive_circles = 6;
   bool thesis_decision = false;     ///< decide by the thesis's DFT statistic (the published baseline)
-  bool thesis_centre = false;       ///< centre from two Hough lines ≈ 10° apart (published) instead of the circle's
+  bool thesis_centre = false;
+  bool thesis_circles = false;      ///< sample image circles (published) instead of the fitted rim ellipse's       ///< centre from two Hough lines ≈ 10° apart (published) instead of the circle's
 };
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
@@ -81,6 +89,7 @@ struct CircleResult {
   std::vector<bool> thesis_break;  ///< per sector: a DFT window starting there has a dominant bin ≠ expected
   std::vector<bool> sector_break;  ///< per sector: residual above threshold (ours)
   std::vector<double> residual, ratio;
+  std::vector<double> periodicity;  ///< per sector: blade-harmonic power fraction of the 3 sectors centred on it
   double peak_ratio = 0;           ///< median over windows of |X[expected]| / max other |X[k]|
 };
 
@@ -93,6 +102,7 @@ CircleResult AnalyzeCircle(const std::vector<float>& sig, const std::vector<bool
   r.sector_break.assign(p.blades, false);
   r.residual.assign(p.blades, 0);
   r.ratio.assign(p.blades, 0);
+  r.periodicity.assign(p.blades, 1);
   // Thesis: dominant DFT frequency in a window slid by one blade period.
   std::vector<double> ratios;
   cv::Mat win(1, W, CV_32F), spec;
@@ -119,6 +129,24 @@ CircleResult AnalyzeCircle(const std::vector<float>& sig, const std::vector<bool
   if (!ratios.empty()) {
     std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
     r.peak_ratio = ratios[ratios.size() / 2];
+  }
+  // Ours (wide objects): the fraction of the AC power at the blade frequency over three sectors.
+  {
+    cv::Mat w3(1, 3 * per, CV_32F), sp;
+    for (int k = 0; k < p.blades; ++k) {
+      if (!ok[at(k - 1)] || !ok[at(k)] || !ok[at(k + 1)]) continue;
+      for (int i = 0; i < 3 * per; ++i) w3.at<float>(0, i) = sig[static_cast<size_t>(((k - 1) * per + i + n) % n)];
+      w3 -= cv::mean(w3)[0];
+      cv::dft(w3, sp, cv::DFT_COMPLEX_OUTPUT);
+      double total = 0, blade = 0;
+      for (int f = 1; f <= 3 * per / 2; ++f) {
+        const cv::Vec2f c = sp.at<cv::Vec2f>(0, f);
+        const double pw = c[0] * c[0] + c[1] * c[1];
+        total += pw;
+        if (f == 3) blade = pw;
+      }
+      r.periodicity[k] = total > 1e-9 ? blade / total : 0;
+    }
   }
   // Ours: z-scored sectors against the median sector.
   std::vector<std::vector<float>> z(p.blades, std::vector<float>(per));
@@ -161,6 +189,8 @@ CircleResult AnalyzeCircle(const std::vector<float>& sig, const std::vector<bool
     r.ratio[k] = r.residual[k] / std::max(0.1, nb[nb.size() / 2]);
     r.sector_break[k] = r.residual[k] > p.sector_residual_threshold && r.ratio[k] > p.sector_ratio_threshold;
   }
+  for (int k = 0; k < p.blades; ++k)
+    if (ok[at(k - 1)] && ok[at(k)] && ok[at(k + 1)] && r.periodicity[k] < p.min_periodicity) r.sector_break[k] = true;
   return r;
 }
 
@@ -181,20 +211,38 @@ Run LongestRun(const std::vector<CircleResult>& circles, bool thesis, int blades
   return best;
 }
 
-/// Blade-frequency energy fraction of circles sampled around `c` (radii in `radii`): the power
-/// at the blade harmonic over the total AC power, averaged. Maximal at the true fan centre.
-double BladePower(const cv::Mat& img, const cv::Point2d& c, const std::vector<double>& radii, int blades, int n) {
+/// The fan as seen: the image of its circles, p(f, φ) = c + A·(f cos φ, f sin φ) (an affine view
+/// of the fan plane; f = 1 on the rim the Hough circle found, φ the fan-plane angle up to the
+/// affine map). A = R·I for a circle.
+struct FanShape {
+  cv::Point2d c;
+  cv::Matx22d A = cv::Matx22d::eye();
+  cv::Point2d At(double f, double phi) const {
+    const cv::Vec2d q = A * cv::Vec2d(f * std::cos(phi), f * std::sin(phi));
+    return {c.x + q[0], c.y + q[1]};
+  }
+};
+
+/// Bilinear sample of a grey image; false outside it.
+bool Sample(const cv::Mat& img, const cv::Point2d& p, float* v) {
+  if (p.x < 0 || p.y < 0 || p.x >= img.cols - 1 || p.y >= img.rows - 1) return false;
+  const int x0 = static_cast<int>(p.x), y0 = static_cast<int>(p.y);
+  const double fx = p.x - x0, fy = p.y - y0;
+  *v = static_cast<float>((1 - fy) * ((1 - fx) * img.at<uchar>(y0, x0) + fx * img.at<uchar>(y0, x0 + 1)) +
+                          fy * ((1 - fx) * img.at<uchar>(y0 + 1, x0) + fx * img.at<uchar>(y0 + 1, x0 + 1)));
+  return true;
+}
+
+/// Blade-frequency energy fraction of the fan's circles at the fractions `radii`: the power at
+/// the blade harmonic over the total AC power, averaged. Maximal at the true fan centre.
+double BladePower(const cv::Mat& img, const FanShape& fan, const std::vector<double>& radii, int blades, int n) {
   double acc = 0;
   cv::Mat sig(1, n, CV_32F), spec;
   for (double r : radii) {
     for (int i = 0; i < n; ++i) {
-      const double a = 2 * M_PI * i / n;
-      const double x = std::clamp(c.x + r * std::cos(a), 0.0, img.cols - 1.001), y = std::clamp(c.y + r * std::sin(a), 0.0, img.rows - 1.001);
-      const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-      const double fx = x - x0, fy = y - y0;
-      sig.at<float>(0, i) = static_cast<float>(
-          (1 - fy) * ((1 - fx) * img.at<uchar>(y0, x0) + fx * img.at<uchar>(y0, x0 + 1)) +
-          fy * ((1 - fx) * img.at<uchar>(y0 + 1, x0) + fx * img.at<uchar>(y0 + 1, x0 + 1)));
+      float v = 0;
+      Sample(img, fan.At(r, 2 * M_PI * i / n), &v);
+      sig.at<float>(0, i) = v;
     }
     sig -= cv::mean(sig)[0];
     cv::dft(sig, spec, cv::DFT_COMPLEX_OUTPUT);
@@ -210,25 +258,59 @@ double BladePower(const cv::Mat& img, const cv::Point2d& c, const std::vector<do
   return acc / static_cast<double>(radii.size());
 }
 
-/// Ours: the fan centre refined from the Hough circle's by maximizing BladePower (coarse grid,
-/// then fine): a centre a few pixels off shifts the blades' phase along the circles and breaks
-/// the periodicity everywhere (the circle of the duct or the lip is not exactly the fan's).
-cv::Point2d RefineCentre(const cv::Mat& img, cv::Point2d c, double R, int blades, double* power) {
-  std::vector<double> radii;
-  for (int k = 0; k < 6; ++k) radii.push_back(R * (0.5 + 0.07 * k));
+/// Ours: the fan centre refined by maximizing BladePower (coarse grid, then fine): a centre a
+/// few pixels off shifts the blades' phase along the circles and breaks the periodicity
+/// everywhere (the circle of the duct or the lip is not exactly the fan's).
+FanShape RefineCentre(const cv::Mat& img, FanShape fan, double R, int blades, double* power) {
+  const std::vector<double> radii{0.5, 0.57, 0.64, 0.71, 0.78, 0.85};
   const int n = 8 * blades;
-  double best = BladePower(img, c, radii, blades, n);
+  double best = BladePower(img, fan, radii, blades, n);
   for (double step : {0.03 * R, 0.01 * R, 0.003 * R}) {
-    const cv::Point2d c0 = c;
+    const cv::Point2d c0 = fan.c;
     for (int dy = -3; dy <= 3; ++dy)
       for (int dx = -3; dx <= 3; ++dx) {
-        const cv::Point2d q = c0 + cv::Point2d(dx * step, dy * step);
+        FanShape q = fan;
+        q.c = c0 + cv::Point2d(dx * step, dy * step);
         const double pw = BladePower(img, q, radii, blades, n);
-        if (pw > best) best = pw, c = q;
+        if (pw > best) best = pw, fan.c = q.c;
       }
   }
   *power = best;
-  return c;
+  return fan;
+}
+
+/// Ours: the rim as an ellipse — the strongest grey-level edge along 90 rays within ±15 % of the
+/// Hough circle, cv::fitEllipse. Seen 20° off the axis the fan is an ellipse of axis ratio 0.94
+/// and its blades are not evenly spaced in image angle: circles then cross the blades obliquely
+/// and read a broken periodicity on a clear fan (renders, 1 m / 20° belief error). False when the
+/// fit is not plausible (axes within 0.7–1.3 R, centre within 0.2 R).
+bool FitRimEllipse(const cv::Mat& img, const cv::Point2d& c, double R, FanShape* fan) {
+  std::vector<cv::Point2f> pts;
+  for (int k = 0; k < 90; ++k) {
+    const double a = 2 * M_PI * k / 90, ca = std::cos(a), sa = std::sin(a);
+    double best = 0, best_r = -1;
+    float prev = 0;
+    bool have_prev = false;
+    for (double r = 0.85 * R; r <= 1.15 * R; r += 1.0) {
+      float v = 0;
+      if (!Sample(img, {c.x + r * ca, c.y + r * sa}, &v)) {
+        have_prev = false;
+        continue;
+      }
+      if (have_prev && std::abs(v - prev) > best) best = std::abs(v - prev), best_r = r - 0.5;
+      prev = v;
+      have_prev = true;
+    }
+    if (best_r > 0 && best > 8) pts.emplace_back(static_cast<float>(c.x + best_r * ca), static_cast<float>(c.y + best_r * sa));
+  }
+  if (pts.size() < 30) return false;
+  const cv::RotatedRect e = cv::fitEllipse(pts);
+  const double a = 0.5 * e.size.width, b = 0.5 * e.size.height;
+  if (std::min(a, b) < 0.7 * R || std::max(a, b) > 1.3 * R || cv::norm(cv::Point2d(e.center) - c) > 0.2 * R) return false;
+  const double th = e.angle * M_PI / 180, ct = std::cos(th), st = std::sin(th);
+  fan->c = e.center;
+  fan->A = cv::Matx22d(ct, -st, st, ct) * cv::Matx22d(a, 0, 0, b);
+  return true;
 }
 
 /// §3.6.4.3 the published centre: Canny, Hough lines in the blades annulus, the two strongest
@@ -352,8 +434,10 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
     const double score = std::abs(c[2] - rw) / rw + 0.5 * d / (delta + rw);
     if (score < best) best = score, thesis_circle = &c;
     if (++plausible > p_.max_candidates) continue;
-    const double pw = BladePower(blurred, cv::Point2d(c[0], c[1]), {0.55 * c[2], 0.7 * c[2], 0.85 * c[2]}, p_.blades,
-                                 8 * p_.blades);
+    FanShape cand;
+    cand.c = cv::Point2d(c[0], c[1]);
+    cand.A = cv::Matx22d(c[2], 0, 0, c[2]);
+    const double pw = BladePower(blurred, cand, {0.55, 0.7, 0.85}, p_.blades, 8 * p_.blades);
     if (pw > best_power) best_power = pw, chosen = &c;
   }
   if (p_.thesis_circle) chosen = thesis_circle;
@@ -404,35 +488,34 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
   t = Clock::now();
   cv::Point2d c_lines;
   const bool lines_ok = CentreFromTwoLines(eq, annulus, p_.blades, &c_lines);
+  FanShape shape;
+  shape.c = centre_w;
+  shape.A = cv::Matx22d(R, 0, 0, R);
+  const bool ellipse_ok = !p_.thesis_circles && FitRimEllipse(blurred, centre_w, R, &shape);
   double blade_power = 0;
-  const cv::Point2d c_refined = RefineCentre(eq, centre_w, R, p_.blades, &blade_power);
-  const cv::Point2d centre = p_.thesis_centre && lines_ok ? c_lines : c_refined;
+  shape = RefineCentre(eq, shape, R, p_.blades, &blade_power);
+  const cv::Point2d c_refined = shape.c;
+  if (p_.thesis_centre && lines_ok) shape.c = c_lines;
+  const cv::Point2d centre = shape.c;
   det.centre_px = Eigen::Vector2d(roi.x + centre.x / s, roi.y + centre.y / s);
   for (size_t k = 0; k < det.contour_px.size(); ++k) {
-    const double ang = 2 * M_PI * static_cast<double>(k) / static_cast<double>(det.contour_px.size());
-    det.contour_px[k] = det.centre_px + R / s * Eigen::Vector2d(std::cos(ang), std::sin(ang));
+    const cv::Point2d q = shape.At(1.0, 2 * M_PI * static_cast<double>(k) / static_cast<double>(det.contour_px.size()));
+    det.contour_px[k] = Eigen::Vector2d(roi.x + q.x / s, roi.y + q.y / s);
   }
   a.timings_s["centre"] = Seconds(t);
 
   // Concentric circles: the polar warp (rows = angle, columns = radius), one column per circle.
   t = Clock::now();
-  cv::Mat polar;
-  const int n = p_.samples_per_circle, nr = std::max(32, static_cast<int>(std::lround(R)));
-  cv::warpPolar(eq, polar, cv::Size(nr, n), centre, R, cv::INTER_LINEAR | cv::WARP_POLAR_LINEAR);
-  cv::Mat valid_polar;  // 255 where the circle's sample is inside the image (eq covers the clipped ROI)
-  cv::warpPolar(cv::Mat(eq.size(), CV_8U, cv::Scalar(255)), valid_polar, cv::Size(nr, n), centre, R,
-                cv::INTER_NEAREST | cv::WARP_POLAR_LINEAR);
-  const int per = n / p_.blades;
+  const int n = p_.samples_per_circle, per = n / p_.blades;
   int cut_sectors = 0;
   std::vector<CircleResult> res;
   for (int c = 0; c < p_.circles; ++c) {
-    const double rr = r_in + (r_out - r_in) * c / std::max(1, p_.circles - 1);
-    const int col = std::clamp(static_cast<int>(std::lround(rr / R * nr)), 0, nr - 1);
-    std::vector<float> sig(static_cast<size_t>(n));
-    for (int i = 0; i < n; ++i) sig[static_cast<size_t>(i)] = polar.at<uchar>(i, col);
+    const double f = (r_in + (r_out - r_in) * c / std::max(1, p_.circles - 1)) / R;
+    std::vector<float> sig(static_cast<size_t>(n), 0.f);
     std::vector<bool> ok(static_cast<size_t>(p_.blades), true);
     for (int i = 0; i < n; ++i)
-      if (valid_polar.at<uchar>(i, col) == 0) ok[static_cast<size_t>(std::min(p_.blades - 1, i / per))] = false;
+      if (!Sample(eq, shape.At(f, 2 * M_PI * i / n), &sig[static_cast<size_t>(i)]))
+        ok[static_cast<size_t>(std::min(p_.blades - 1, i / per))] = false;
     cut_sectors += static_cast<int>(std::count(ok.begin(), ok.end(), false));
     res.push_back(AnalyzeCircle(SmoothCircular(sig, p_.smooth_sigma), ok, p_));
   }
@@ -457,7 +540,8 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
   v.outcome = (p_.thesis_decision ? thesis_unclear : ours_unclear) ? Outcome::kIrregular : Outcome::kRegular;
   // Evidence: the broken sector over its run of circles (image pixels); else the blades annulus.
   auto to_img = [&](double rad, double ang) {
-    return Eigen::Vector2d(roi.x + (centre.x + rad * std::cos(ang)) / s, roi.y + (centre.y + rad * std::sin(ang)) / s);
+    const cv::Point2d q = shape.At(rad / R, ang);
+    return Eigen::Vector2d(roi.x + q.x / s, roi.y + q.y / s);
   };
   const double step = (r_out - r_in) / std::max(1, p_.circles - 1);
   if (used.length > 0 && v.outcome == Outcome::kIrregular) {
@@ -472,12 +556,13 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
   std::snprintf(buf, sizeof buf,
                 "%s: %s sector %d (%.0f-%.0f deg) broken on %d consecutive circles of %d (threshold %d, max sector "
                 "residual ratio to its neighbours %.2f, threshold %.2f, floor %.2f); thesis DFT: dominant bin != %d on %d consecutive circles (%s), median "
-                "peak ratio |X[%d]|/max other %.2f (min circle %.2f); centre refined %.0f px from the Hough circle's (blade power %.2f), two-lines centre %s; %.0f %% of the sectors outside the image",
+                "peak ratio |X[%d]|/max other %.2f (min circle %.2f); %s; centre refined %.0f px from the Hough circle's (blade power %.2f), two-lines centre %s; %.0f %% of the sectors outside the image",
                 v.outcome == Outcome::kIrregular ? "UNCLEAR" : "CLEAR", p_.thesis_decision ? "thesis" : "ours",
                 used.sector, 10.0 * used.sector, 10.0 * (used.sector + 1), used.length, p_.circles,
                 p_.min_consecutive_circles, max_resid, p_.sector_ratio_threshold, p_.sector_residual_threshold, p_.dft_window_periods,
                 thesis.length, thesis_unclear ? "UNCLEAR" : "CLEAR", p_.dft_window_periods,
-                ratios[ratios.size() / 2], ratios.front(), cv::norm(c_refined - centre_w) / s, blade_power,
+                ratios[ratios.size() / 2], ratios.front(), ellipse_ok ? "rim ellipse fitted" : "circles (no rim ellipse)",
+                cv::norm(c_refined - centre_w) / s, blade_power,
                 lines_ok ? (std::to_string(static_cast<int>(std::lround(cv::norm(c_lines - c_refined) / s))) + " px away").c_str()
                          : "not found",
                 100.0 * cut_sectors / (p_.circles * p_.blades));
