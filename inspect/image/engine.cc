@@ -491,7 +491,16 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
   FanShape shape;
   shape.c = centre_w;
   shape.A = cv::Matx22d(R, 0, 0, R);
-  const bool ellipse_ok = !p_.thesis_circles && FitRimEllipse(blurred, centre_w, R, &shape);
+  FanShape ellipse = shape;
+  bool ellipse_ok = !p_.thesis_circles && FitRimEllipse(blurred, centre_w, R, &ellipse);
+  // The ellipse only where it explains the blades better than the circle (a fit mixing the
+  // lip's and the duct's edges is worse than the circle).
+  const std::vector<double> probe{0.55, 0.7, 0.85};
+  if (ellipse_ok && BladePower(eq, ellipse, probe, p_.blades, 8 * p_.blades) >
+                        BladePower(eq, shape, probe, p_.blades, 8 * p_.blades))
+    shape = ellipse;
+  else
+    ellipse_ok = false;
   double blade_power = 0;
   shape = RefineCentre(eq, shape, R, p_.blades, &blade_power);
   const cv::Point2d c_refined = shape.c;
