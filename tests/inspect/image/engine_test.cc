@@ -237,8 +237,8 @@ TEST(EngineDev, OverlaysOfRenders) {
     draw(a.detection.contour_px, cv::Scalar(0, 255, 0), 2);
     for (const auto& e : a.evidence) draw(e.roi, cv::Scalar(0, 0, 255), 3);
     cv::Mat small;
-    cv::resize(bgr, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
-    cv::imwrite((fs::path(d) / "engine_overlay.png").string(), small);
+    cv::resize(bgr, small, cv::Size(), 0.25, 0.25, cv::INTER_AREA);
+    cv::imwrite((fs::path(d) / "engine_overlay.png").string(), small, {cv::IMWRITE_PNG_COMPRESSION, 9});
   }
 }
 
