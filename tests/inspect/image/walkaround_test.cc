@@ -166,10 +166,10 @@ TEST(Acquisition, SameImagesSameDecisions) {
 
 TEST(Acquisition, ItemsWithoutInspectorAndBadInput) {
   EXPECT_TRUE(HasImageInspector(ItemType::kOxygenBay));
-  EXPECT_FALSE(HasImageInspector(ItemType::kEngine));
-  EXPECT_FALSE(HasImageInspector(ItemType::kTyre));
+  EXPECT_TRUE(HasImageInspector(ItemType::kEngine));
+  EXPECT_FALSE(HasImageInspector(ItemType::kPitotProbe));
   const testing::TestPrior& P = Prior();
-  ItemAcquisition eng(P.prior, P.AtCheckpoint("P3"), "P3", "engine_left");
+  ItemAcquisition eng(P.prior, P.AtCheckpoint("P3"), "P3", "pitot_left_fwd");  // no inspector yet
   const auto r = eng.Next(nullptr);
   EXPECT_TRUE(r.done);
   ASSERT_FALSE(eng.result().verdicts.empty());
