@@ -488,6 +488,8 @@ ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& v
   t = Clock::now();
   cv::Point2d c_lines;
   const bool lines_ok = CentreFromTwoLines(eq, annulus, p_.blades, &c_lines);
+  a.timings_s["centre_lines"] = Seconds(t);  // the thesis's two-lines centre (reported only)
+  t = Clock::now();
   FanShape shape;
   shape.c = centre_w;
   shape.A = cv::Matx22d(R, 0, 0, R);
