@@ -7,6 +7,9 @@
 //     (the acquisition replayed from the recorded images). Its counters give the per-image
 //     inspector time (target ≤ 50 ms per 1920×1080 image) and the per-stage split.
 //
+//   BM_EngineRobotSide: the same for the engine at P6 (thesis §3.6.4; arg 0 clear, 1 missing
+//     blade): Hough circle, centre refinement, the concentric circles and their DFT / sector tests.
+//
 //   build/bench/preflight_walkaround_bench
 #include <benchmark/benchmark.h>
 
@@ -24,11 +27,10 @@
 namespace preflight {
 namespace {
 
-CaseRecord OxygenBayCase(const std::string& state) {
-  const std::string yaml = std::string("version: 1\nseed: 3\nrobot:\n  checkpoints: [P3]\n"
-                                       "  pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}\n"
-                                       "items:\n  oxygen_bay: ") +
-                           state + "\nenvironment: {site: tarmac, time: day, sky: clear}\n";
+CaseRecord ItemCase(const std::string& checkpoint, const std::string& item, const std::string& state) {
+  const std::string yaml = "version: 1\nseed: 3\nrobot:\n  checkpoints: [" + checkpoint + "]\n" +
+                           "  pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}\n" + "items:\n  " +
+                           item + ": " + state + "\nenvironment: {site: tarmac, time: day, sky: clear}\n";
   return CaseFromSpec(LoadScenarioText(yaml, "bench.yaml"), 3);
 }
 
@@ -43,7 +45,9 @@ struct Fixture {
   RobotPrior prior;
   PtzCameraConfig camera;
   ViewRenderer renderer{LoopRasterOptions()};
-  explicit Fixture(const std::string& state) : record(OxygenBayCase(state)), prior(MakeRobotPrior(record)) {
+  std::string checkpoint, item;
+  Fixture(const std::string& state, const std::string& cp = "P3", const std::string& id = "oxygen_bay")
+      : record(ItemCase(cp, id, state)), prior(MakeRobotPrior(record)), checkpoint(cp), item(id) {
     camera = WorldPtzCamera(record.world);
     renderer.SetCase(record);
   }
@@ -115,6 +119,17 @@ void BM_StaticPortRobotSide(benchmark::State& state) {
   ReplayRobotSide(state, prior, record, "P4", "static_port_left_fwd", rec, o.acquisition);
 }
 BENCHMARK(BM_StaticPortRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
+// The engine inspector (thesis §3.6.4, issue 17): the robot's side alone on the left engine at P6
+// (Arg 0 clear, 1 a missing blade), clear day, believed pose within 0.5 m / 5°.
+void BM_EngineRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "{state: missing_blade, blade_index: 5}" : "clear", "P6", "engine_left");
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
+  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+}
+BENCHMARK(BM_EngineRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
 }  // namespace
 }  // namespace preflight

@@ -76,5 +76,7 @@ std::unique_ptr<ItemInspector> MakeImageInspector(ItemType type);
 std::unique_ptr<ItemInspector> MakeOxygenBayInspector();
 /// Static port (thesis §3.7.1), inspect/image/static_port.cc.
 std::unique_ptr<ItemInspector> MakeStaticPortInspector();
+/// Engine (thesis §3.6.4), inspect/image/engine.cc.
+std::unique_ptr<ItemInspector> MakeEngineInspector();
 
 }  // namespace preflight
