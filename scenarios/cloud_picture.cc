@@ -659,7 +659,22 @@ std::string CloudPicturePng(const CloudPicture& picture) {
 
 std::string CloudHeightMapPng(const std::vector<Eigen::Vector3f>& points_S, const std::vector<CloudPictureMark>& marks,
                               const CloudPictureOptions& options) {
-  return CloudPicturePng(RenderCloudPicture(points_S, marks, options));
+  Validate(marks, options);
+  size_t n = 0;
+  for (const Eigen::Vector3f& p : points_S) n += p.allFinite() ? 1 : 0;
+  if (n >= kMinPoints) return CloudPicturePng(RenderCloudPicture(points_S, marks, options));
+  // A scan that saw (almost) nothing (a close-up whose rig aimed off the skin, a target out of
+  // range) still gets its picture: a dark panel that says so, instead of failing the run.
+  CloudPicture pic;
+  pic.width_px = options.width_px;
+  pic.height_px = std::max(64, options.width_px / 4);
+  cv::Mat img(pic.height_px, pic.width_px, CV_8UC3, cv::Scalar(72, 72, 72));
+  if (!options.title.empty()) DrawText(img, options.title, cv::Point(8, 24), 0.55, cv::Scalar(255, 255, 255), 1);
+  DrawText(img, "no height map: the cloud has " + std::to_string(n) + " finite points (at least " +
+                    std::to_string(kMinPoints) + " needed)",
+           cv::Point(8, pic.height_px / 2 + 8), 0.55, cv::Scalar(230, 230, 230), 1);
+  pic.rgb.assign(img.data, img.data + img.total() * 3);
+  return CloudPicturePng(pic);
 }
 
 }  // namespace preflight

@@ -84,8 +84,10 @@ CloudPicture RenderCloudPicture(const std::vector<Eigen::Vector3f>& points_S, co
 std::string CloudPicturePng(const CloudPicture& picture);
 
 /// PNG bytes of the height map: CloudPicturePng(RenderCloudPicture(...)). Deterministic (same
-/// inputs, same bytes). Pixels no point falls in (beyond small gaps) are dark grey.
-/// @throws InputError as RenderCloudPicture.
+/// inputs, same bytes). Pixels no point falls in (beyond small gaps) are dark grey. A cloud with
+/// fewer than 10 finite points (a scan that saw nothing) gives a dark panel with the title and
+/// "no height map: the cloud has N finite points" instead of an error.
+/// @throws InputError for an invalid option or mark, or a cloud with no extent (RenderCloudPicture).
 std::string CloudHeightMapPng(const std::vector<Eigen::Vector3f>& points_S, const std::vector<CloudPictureMark>& marks,
                               const CloudPictureOptions& options = {});
 

@@ -368,6 +368,24 @@ std::string ErrorOf(F&& f) {
   return "(no InputError)";
 }
 
+TEST(CloudPicture, ACloudThatSawNothingGetsAPanelNotAnError) {
+  // A close-up that aimed off the skin: points, but none finite (or none at all).
+  CloudPictureOptions o;
+  o.title = "case-000001 / S1 (survey defect 0: not covered)";
+  for (const std::vector<Eigen::Vector3f>& pts :
+       {std::vector<Eigen::Vector3f>(500, Eigen::Vector3f(NAN, NAN, NAN)), std::vector<Eigen::Vector3f>{}}) {
+    const std::string png = CloudHeightMapPng(pts, {}, o);
+    const cv::Mat img = cv::imdecode(cv::Mat(1, static_cast<int>(png.size()), CV_8UC1, const_cast<char*>(png.data())),
+                                     cv::IMREAD_COLOR);
+    ASSERT_FALSE(img.empty());
+    EXPECT_EQ(img.cols, o.width_px);
+    EXPECT_EQ(png, CloudHeightMapPng(pts, {}, o));  // deterministic
+  }
+  // Invalid options are still errors.
+  o.width_px = 10;
+  EXPECT_THROW(CloudHeightMapPng({}, {}, o), InputError);
+}
+
 TEST(CloudPicture, ErrorsNameTheProblem) {
   const SkinSpec s;
   const auto pts = MakeSkin(s);
