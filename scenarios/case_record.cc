@@ -166,11 +166,10 @@ struct In {
         a.emplace();
         in.Value(*it, Join(path, key), *a);
         in.Check(spec, Join(path, key), *a);
-      } else if (j.find(key) == j.end() && AddedLater(Join(path, key))) {
-        // A record written before the key existed: the value it ran with (the default, unless
-        // the key came with a default that changes what such a record did).
+      } else if (const AddedKey* added = j.find(key) == j.end() ? AddedLater(Join(path, key)) : nullptr) {
+        // A record written before the key existed: the value it ran with.
         if constexpr (std::is_same_v<A, double>) {
-          if (Join(path, key) == "world.camera.veiling_glare") a = 0.0;  // issue 23: no glare before it
+          if (added->has_ran_with) a = added->ran_with;
         }
         return;
       } else {
@@ -208,16 +207,22 @@ struct In {
     // Sections check their own fields as they are read.
   }
   /// Keys added to the case format after records were first written (and frozen). A record
-  /// without one reads it as the field's default, which is what that record ran with; every
-  /// other key stays required.
-  static bool AddedLater(const std::string& key_path) {
-    static const char* const kAdded[] = {
-        "world.camera.defocus_settles_after",  // issue 16: the auto-focus settles; default 0 = never
-        "world.camera.veiling_glare",          // issue 23: veiling glare; records before it ran with 0
+  /// without one reads it as what that record ran with: the field's default, or `ran_with` when
+  /// the key came with a default that changes what such a record did; every other key stays
+  /// required.
+  struct AddedKey {
+    const char* path;
+    bool has_ran_with;
+    double ran_with;
+  };
+  static const AddedKey* AddedLater(const std::string& key_path) {
+    static const AddedKey kAdded[] = {
+        {"world.camera.defocus_settles_after", false, 0},  // issue 16: the auto-focus settles; default 0 = never
+        {"world.camera.veiling_glare", true, 0.0},         // issue 23: default 0.25; records before it ran without
     };
-    for (const char* k : kAdded)
-      if (key_path == k) return true;
-    return false;
+    for (const AddedKey& k : kAdded)
+      if (key_path == k.path) return &k;
+    return nullptr;
   }
 
   std::vector<SampledValue> Sampled(const json& j, const std::string& path) const {
