@@ -20,10 +20,14 @@
 
 #include "inspect/image/cad_projection.h"
 #include "inspect/image/image_internal.h"
+#include "inspect/image/inspector_internal.h"
 #include "inspect/image/item_inspector.h"
 
 namespace preflight {
 namespace {
+
+using image::Clock;
+using image::Seconds;
 
 /// Parameters: the thesis's where it gives them, else ours with the reason.
 struct EngineParams {
@@ -57,13 +61,9 @@ struct EngineParams {
   /// at least this many consecutive circles (of `circles`, a quarter of the blade span) = UNCLEAR.
   int min_consecutive_circles = 6;
   bool thesis_decision = false;     ///< decide by the thesis's DFT statistic (the published baseline)
-  bool thesis_centre = false;
-  bool thesis_circles = false;      ///< sample image circles (published) instead of the fitted rim ellipse's       ///< centre from two Hough lines ≈ 10° apart (published) instead of the circle's
+  bool thesis_centre = false;       ///< blade centre from two Hough lines ≈ 10° apart (published) instead of the circle's
+  bool thesis_circles = false;      ///< sample image circles (published) instead of the fitted rim ellipse's
 };
-
-double Seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// Smallest enclosing circle of a projected outline (pixels).
 bool OutlineCircle(const ProjectedItem& p, cv::Point2f* c, float* r) {
@@ -350,21 +350,15 @@ class EngineInspector : public ItemInspector {
 };
 
 ViewAnalysis EngineInspector::Analyze(const ItemContext& ctx, const ViewInput& view) const {
-  using Clock = std::chrono::steady_clock;
   const auto t_all = Clock::now();
   ViewAnalysis a;
   const PtzCameraConfig& cam = *ctx.prior->camera;
   const CatalogItem& item = *ctx.item;
-  const CameraIntrinsics& K = cam.IntrinsicsAt(view.commanded.zoom);
   Detection& det = a.detection;
-  if (!view.image || !view.image->IsWellFormed() || view.image->width != K.width || view.image->height != K.height) {
-    det.reason = "image missing or not of the calibrated size";
-    return a;
-  }
+  image::OpenedView opened;
+  if (!image::OpenView(ctx, view, /*need_rgb=*/false, &a, &opened)) return a;
+  const cv::Mat& gray = opened.gray;
   auto t = Clock::now();
-  const cv::Mat gray = image::ToGray(*view.image);
-  a.sharpness = image::Sharpness(gray);
-  a.timings_s["grey"] = Seconds(t);
 
   // §2.6: the cowling, the fan and the spinner projected from the believed pose.
   t = Clock::now();

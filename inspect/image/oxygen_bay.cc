@@ -10,11 +10,15 @@
 
 #include "inspect/image/cad_projection.h"
 #include "inspect/image/image_internal.h"
+#include "inspect/image/inspector_internal.h"
 #include "inspect/image/item_inspector.h"
 #include "sim/pointing.h"
 
 namespace preflight {
 namespace {
+
+using image::Clock;
+using image::Seconds;
 
 using image::ToCvPoints;
 using image::ToEigen;
@@ -59,10 +63,6 @@ struct OxygenBayParams {
   double handle_length_tolerance = 0.05;  ///< |handle/recess length − CAD flush ratio| beyond this = unlatched
 };
 
-double Seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 double RotationAngle(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle(); }
 
 class OxygenBayInspector : public ItemInspector {
@@ -76,22 +76,16 @@ class OxygenBayInspector : public ItemInspector {
 };
 
 ViewAnalysis OxygenBayInspector::Analyze(const ItemContext& ctx, const ViewInput& view) const {
-  using Clock = std::chrono::steady_clock;
   const auto t_all = Clock::now();
   ViewAnalysis a;
   const PtzCameraConfig& cam = *ctx.prior->camera;
   const CatalogItem& item = *ctx.item;
-  const CameraIntrinsics& K = cam.IntrinsicsAt(view.commanded.zoom);
   Detection& det = a.detection;
-  if (!view.image || !view.image->IsWellFormed() || view.image->width != K.width || view.image->height != K.height) {
-    det.reason = "image missing or not of the calibrated size";
-    return a;
-  }
-
+  image::OpenedView opened;
+  if (!image::OpenView(ctx, view, /*need_rgb=*/false, &a, &opened)) return a;
+  const CameraIntrinsics& K = *opened.K;
+  const cv::Mat& gray = opened.gray;
   auto t = Clock::now();
-  const cv::Mat gray = image::ToGray(*view.image);
-  a.sharpness = image::Sharpness(gray);
-  a.timings_s["grey"] = Seconds(t);
 
   // §2.6 / §3.6.1.4: the query shape, the CAD door + handle projected from the prior pose.
   t = Clock::now();

@@ -17,10 +17,14 @@
 
 #include "inspect/image/cad_projection.h"
 #include "inspect/image/image_internal.h"
+#include "inspect/image/inspector_internal.h"
 #include "inspect/image/item_inspector.h"
 
 namespace preflight {
 namespace {
+
+using image::Clock;
+using image::Seconds;
 
 using image::ToCvPoints;
 using image::ToEigen;
@@ -75,10 +79,6 @@ struct StaticPortParams {
   /// Eq. 3.9 score above which the best frame is "not found".
   double max_shape_score = 2.0;
 };
-
-double Seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 double Elongation(const std::vector<cv::Point>& c) {
   const cv::RotatedRect r = cv::minAreaRect(c);
@@ -229,26 +229,15 @@ class StaticPortInspector : public ItemInspector {
 };
 
 ViewAnalysis StaticPortInspector::Analyze(const ItemContext& ctx, const ViewInput& view) const {
-  using Clock = std::chrono::steady_clock;
   const auto t_all = Clock::now();
   ViewAnalysis a;
   const PtzCameraConfig& cam = *ctx.prior->camera;
   const CatalogItem& item = *ctx.item;
-  const CameraIntrinsics& K = cam.IntrinsicsAt(view.commanded.zoom);
   Detection& det = a.detection;
-  if (!view.image || !view.image->IsWellFormed() || view.image->channels != 3 || view.image->width != K.width ||
-      view.image->height != K.height) {
-    det.reason = "image missing, not RGB or not of the calibrated size";
-    return a;
-  }
-  const cv::Mat rgb = image::WrapImage(*view.image);
+  image::OpenedView opened;
+  if (!image::OpenView(ctx, view, /*need_rgb=*/true, &a, &opened)) return a;
+  const cv::Mat& rgb = opened.rgb;
   auto t = Clock::now();
-  {
-    cv::Mat gray;
-    cv::cvtColor(rgb, gray, cv::COLOR_RGB2GRAY);
-    a.sharpness = image::Sharpness(gray);
-  }
-  a.timings_s["grey"] = Seconds(t);
 
   // §2.6: the frame projected from the prior pose (the query shape), and every static port of the
   // catalog (the pattern the common offset must explain).
