@@ -18,6 +18,8 @@ option(PREFLIGHT_BUILD_BENCH "Build Google Benchmark programs" ON)
 # tools/build.sh (both README commands, hence CI) turns warnings into errors; a plain cmake does not.
 option(PREFLIGHT_WERROR "Treat compiler warnings as errors" OFF)
 
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(PreflightVersion)
 
@@ -62,9 +64,13 @@ endif()
 function(preflight_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
-  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
-  target_link_libraries(${name} PUBLIC ${ARG_PUBLIC} PRIVATE preflight_warnings ${ARG_PRIVATE})
-  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                             $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated> $<INSTALL_INTERFACE:include/preflight>)
+  target_link_libraries(${name} PUBLIC ${ARG_PUBLIC} PRIVATE $<BUILD_INTERFACE:preflight_warnings> ${ARG_PRIVATE})
+  # Installed as preflight::<module> (preflight_inspect -> preflight::inspect), see "Package" below.
+  string(REPLACE "preflight_" "" _export_name ${name})
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${_export_name})
+  install(TARGETS ${name} EXPORT preflightTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endfunction()
 
 add_subdirectory(sim)
@@ -73,6 +79,27 @@ add_subdirectory(render)
 add_subdirectory(inspect)
 add_subdirectory(scenarios)
 add_subdirectory(tools)
+
+# Package: `cmake --install build --prefix P` installs the `preflight` command, the libraries
+# (preflight::sim, ::assets, ::render, ::inspect, ::scenarios), their headers under
+# P/include/preflight (included as "inspect/cloud/fuselage_inspector.h", as in this tree) and a
+# package config, so another CMake project links the inspectors or the harness with
+#   find_package(preflight REQUIRED)  target_link_libraries(app PRIVATE preflight::inspect)
+# (tests/package/: ctest package/FindPackageConsumer builds and runs such a project).
+install(TARGETS preflight RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+foreach(_module sim assets render inspect scenarios)
+  install(DIRECTORY ${_module}/ DESTINATION include/preflight/${_module} FILES_MATCHING PATTERN "*.h"
+          PATTERN "examples" EXCLUDE)
+endforeach()
+install(FILES ${PROJECT_BINARY_DIR}/generated/preflight_version.h ${PROJECT_BINARY_DIR}/generated/preflight_deps.h
+        DESTINATION include/preflight)
+set(_pkg_dir ${CMAKE_INSTALL_LIBDIR}/cmake/preflight)
+install(EXPORT preflightTargets NAMESPACE preflight:: DESTINATION ${_pkg_dir})
+configure_package_config_file(${CMAKE_CURRENT_SOURCE_DIR}/cmake/preflightConfig.cmake.in
+                              ${PROJECT_BINARY_DIR}/preflightConfig.cmake INSTALL_DESTINATION ${_pkg_dir})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/preflightConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/preflightConfig.cmake ${PROJECT_BINARY_DIR}/preflightConfigVersion.cmake
+        DESTINATION ${_pkg_dir})
 
 if(PREFLIGHT_BUILD_TESTS)
   enable_testing()

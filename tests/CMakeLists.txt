@@ -132,6 +132,13 @@ if(TARGET preflight)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/dataset_resume_kill_test.sh $<TARGET_FILE:preflight>
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/dataset_resume_kill)
 endif()
+# The install tree is a package another CMake project can use (find_package(preflight)).
+if(TARGET preflight AND TARGET preflight_scenarios)
+  add_test(NAME package/FindPackageConsumer
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/find_package_test.sh ${PROJECT_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/package_consumer)
+  set_tests_properties(package/FindPackageConsumer PROPERTIES TIMEOUT 600)
+endif()
 # The --clouds test reads the PCD files with PCL's own reader.
 if(TARGET tools_dataset_cloud_test)
   target_include_directories(tools_dataset_cloud_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
