@@ -61,6 +61,7 @@ const std::vector<MetricField>& Fields() {
       PREFLIGHT_INT(closeups),
       PREFLIGHT_INT(closeups_merged),
       PREFLIGHT_INT(closeups_refuted),
+      PREFLIGHT_INT(survey_retakes),
       PREFLIGHT_DBL(scan_mean_s),
       PREFLIGHT_DBL(inspect_mean_s),
       PREFLIGHT_DBL(inspect_max_s),
@@ -192,6 +193,7 @@ RunMetrics Aggregate(const std::vector<CloudScore>& clouds, const std::vector<De
     m.closeups += c.closeups;
     m.closeups_merged += c.closeups_merged;
     m.closeups_refuted += c.closeups_refuted;
+    m.survey_retakes += c.survey_shots - 1;
     d1 += c.d1_s, d2 += c.d2_s, d3 += c.d3_s, d4 += c.d4_s;
     c1 += c.c1_s, c2 += c.c2_s, c3 += c.c3_s, c4 += c.c4_s;
     m.inspect_max_s = std::max(m.inspect_max_s, c.inspect_s);
@@ -447,6 +449,9 @@ std::string MetricsJson(const MetricsProvenance& provenance, const RunMetrics& m
                     {"inspect_s", Num(c.inspect_s)}}}});
     // Only when a close-up went unmerged, so the clouds of earlier outputs keep their bytes.
     if (!c.closeup_notes.empty()) cs.back()["closeup_notes"] = c.closeup_notes;
+    // Likewise only for a survey taken again or that saw nothing (issue 22).
+    if (c.survey_shots != 1) cs.back()["survey_shots"] = c.survey_shots;
+    if (!c.survey_notes.empty()) cs.back()["survey_notes"] = c.survey_notes;
   }
   j["clouds"] = std::move(cs);
   Json ds = Json::array();

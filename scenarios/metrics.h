@@ -85,6 +85,11 @@ struct CloudScore {
   /// One line per close-up that was neither merged nor refuted: which survey defect, the
   /// outcome and why (issue 22: a close-up that cannot be made says so).
   std::vector<std::string> closeup_notes;
+  /// Issue 22: survey shots taken for this cloud (1 = the first was kept; the cloud is the
+  /// last one's), and one line per decision when there was more than one shot or the last saw
+  /// nothing ("shot 1: 0 points (< 500): searching 0.45 m farther back").
+  int survey_shots = 1;
+  std::vector<std::string> survey_notes;
   /// Wall time (s): scan simulation, and the inspector's stages.
   double scan_s = 0;
   double closeup_s = 0;         ///< close-up scans + inspections, wall time (s)
@@ -128,6 +133,7 @@ struct RunMetrics {
   int closeups = 0;
   int closeups_merged = 0;
   int closeups_refuted = 0;
+  int survey_retakes = 0;       ///< survey shots beyond the first, over all clouds (issue 22)
   /// Mean wall time per cloud (s) of the scan and of each inspector stage, and the max total.
   double scan_mean_s = 0, inspect_mean_s = 0, inspect_max_s = 0, closeup_mean_s = 0;
   double d1_mean_s = 0, d2_mean_s = 0, d3_mean_s = 0, d4_mean_s = 0;

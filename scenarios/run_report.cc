@@ -236,6 +236,8 @@ void PutCloud(Writer& w, const CloudScore& c, bool zero) {
     w.I(v);
   w.D(c.angle_threshold_deg);
   w.I(c.closeups), w.I(c.closeups_merged), w.I(c.closeups_refuted);
+  // The notes too: the merged metrics.json must equal the one-process sweep's.
+  w.SV(c.closeup_notes), w.I(c.survey_shots), w.SV(c.survey_notes);
   for (double v : {c.scan_s, c.closeup_s, c.d1_s, c.d2_s, c.d3_s, c.d4_s, c.c1_s, c.c2_s, c.c3_s, c.c4_s, c.inspect_s})
     w.D(T(v));
 }
@@ -247,6 +249,7 @@ CloudScore GetCloud(Reader& r) {
     *v = r.Int();
   c.angle_threshold_deg = r.D();
   c.closeups = r.Int(), c.closeups_merged = r.Int(), c.closeups_refuted = r.Int();
+  c.closeup_notes = r.SV(), c.survey_shots = r.Int(), c.survey_notes = r.SV();
   for (double* v : {&c.scan_s, &c.closeup_s, &c.d1_s, &c.d2_s, &c.d3_s, &c.d4_s, &c.c1_s, &c.c2_s, &c.c3_s, &c.c4_s,
                     &c.inspect_s})
     *v = r.D();
@@ -312,6 +315,11 @@ std::string RunOptionsJson(const RunOptions& o) {
                   {"standoff_m", o.closeup.standoff},
                   {"max_size_m", o.closeup.max_size},
                   {"match_radius_m", o.closeup.match_radius}};
+  j["survey"] = {{"enabled", o.survey.enabled},
+                 {"max_shots", o.survey.max_shots},
+                 {"range_tolerance_m", o.survey.range_tolerance},
+                 {"min_points", o.survey.min_points},
+                 {"search_step_m", o.survey.search_step}};
   const AcquisitionOptions& w = o.walkaround_options.acquisition;
   j["walkaround"] = {{"enabled", o.walkaround},
                      {"wide_zoom", w.wide_zoom},
@@ -326,6 +334,28 @@ std::string RunOptionsJson(const RunOptions& o) {
   return j.dump();
 }
 
+namespace {
+
+// The optional block `name` of a record's run_options: nullptr when absent; else checked to be an
+// object with only `keys`, every one present when `all_required` (InputError naming the key).
+const ordered_json* OptionsBlock(const ordered_json& j, const std::string& name, const std::vector<std::string>& keys,
+                                 bool all_required, const std::string& source) {
+  if (!j.contains(name)) return nullptr;
+  const ordered_json& b = j[name];
+  std::string valid;
+  for (const auto& k : keys) valid += (valid.empty() ? "" : ", ") + k;
+  if (!b.is_object()) throw InputError(source + ": run_options." + name + ": not an object (keys: " + valid + ")");
+  for (auto it = b.begin(); it != b.end(); ++it)
+    if (std::find(keys.begin(), keys.end(), it.key()) == keys.end())
+      throw InputError(source + ": run_options." + name + "." + it.key() + ": unknown key (valid: " + valid + ")");
+  if (all_required)
+    for (const auto& k : keys)
+      if (!b.contains(k)) throw InputError(source + ": run_options." + name + "." + k + ": missing");
+  return &b;
+}
+
+}  // namespace
+
 RunOptions RunOptionsFromJson(const std::string& text, const std::string& source) {
   RunOptions o;
   ordered_json j;
@@ -338,22 +368,35 @@ RunOptions RunOptionsFromJson(const std::string& text, const std::string& source
                                          "alpha_study_deg"};
   for (auto it = j.begin(); it != j.end(); ++it)
     if (std::find(keys.begin(), keys.end(), it.key()) == keys.end() && it.key() != "closeup" &&
-        it.key() != "walkaround")
+        it.key() != "walkaround" && it.key() != "survey")
       throw InputError(source + ": run_options." + it.key() +
                        ": unknown key (valid: mode, reference, angle_threshold_deg, depth_err_limit_pct, "
-                       "alpha_study_deg, closeup, walkaround)");
+                       "alpha_study_deg, closeup, survey, walkaround)");
+  // "survey" is optional: a record written before the survey retakes (issue 22) has none and
+  // replays with the first shot only, as it ran.
+  o.survey.enabled = false;
+  if (const ordered_json* sb = OptionsBlock(
+          j, "survey", {"enabled", "max_shots", "range_tolerance_m", "min_points", "search_step_m"}, true, source)) {
+    const ordered_json& c = *sb;
+    try {
+      o.survey.enabled = c["enabled"].get<bool>();
+      o.survey.max_shots = c["max_shots"].get<int>();
+      o.survey.range_tolerance = c["range_tolerance_m"].get<double>();
+      o.survey.min_points = c["min_points"].get<int>();
+      o.survey.search_step = c["search_step_m"].get<double>();
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(source + ": run_options.survey: wrong type: " + e.what());
+    }
+    std::string err;
+    if (!o.survey.IsValid(&err)) throw InputError(source + ": run_options." + err);
+  }
   // "walkaround" is optional: a record written before the walk-around replays with its defaults.
-  if (j.contains("walkaround")) {
-    const ordered_json& w = j["walkaround"];
-    const std::vector<std::string> wk = {"enabled",         "wide_zoom",    "recentre",          "max_images",
-                                         "refocus_retries", "min_sharpness", "pose_error_m",     "heading_error_deg",
-                                         "reacquire_pan_deg", "max_reacquisitions"};
-    if (!w.is_object()) throw InputError(source + ": run_options.walkaround: not an object");
-    for (auto it = w.begin(); it != w.end(); ++it)
-      if (std::find(wk.begin(), wk.end(), it.key()) == wk.end())
-        throw InputError(source + ": run_options.walkaround." + it.key() +
-                         ": unknown key (valid: enabled, wide_zoom, recentre, max_images, refocus_retries, "
-                         "min_sharpness, pose_error_m, heading_error_deg, reacquire_pan_deg, max_reacquisitions)");
+  if (const ordered_json* wb = OptionsBlock(j, "walkaround",
+                                            {"enabled", "wide_zoom", "recentre", "max_images", "refocus_retries",
+                                             "min_sharpness", "pose_error_m", "heading_error_deg", "reacquire_pan_deg",
+                                             "max_reacquisitions"},
+                                            false, source)) {
+    const ordered_json& w = *wb;
     // Keys absent from a record take their defaults (keys were added to the block over time).
     try {
       AcquisitionOptions& a = o.walkaround_options.acquisition;
@@ -374,16 +417,9 @@ RunOptions RunOptionsFromJson(const std::string& text, const std::string& source
   // "closeup" is optional: a record written before E9 has none, and replays without close-ups,
   // as it ran.
   o.closeup.enabled = false;
-  if (j.contains("closeup")) {
-    const ordered_json& c = j["closeup"];
-    const std::vector<std::string> ck = {"enabled", "standoff_m", "max_size_m", "match_radius_m"};
-    if (!c.is_object()) throw InputError(source + ": run_options.closeup: not an object (keys: enabled, standoff_m, max_size_m, match_radius_m)");
-    for (auto it = c.begin(); it != c.end(); ++it)
-      if (std::find(ck.begin(), ck.end(), it.key()) == ck.end())
-        throw InputError(source + ": run_options.closeup." + it.key() +
-                         ": unknown key (valid: enabled, standoff_m, max_size_m, match_radius_m)");
-    for (const auto& k : ck)
-      if (!c.contains(k)) throw InputError(source + ": run_options.closeup." + k + ": missing");
+  if (const ordered_json* cb =
+          OptionsBlock(j, "closeup", {"enabled", "standoff_m", "max_size_m", "match_radius_m"}, true, source)) {
+    const ordered_json& c = *cb;
     try {
       o.closeup.enabled = c["enabled"].get<bool>();
       o.closeup.standoff = c["standoff_m"].get<double>();

@@ -223,6 +223,7 @@ RunOptions::RunOptions() : inspector(OptionsForScanner(BuiltinScannerRig())) {
 bool RunOptions::IsValid(std::string* error) const {
   if (!inspector.IsValid(error)) return false;
   if (!closeup.IsValid(error)) return false;
+  if (!survey.IsValid(error)) return false;
   if (!walkaround_options.IsValid(error)) return false;
   if (!(depth_err_limit_pct > 0 && std::isfinite(depth_err_limit_pct))) {
     if (error) *error = "depth error limit " + std::to_string(depth_err_limit_pct) + " % must be > 0";
@@ -454,6 +455,9 @@ std::string VerdictJson(const CloudInspectionResult& v) {
   j["spacing_m"] = v.spacing;
   j["smoothed_noise_m"] = v.smoothed_noise;
   j["mean_normal_S"] = vec(v.mean_normal_S);
+  if (v.reference_registered)  // only then: earlier verdicts keep their bytes
+    j["reference_registration"] = {{"translation_m", v.registration_translation},
+                                   {"rotation_deg", v.registration_rotation / kDegToRad}};
   ordered_json ds = ordered_json::array();
   for (const CloudDefect& d : v.defects) {
     ordered_json e;
@@ -570,17 +574,54 @@ void Runner::RunScans(const CaseRecord& record, const std::string& case_id, cons
     so.plan.request.num_threads = options_.scan_threads;
     auto t0 = Clock::now();
     so.scan = c.scanner->Scan(so.plan.request);
-    const double scan_s = Seconds(t0);
 
     // What the robot has: the cloud in S, the believed pose, the scanner datasheet, the CAD.
-    const std::vector<Eigen::Vector3d> pts = PointsOf(so.scan.cloud);
+    std::vector<Eigen::Vector3d> pts = PointsOf(so.scan.cloud);
+    // Issue 22: the survey re-planned from the range it measured (inspect/cloud/survey.h decides;
+    // the harness drives and scans). The last shot is the survey that is inspected and scored.
+    {
+      const ScanPlan first = so.plan;
+      const double cos_incidence = std::cos(first.aim.incidence);
+      auto shot_of = [&](const ScanPlan& p, double skin_offset) {
+        SurveyShot s;
+        s.points = static_cast<int>(pts.size());
+        s.commanded_standoff = p.aim.range;
+        s.measured_range = MedianRange(pts);
+        s.skin_offset = skin_offset;
+        return s;
+      };
+      std::vector<SurveyShot> shots{shot_of(first, 0.0)};
+      for (;;) {
+        const SurveyDecision d = NextSurveyShot(shots, cos_incidence, options_.survey);
+        if (!d.retake) {
+          if (shots.size() > 1 || static_cast<int>(pts.size()) < options_.survey.min_points)
+            so.score.survey_notes.push_back("shot " + std::to_string(shots.size()) + ": " + d.reason);
+          break;
+        }
+        ScanPlan next = PlanSurveyRetake(world, record.seed, first, d.skin_offset, static_cast<int>(shots.size()));
+        so.score.survey_notes.push_back("shot " + std::to_string(shots.size()) + ": " + d.reason);
+        if (!next.aim.reachable) {
+          so.score.survey_notes.push_back("shot " + std::to_string(shots.size() + 1) + " not taken: " + next.aim.reason);
+          break;
+        }
+        next.request.num_threads = options_.scan_threads;
+        so.plan = std::move(next);
+        so.scan = c.scanner->Scan(so.plan.request);
+        pts = PointsOf(so.scan.cloud);
+        shots.push_back(shot_of(so.plan, d.skin_offset));
+      }
+      so.survey_shots = shots;
+    }
+    const double scan_s = Seconds(t0);
     const bool use_ref = options_.reference == ReferencePolicy::kAlways ||
                          (options_.reference == ReferencePolicy::kRadome && target.p_A.x() < cad->nose_end_x());
     ReferenceSurface ref;
     if (use_ref)
       ref = [cad](const Eigen::Vector3d& p_A) -> std::optional<double> {
         const double d = cad->SignedDistance(p_A);
-        if (!(std::abs(d) < 0.1)) return std::nullopt;
+        // Out to 0.6 m: the inspector takes heights within 0.1 m and registers a believed pose
+        // that is farther off (E2b, issue 22).
+        if (!(std::abs(d) < 0.6)) return std::nullopt;
         return d;
       };
     so.verdict = inspector.Inspect(pts, so.plan.request.X_AS_believed, ref);
@@ -621,8 +662,11 @@ void Runner::RunScans(const CaseRecord& record, const std::string& case_id, cons
     std::sort(refuted.rbegin(), refuted.rend());
     for (int i : refuted) so.verdict.defects.erase(so.verdict.defects.begin() + i);
     const double closeup_s = Seconds(t_cu);
+    std::vector<std::string> survey_notes = std::move(so.score.survey_notes);
     ScoreScan(case_id, so.plan, so.scan, so.verdict, options_, c.scanner.get(), &so.score, &so.defects,
               &so.failures);
+    so.score.survey_shots = static_cast<int>(so.survey_shots.size());
+    so.score.survey_notes = std::move(survey_notes);
     so.score.scan_s = scan_s;
     so.score.closeup_s = closeup_s;
     so.score.closeups = static_cast<int>(so.closeups.size());

@@ -18,6 +18,7 @@
 
 #include "inspect/cloud/closeup.h"
 #include "inspect/cloud/fuselage_inspector.h"
+#include "inspect/cloud/survey.h"
 #include "render/ray/aircraft_scan.h"
 #include "scenarios/case_record.h"
 #include "scenarios/metrics.h"
@@ -45,6 +46,8 @@ struct RunOptions {
   ReferencePolicy reference = ReferencePolicy::kRadome;
   /// E9: close-up re-scans of the small defects the survey found (inspect/cloud/closeup.h).
   CloseupPolicy closeup;
+  /// Issue 22: the survey taken again from the range it measured (inspect/cloud/survey.h).
+  SurveyPolicy survey;
   std::optional<ScanMode> mode;       ///< overrides the case's scanner.mode
   /// A detected defect whose |depth error| exceeds this is a failure (case record written).
   double depth_err_limit_pct = 10.0;
@@ -89,6 +92,10 @@ struct ScanOutcome {
     std::string note;               ///< why it was not scanned (empty otherwise)
   };
   std::vector<Closeup> closeups;
+  /// Issue 22: every survey shot of this target, the first planned on the believed pose, each
+  /// retake on the skin the last one measured (or searched for); `plan`, `scan` and `verdict`
+  /// above are the last shot's.
+  std::vector<SurveyShot> survey_shots;
 };
 
 struct CaseOutcome {

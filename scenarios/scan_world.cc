@@ -364,38 +364,36 @@ ScanPlan PlanScan(const ResolvedWorld& world, uint64_t seed, const WorldScanTarg
   return plan;
 }
 
-ScanPlan PlanCloseupScan(const ResolvedWorld& world, uint64_t seed, const ScanPlan& survey,
-                         const Eigen::Vector3d& target_A, double standoff_m, int index) {
-  const std::string id = survey.target.id + "/closeup/" + std::to_string(index);
+namespace {
+
+// A scan from a station the robot drives to from `from`'s (the close-ups', the survey retakes'):
+// `target` at `standoff_m`, planned on the believed pose; the localization error there is
+// `from`'s (a localizer's error persists over a short drive) plus the odometry of the drive.
+// `id` names the station and draws the seeds (the target keeps the id reports use).
+ScanPlan PlanDriveAndScan(const ResolvedWorld& world, uint64_t seed, const ScanPlan& from, WorldScanTarget target,
+                          const std::string& id, double standoff_m, ScanMode mode) {
   ScanPlan plan;
-  plan.target = ScanTargetAt(world, target_A, id);
-  // The skin where the survey measured it (issue 22): the reported point lies off the assumed
-  // skin by the survey station's pose error along the normal (plus the CAD's own deviation).
-  // Planned from the assumed skin, a robot 10 cm closer than it believes ended its close-up
-  // under the scanner's minimum range with an empty cloud; planned from the measured one, the
-  // close-up's true standoff is the commanded one, since that error persists over the drive.
-  const double measured_off = (target_A - plan.target.p_A).dot(plan.target.n_A);
-  plan.target.p_A += measured_off * plan.target.n_A;
+  plan.target = std::move(target);
   ScanRequest& req = plan.request;
-  req.mode = ScanMode::kOneShot;
-  req.scanner = survey.request.scanner;
-  req.sweep = survey.request.sweep;
-  req.defects = survey.request.defects;
+  req.mode = mode;
+  req.scanner = from.request.scanner;
+  req.sweep = from.request.sweep;
+  req.defects = from.request.defects;
   req.seed = DeriveSeed(seed, "scan/" + id);
 
   const StationPose p = PlanScanStation(plan.target, standoff_m, nullptr);
   plan.station_id = "scan/" + id;
   plan.station_planned = true;
   plan.X_AR_believed = PlanarPose(p.x_m, p.y_m, p.heading_rad);
-  // The survey station's error (true − believed position in A, heading about the robot's Z)...
-  const Eigen::Vector3d dt = survey.X_AR_true.translation() - survey.X_AR_believed.translation();
-  const Eigen::Matrix3d dR = survey.X_AR_believed.linear().transpose() * survey.X_AR_true.linear();
+  // The first station's error (true − believed position in A, heading about the robot's Z)...
+  const Eigen::Vector3d dt = from.X_AR_true.translation() - from.X_AR_believed.translation();
+  const Eigen::Matrix3d dR = from.X_AR_believed.linear().transpose() * from.X_AR_true.linear();
   LocalizationError e;
   e.dx = dt.x();
   e.dy = dt.y();
   e.dheading = std::atan2(dR(1, 0), dR(0, 0));
   // ...plus the odometry of the drive between the two stations.
-  const double driven = (plan.X_AR_believed.translation() - survey.X_AR_believed.translation()).head<2>().norm();
+  const double driven = (plan.X_AR_believed.translation() - from.X_AR_believed.translation()).head<2>().norm();
   Rng rng(DeriveSeed(seed, "robot.odometry/" + id));
   e.dx += rng.Normal(0.0, 0.01 * driven);
   e.dy += rng.Normal(0.0, 0.01 * driven);
@@ -404,6 +402,30 @@ ScanPlan PlanCloseupScan(const ResolvedWorld& world, uint64_t seed, const ScanPl
 
   AimFromBelievedPose(standoff_m, &plan);
   return plan;
+}
+
+}  // namespace
+
+ScanPlan PlanCloseupScan(const ResolvedWorld& world, uint64_t seed, const ScanPlan& survey,
+                         const Eigen::Vector3d& target_A, double standoff_m, int index) {
+  WorldScanTarget target = ScanTargetAt(world, target_A, survey.target.id + "/closeup/" + std::to_string(index));
+  // The skin where the survey measured it (issue 22): the reported point lies off the assumed
+  // skin by the survey station's pose error along the normal (plus the CAD's own deviation).
+  // Planned from the assumed skin, a robot 10 cm closer than it believes ended its close-up
+  // under the scanner's minimum range with an empty cloud; planned from the measured one, the
+  // close-up's true standoff is the commanded one, since that error persists over the drive.
+  const double measured_off = (target_A - target.p_A).dot(target.n_A);
+  target.p_A += measured_off * target.n_A;
+  const std::string id = target.id;
+  return PlanDriveAndScan(world, seed, survey, std::move(target), id, standoff_m, ScanMode::kOneShot);
+}
+
+ScanPlan PlanSurveyRetake(const ResolvedWorld& world, uint64_t seed, const ScanPlan& first, double skin_offset_m,
+                          int index) {
+  WorldScanTarget target = first.target;
+  target.p_A += skin_offset_m * target.n_A;
+  return PlanDriveAndScan(world, seed, first, std::move(target), first.target.id + "/survey/" + std::to_string(index),
+                          world.scanner.standoff_m, first.request.mode);
 }
 
 ScanMode ParseScanMode(const std::string& text) {

@@ -122,6 +122,15 @@ ScanPlan PlanScan(const ResolvedWorld& world, uint64_t seed, const WorldScanTarg
 ScanPlan PlanCloseupScan(const ResolvedWorld& world, uint64_t seed, const ScanPlan& survey,
                          const Eigen::Vector3d& target_A, double standoff_m, int index);
 
+/// Plans survey retake `index` (1, 2, …; inspect/cloud/survey.h decides it) of the survey
+/// `first`: the same target with the skin assumed `skin_offset_m` along its outward normal from
+/// the CAD skin (measured in the last shot's cloud, or searched), at the world's standoff and
+/// scan mode. The robot drives there as for a close-up (PlanCloseupScan: `first`'s error plus
+/// the odometry of the drive). Its station is "scan/<target id>/survey/<index>", its seeds are
+/// drawn with "<target id>/survey/<index>" as a close-up's; the target keeps its id (reports).
+ScanPlan PlanSurveyRetake(const ResolvedWorld& world, uint64_t seed, const ScanPlan& first, double skin_offset_m,
+                          int index);
+
 /// "one-shot" → kOneShot, "scanning" → kScanning. @throws InputError naming the valid values.
 ScanMode ParseScanMode(const std::string& text);
 

@@ -70,6 +70,7 @@ struct LoopArgs {
   bool all_scans = false;
   bool for_merge = false;
   bool no_closeup = false;
+  bool no_survey_retake = false;
   double closeup_standoff = CloseupPolicy{}.standoff;
   bool no_walkaround = false, no_refocus = false, no_recentre = false;
   bool refreeze = false;  // reproduce
@@ -90,6 +91,9 @@ struct LoopArgs {
                   "re-scanned from close up, E9)");
     cmd->add_option("--closeup-standoff", closeup_standoff,
                     "Scanner standoff of the close-up re-scans, metres (default 0.45; valid 0.4–1.0)");
+    cmd->add_flag("--no-survey-retake", no_survey_retake,
+                  "Inspect the first survey shot whatever range it measured (default: a survey that saw nothing "
+                  "or sits off its standoff is taken again from the measured skin, issue 22)");
     cmd->add_flag("--no-walkaround", no_walkaround, "Skip the walk-around of robot.checkpoints (scans only)");
     cmd->add_flag("--no-refocus", no_refocus,
                   "Walk-around: do not take a blurred image again (the thesis's loop; default: once)");
@@ -110,6 +114,7 @@ struct LoopArgs {
       throw InputError("--depth-limit-pct " + F(depth_limit_pct, 3) + " must be > 0");
     o.depth_err_limit_pct = depth_limit_pct;
     o.closeup.enabled = !no_closeup;
+    o.survey.enabled = !no_survey_retake;
     o.walkaround = !no_walkaround;
     if (no_refocus) o.walkaround_options.acquisition.refocus_retries = 0;
     if (no_recentre) o.walkaround_options.acquisition.recentre = false;

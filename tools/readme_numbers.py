@@ -215,13 +215,37 @@ def row_clean(a):
     return "%d clouds: %d false defects, %d features as defects" % (t["clouds"], t["false_defects"], t["features_as_defects"])
 
 
-def row_navigation(a):
-    m = sweep_row("hangar_navigation_error_sweep.yaml", jobs=a.jobs)
+def nav_summary(m):
     t = m["totals"]
     notes = sum(len(c.get("closeup_notes", [])) for c in m["clouds"])
-    return ("%s; %d inconclusive surveys (out of the scanner's range); close-ups %d: %d merged, %d refuted, %d "
-            "explained" % (fmt_scan_metrics(m), t["inconclusive_clouds"], t["closeups"], t["closeups_merged"],
-                           t["closeups_refuted"], notes))
+    retakes = t.get("survey_retakes", 0)
+    return ("%s; %d inconclusive surveys; %d survey retakes; close-ups %d: %d merged, %d refuted, %d explained" % (
+        fmt_scan_metrics(m), t["inconclusive_clouds"], retakes, t["closeups"], t["closeups_merged"],
+        t["closeups_refuted"], notes))
+
+
+def row_navigation(a):
+    return nav_summary(sweep_row("hangar_navigation_error_sweep.yaml", jobs=a.jobs))
+
+
+# Held-out seeds of the navigation-error sweep (issue 22), chosen once in session 12 before any
+# was run, never tuned on.
+NAVIGATION_HELD_OUT = [2711, 2712, 2713]
+
+
+def row_navigation_held_out(a):
+    parts, found, total, false, feats, inconc = [], 0, 0, 0, 0, 0
+    for seed in NAVIGATION_HELD_OUT:
+        m = sweep_row("hangar_navigation_error_sweep.yaml", jobs=a.jobs, seed=seed)
+        t = m["totals"]
+        found, total = found + t["detected"], total + t["defects"]
+        false, feats, inconc = false + t["false_defects"], feats + t["features_as_defects"], inconc + t["inconclusive_clouds"]
+        notes = sum(len(c.get("closeup_notes", [])) for c in m["clouds"])
+        parts.append("seed %d: %d/%d, depth %.2f / %.2f %%, %d retakes, close-ups %d/%d merged (%d explained)" % (
+            seed, t["detected"], t["defects"], t["depth_err_mean_pct"], t["depth_err_max_pct"], t["survey_retakes"],
+            t["closeups_merged"], t["closeups"], notes))
+    return ("%d/%d found, %d false defects, %d features as defects, %d inconclusive surveys (%s)" % (
+        found, total, false, feats, inconc, "; ".join(parts)))
 
 
 def row_pose(a):
@@ -278,7 +302,8 @@ ROWS = [
     ("clean", "defect-free clouds with a screw row and a riveted doubler", "≤ 1 false defect per 10 clouds", "preflight sweep scenarios/examples/hangar_clean_sweep.yaml --count 50 --jobs 2 --out DIR", row_clean),
     ("hangar_example", "hangar example (2 clouds: 3 dents, protrusion, 132 mm polyline scratch, screws, rivets, doubler)", "scratches within 5°", "preflight run scenarios/examples/hangar_skin_scan.yaml --out DIR [--mode scanning]", row_hangar_example),
     ("radome_example", "radome example (3 clouds, CAD reference on the radome)", "≤ 3 % / ≤ 8 %", "preflight run scenarios/examples/hangar_radome_scan.yaml --out DIR", row_radome_example),
-    ("navigation", "hangar loop under the full navigation error (SPEC §2: box 1 m × 0.5 m, ±5°; 54 clouds, seed 2701 chosen once)", "every close-up merged or explained", "preflight sweep scenarios/examples/hangar_navigation_error_sweep.yaml --jobs 2 --out DIR", row_navigation),
+    ("navigation", "hangar loop under the full navigation error (SPEC §2: box 1 m × 0.5 m, ±5°; 54 clouds, seed 2701 chosen once)", "all found, no inconclusive survey, every close-up merged or explained", "preflight sweep scenarios/examples/hangar_navigation_error_sweep.yaml --jobs 2 --out DIR", row_navigation),
+    ("navigation_held_out", "the same under held-out seeds 2711, 2712, 2713 (chosen once, never tuned on; 162 clouds)", "all found, no inconclusive survey", "python3 tools/readme_numbers.py --only navigation_held_out (the sweep with its seed replaced)", row_navigation_held_out),
     ("pose", "hangar pose robustness (0 → 0.2 m, 0 → 5°)", "depths unchanged", "preflight sweep scenarios/examples/hangar_pose_sweep.yaml --jobs 2 --out DIR", row_pose),
 ]
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "inspect/cloud/fuselage_inspector.h"
@@ -128,6 +129,22 @@ void FindScratches(const CloudInspectorOptions& o, const ScratchContext& in, std
 /// C1–C4 and E1. Appends defects to `result`.
 void Characterize(const CloudInspectorOptions& o, const DetectionData& d, const Eigen::Isometry3d& X_AS,
                   CloudInspectionResult* result);
+
+/// E2b (issue 22): the believed pose registered to the reference surface. The robot's
+/// navigation error (up to 1 m, SPEC §2) puts the believed skin farther from the CAD than the
+/// polynomial correction of C3 can absorb: `points_S` (the cloud, S) mapped by `X_AS` are moved
+/// by the 6-DoF rigid motion that brings them onto the reference (Gauss–Newton on the signed
+/// distance, Huber-weighted, gradients by central differences, Levenberg–Marquardt damping for
+/// the directions the skin does not constrain), using the reference where |distance| ≤ `band`.
+struct ReferenceRegistration {
+  bool ok = false;                 ///< median |distance| after < 1 cm
+  Eigen::Isometry3d X_AS = Eigen::Isometry3d::Identity();
+  double median_residual = 0;      ///< m
+  double translation = 0, rotation = 0;  ///< of the correction X_AS_registered · X_AS⁻¹ (m, rad)
+  std::string note;                ///< why not, when !ok
+};
+ReferenceRegistration RegisterToReference(const std::vector<Eigen::Vector3d>& points_S, const Eigen::Isometry3d& X_AS,
+                                          const ReferenceSurface& reference, double band);
 
 }  // namespace cloud_internal
 }  // namespace preflight

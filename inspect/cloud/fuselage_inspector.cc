@@ -244,6 +244,12 @@ double NoiseFloorRadius(double sigma, double spacing, double alpha, double margi
 
 }  // namespace
 
+// The reference gives heights within this of it (m); the registration (E2b) reads it out to
+// kRegistrationBand: the SPEC's navigation error is up to 1 m, but the survey re-plan
+// (inspect/cloud/survey.h) already put the skin at the standoff along the axis.
+constexpr double kReferenceBand = 0.1;
+constexpr double kRegistrationBand = 0.6;
+
 FuselageInspector::FuselageInspector(CloudInspectorOptions options) : options_(std::move(options)) {}
 
 CloudInspectionResult FuselageInspector::Inspect(const std::vector<Eigen::Vector3d>& points_S,
@@ -347,26 +353,58 @@ CloudInspectionResult FuselageInspector::Inspect(const std::vector<Eigen::Vector
   d.raw_height.resize(n);
   d.has_reference = static_cast<bool>(reference);
   if (d.has_reference) {
-    int missing = 0;
-    for (int i = 0; i < n; ++i) {
-      const Eigen::Vector3d s_S = d.R_SQ * d.smooth_Q[i] + d.t_SQ;
-      const Eigen::Vector3d r_S = d.R_SQ * d.raw_Q[i] + d.t_SQ;
-      const std::optional<double> hs = reference(X_AS * s_S);
-      const std::optional<double> hr = reference(X_AS * r_S);
-      if (!hs || !hr || !std::isfinite(*hs) || !std::isfinite(*hr)) {
-        ++missing;
-        d.valid[i] = 0;
-        d.height[i] = d.smooth_Q[i].z();
-        d.raw_height[i] = d.raw_Q[i].z();
+    // A height from the reference only within kReferenceBand of it: farther, the believed pose
+    // (or the reference) is wrong, not the skin.
+    auto defined = [](const std::optional<double>& h) { return h && std::isfinite(*h) && std::abs(*h) < kReferenceBand; };
+    // Heights through X; returns how many points have none (d.valid cleared for them).
+    const std::vector<uint8_t> valid_in = d.valid;
+    auto fill = [&](const Eigen::Isometry3d& X) {
+      int m = 0;
+      d.valid = valid_in;
+      for (int i = 0; i < n; ++i) {
+        const Eigen::Vector3d s_S = d.R_SQ * d.smooth_Q[i] + d.t_SQ;
+        const Eigen::Vector3d r_S = d.R_SQ * d.raw_Q[i] + d.t_SQ;
+        const std::optional<double> hs = reference(X * s_S);
+        const std::optional<double> hr = reference(X * r_S);
+        if (!defined(hs) || !defined(hr)) {
+          ++m;
+          d.valid[i] = 0;
+          d.height[i] = d.smooth_Q[i].z();
+          d.raw_height[i] = d.raw_Q[i].z();
+        } else {
+          d.height[i] = *hs;
+          d.raw_height[i] = *hr;
+        }
+      }
+      return m;
+    };
+    int missing = fill(X_AS);
+    std::string registration_note;
+    if (missing > n / 2) {
+      // E2b (issue 22): the believed pose is too far off for the reference: register it first.
+      std::vector<Eigen::Vector3d> s_S(n);
+      for (int i = 0; i < n; ++i) s_S[i] = d.R_SQ * d.smooth_Q[i] + d.t_SQ;
+      const cloud_internal::ReferenceRegistration reg =
+          cloud_internal::RegisterToReference(s_S, X_AS, reference, kRegistrationBand);
+      if (reg.ok) {
+        const int m = fill(reg.X_AS);
+        if (m <= n / 2) {
+          missing = m;
+          result.reference_registered = true;
+          result.registration_translation = reg.translation;
+          result.registration_rotation = reg.rotation;
+        } else {
+          registration_note = "; registered to it, still undefined for " + std::to_string(m);
+          missing = fill(X_AS);
+        }
       } else {
-        d.height[i] = *hs;
-        d.raw_height[i] = *hr;
+        registration_note = "; not registered: " + reg.note;
       }
     }
     if (missing > n / 2)
       return finish(CloudInspectionStatus::kInconclusive,
                     "reference surface undefined for " + std::to_string(missing) + " of " + std::to_string(n) +
-                        " points (believed pose too far off, or wrong reference)");
+                        " points (believed pose too far off, or wrong reference)" + registration_note);
   } else {
     for (int i = 0; i < n; ++i) {
       d.height[i] = d.smooth_Q[i].z();

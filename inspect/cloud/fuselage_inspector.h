@@ -143,7 +143,8 @@ CloudInspectorOptions OptionsForScanner(const ScannerRigConfig& scanner);
 
 /// Reference surface prior (E2): signed distance (m) of a point given in the aircraft frame A
 /// from the reference (CAD) surface, positive outside the airframe (towards the scanner);
-/// std::nullopt where the reference has no surface. The inspector maps points with the
+/// std::nullopt where the reference has no surface. Heights come from within 0.1 m of it; out to
+/// 0.6 m it serves to register a believed pose that is too far off (E2b). The inspector maps points with the
 /// *believed* pose, so the reference is registered locally (a polynomial correction fitted to
 /// the sound skin) before depths are computed.
 using ReferenceSurface = std::function<std::optional<double>(const Eigen::Vector3d& p_A)>;
@@ -209,6 +210,12 @@ struct CloudInspectionResult {
   double spacing = 0;                  ///< estimated point spacing (m)
   double smoothed_noise = 0;           ///< σ_s: robust spread of smoothed residuals (m)
   Eigen::Vector3d mean_normal_S = Eigen::Vector3d::UnitZ();  ///< z_Q in S
+  /// E2b (issue 22): the believed pose was too far off for the reference (more than half the
+  /// points over 0.1 m from it) and was registered to it before the heights were taken; the
+  /// correction's size. Located positions (centre_A, …) still use the believed pose.
+  bool reference_registered = false;
+  double registration_translation = 0;  ///< m
+  double registration_rotation = 0;     ///< rad
   /// Number of defects that are not kFeature.
   int NumDefects() const;
 };

@@ -446,6 +446,47 @@ TEST(CloudInspector, RadomeCurvatureNeedsHigherOrderOrReference) {
   EXPECT_GT(e2, eref);
 }
 
+// E2b (issue 22): with the believed pose 0.25 m / 3° off (the SPEC's navigation error after the
+// survey re-plan put the skin at the standoff), more than half the points are over 0.1 m from the
+// CAD reference: before, the verdict was "inconclusive: reference surface undefined". Now the
+// believed pose is registered to the reference first and the dent is measured as with the true
+// pose. A reference that is far off everywhere (1 m, nothing within its 0.6 m band) still gives
+// the inconclusive verdict, saying why.
+TEST(CloudInspector, AFarBelievedPoseIsRegisteredToTheReference) {
+  CloudSpec c;
+  c.surface = Surface::kSphere;
+  c.radius = 0.6;
+  c.seed = 92;
+  c.size_x = c.size_y = 0.26;
+  c.bumps = {{0.02, -0.01, 1.0e-3, 60e-3, Profile::kCap}};
+  const auto cloud = MakeCloud(c);
+  const Eigen::Isometry3d X_SW = testclouds::SurfaceInScanner(c);
+  // The reference is the true sphere in A = S (identity true pose); the robot believes X_AS_believed.
+  const Eigen::Vector3d centre_A = X_SW * Eigen::Vector3d(0, 0, -c.radius);
+  const ReferenceSurface ref = [&](const Eigen::Vector3d& p_A) -> std::optional<double> {
+    const double d = (p_A - centre_A).norm() - c.radius;
+    if (!(std::abs(d) < 0.6)) return std::nullopt;
+    return d;
+  };
+  const Eigen::Isometry3d believed = MakePose(RotZ(3 * kDegToRad) * RotX(2 * kDegToRad), Eigen::Vector3d(0.15, -0.12, 0.16));
+  const auto r = FuselageInspector().Inspect(cloud, believed, ref);
+  ASSERT_EQ(r.status, CloudInspectionStatus::kOk) << r.reason;
+  EXPECT_TRUE(r.reference_registered);
+  EXPECT_GT(r.registration_translation, 0.1);
+  ASSERT_EQ(r.NumDefects(), 1) << r.reason;
+  EXPECT_LE(std::abs(r.defects[0].depth - c.bumps[0].depth) / c.bumps[0].depth, kWorstDepthErrTol) << r.reason;
+  // The true pose needs no registration (and its verdict is the one above).
+  const auto t = FuselageInspector().Inspect(cloud, Eigen::Isometry3d::Identity(), ref);
+  EXPECT_FALSE(t.reference_registered);
+  ASSERT_EQ(t.NumDefects(), 1) << t.reason;
+  EXPECT_NEAR(r.defects[0].depth, t.defects[0].depth, 0.05e-3);
+  // A reference 1 m away: nothing to register on.
+  const Eigen::Isometry3d lost = MakePose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 1.0));
+  const auto l = FuselageInspector().Inspect(cloud, lost, ref);
+  EXPECT_EQ(l.status, CloudInspectionStatus::kInconclusive);
+  EXPECT_NE(l.reason.find("not registered"), std::string::npos) << l.reason;
+}
+
 TEST(CloudInspector, SuggestAngleThreshold) {
   // Defaults (σ 0.1 mm, 0.5 mm spacing, 3 mm PCA radius): noise floor ≈ 0.2°, near the thesis's
   // 0.25°; a deep narrow dent allows a larger αth; the wide shallow one hits the noise floor.

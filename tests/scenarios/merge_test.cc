@@ -52,6 +52,12 @@ CaseOutcome Outcome(int64_t k) {
   s.score.reported_defects = s.score.detected_defects;
   s.score.false_defects = k == 4 ? 1 : 0;
   s.score.scan_s = 0.01 * static_cast<double>(k);
+  if (k == 3) {  // the notes reach the merged metrics.json too (they did not before session 12)
+    s.score.closeup_notes = {"survey defect 0 (S1/closeup/0): not covered, too few points"};
+    s.score.survey_shots = 2;
+    s.score.survey_notes = {"shot 1: range 0.84 m, 0.14 m beyond the commanded 0.70 m: taken again",
+                            "shot 2: range 0.70 m (commanded 0.70 m)"};
+  }
   for (uint32_t t = 1; t <= 2; ++t) {
     DefectScore d;
     d.case_id = c.case_id;

@@ -204,6 +204,7 @@ TEST(Metrics, MetricValueCoversEveryField) {
       {"closeups", m.closeups = v++},
       {"closeups_merged", m.closeups_merged = v++},
       {"closeups_refuted", m.closeups_refuted = v++},
+      {"survey_retakes", m.survey_retakes = v++},
       {"scan_mean_s", m.scan_mean_s = 0.5 + v++},
       {"inspect_mean_s", m.inspect_mean_s = 0.5 + v++},
       {"inspect_max_s", m.inspect_max_s = 0.5 + v++},

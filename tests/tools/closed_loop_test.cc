@@ -91,6 +91,21 @@ TEST(ClosedLoop, EveryCloseupUnderTheFullNavigationErrorIsMergedOrExplained) {
   EXPECT_EQ(merged + refuted + notes, closeups);
   EXPECT_EQ(merged, closeups) << "every close-up is covered from the measured skin";
   EXPECT_EQ(m["totals"]["false_defects"].get<int>(), 0);
+  // Issue 22's goal under this error: recall 1.0 and no survey without a verdict. Before the
+  // survey re-plan (inspect/cloud/survey.h) and the registration to the CAD (E2b), 7 radome
+  // surveys were inconclusive ("reference surface undefined": the believed pose 0.2–0.4 m off)
+  // and 10 of their 81 defects were missed.
+  EXPECT_EQ(m["totals"]["inconclusive_clouds"].get<int>(), 0);
+  EXPECT_EQ(m["totals"]["detected"].get<int>(), m["totals"]["defects"].get<int>());
+  EXPECT_GT(m["totals"]["survey_retakes"].get<int>(), 0) << "the error puts some surveys off their standoff";
+  int retaken = 0;
+  for (const auto& c : m["clouds"])
+    if (c.value("survey_shots", 1) > 1) {
+      ++retaken;
+      ASSERT_TRUE(c.contains("survey_notes"));
+      EXPECT_NE(c["survey_notes"][0].get<std::string>().find("taken again"), std::string::npos) << c["survey_notes"];
+    }
+  EXPECT_EQ(retaken, m["totals"]["survey_retakes"].get<int>()) << "one retake each here";
   fs::remove_all(out);
 }
 
