@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -354,6 +355,19 @@ CaseRecord CaseFromJson(const std::string& text, const std::string& file_name) {
   c.sweep_point = in.Sampled(in.Key(j, "", "sweep_point"), "sweep_point");
   c.sampled = in.Sampled(in.Key(j, "", "sampled"), "sampled");
   in.World(in.Key(j, "", "world"), "world", c.world);
+  // The scenario's uniqueness of ids (scenario.cc) holds for a hand-edited record too: they name
+  // the output folders (issue 24 re-run: a record with one scan target twice was accepted).
+  std::map<std::string, size_t> targets, stations;
+  for (size_t i = 0; i < c.world.scanner.targets.size(); ++i)
+    if (const auto [it, fresh] = targets.emplace(SafePathComponent(c.world.scanner.targets[i].id), i); !fresh)
+      in.Fail(Index("world.scanner.targets", i) + ".id",
+              "target id '" + c.world.scanner.targets[i].id + "' is already used by world.scanner.targets[" +
+                  std::to_string(it->second) + "] (valid: unique ids)");
+  for (size_t i = 0; i < c.world.stations.size(); ++i)
+    if (const auto [it, fresh] = stations.emplace(c.world.stations[i].id, i); !fresh)
+      in.Fail(Index("world.stations", i) + ".id", "station id '" + c.world.stations[i].id +
+                                                  "' is already used by world.stations[" + std::to_string(it->second) +
+                                                  "] (valid: unique ids)");
   return c;
 }
 

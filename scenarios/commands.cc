@@ -99,7 +99,7 @@ SampleReport SampleToDir(const SampleOptions& o) {
   std::vector<uint64_t> seeds(static_cast<size_t>(n));
   std::vector<uint64_t> hashes(static_cast<size_t>(n));
   int64_t resumed = 0;
-  for (int64_t i = 0; i < n; ++i) {
+  for (int64_t i = 0; i < n && !dir.finished().empty(); ++i) {  // (10^8 lookups cost 30 s)
     const auto it = dir.finished().find(CaseFileName(k_of(i)));
     if (it == dir.finished().end()) continue;
     unsigned long long seed = 0, hash = 0;

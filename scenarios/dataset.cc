@@ -74,8 +74,12 @@ Views ParseViews(const std::string& text) {
   std::stringstream ss(text);
   std::string tok;
   bool any = false;
+  std::set<std::string> seen;
   while (std::getline(ss, tok, ',')) {
     any = true;
+    const std::string kind = tok.rfind("random=", 0) == 0 ? "random" : tok;
+    if (!seen.insert(kind).second)
+      throw InputError("--views '" + text + "': '" + kind + "' given twice (" + valid + ", each once)");
     if (tok == "acquisition") {
       v.acquisition = true;
     } else if (tok == "catalog") {
@@ -699,13 +703,18 @@ std::vector<std::vector<double>> MaskPolygons(const std::vector<uint8_t>& mask, 
   return out;
 }
 
-DatasetReport WriteDataset(const DatasetOptions& o) {
-  if (o.out_dir.empty()) throw InputError("--out: an output folder is required");
+void CheckDatasetOptions(const DatasetOptions& o) {
   if (o.jobs < 1 || o.jobs > 256) throw InputError("--jobs " + std::to_string(o.jobs) + ": expected 1 .. 256");
   if (o.image_format != "png" && o.image_format != "jpg")
     throw InputError("--image-format '" + o.image_format + "' (valid: png, jpg)");
   if (o.positives && !(*o.positives >= 0 && *o.positives <= 1))
     throw InputError("--positives " + FormatFraction(*o.positives) + " is out of range (valid: 0 .. 1)");
+  ParseViews(o.views);
+}
+
+DatasetReport WriteDataset(const DatasetOptions& o) {
+  if (o.out_dir.empty()) throw InputError("--out: an output folder is required");
+  CheckDatasetOptions(o);
   DatasetSpec spec;
   spec.views = ParseViews(o.views);
   spec.clouds = o.clouds;

@@ -63,6 +63,11 @@ struct DatasetReport {
   std::string summary;  ///< stdout: one line, then the achieved positives per category and state
 };
 
+/// The checks WriteDataset makes of `options` before reading the file (jobs, image format,
+/// positives, views): for `slurm dataset … -- ARGS`, checked when the scripts are written.
+/// @throws InputError naming the option, the value and what is valid.
+void CheckDatasetOptions(const DatasetOptions& options);
+
 /// Writes the dataset of `options` through a ResumableDir (sim/resume.h): atomic per sample;
 /// killed, the same command resumes from the finished samples (their files verified by hash), a
 /// different command on the same --out is refused unless `overwrite`. Progress on stderr.

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <set>
 #include <string>
 #include <vector>
 
@@ -17,9 +18,11 @@ struct PathSax {
     bool array = false;
     size_t index = 0;
     std::string key;
+    std::set<std::string> keys;  // of an object, so far
   };
   std::vector<Level> stack;
   std::string error;
+  std::string duplicate;  // key path of a key given twice in one object
   size_t position = 0;
 
   void Value() {
@@ -32,10 +35,16 @@ struct PathSax {
   bool number_float(double, const std::string&) { return Value(), true; }
   bool string(std::string&) { return Value(), true; }
   bool binary(nlohmann::json::binary_t&) { return Value(), true; }
-  bool start_object(size_t) { return stack.push_back({false, 0, ""}), true; }
-  bool key(std::string& k) { return stack.back().key = k, true; }
+  bool start_object(size_t) { return stack.push_back({false, 0, "", {}}), true; }
+  bool key(std::string& k) {
+    stack.back().key = k;
+    // nlohmann keeps one of the two values silently (issue 24 re-run: a record with `seed` twice
+    // loaded); YAML inputs reject duplicates, so JSON ones do too.
+    if (!stack.back().keys.insert(k).second) return duplicate = Path(), false;
+    return true;
+  }
   bool end_object() { return stack.pop_back(), Value(), true; }
-  bool start_array(size_t) { return stack.push_back({true, 0, ""}), true; }
+  bool start_array(size_t) { return stack.push_back({true, 0, "", {}}), true; }
   bool end_array() { return stack.pop_back(), Value(), true; }
   bool parse_error(size_t pos, const std::string&, const nlohmann::detail::exception& e) {
     position = pos;
@@ -55,25 +64,32 @@ struct PathSax {
 }  // namespace
 
 nlohmann::ordered_json ParseJsonText(const std::string& text, const std::string& file) {
-  try {
-    return nlohmann::ordered_json::parse(text);
-  } catch (const nlohmann::json::exception& first) {
-    PathSax sax;
-    nlohmann::json::sax_parse(text, &sax);
-    size_t line = 1;
-    for (size_t i = 0; i < sax.position && i < text.size(); ++i) line += text[i] == '\n';
-    std::string what = sax.error.empty() ? first.what() : sax.error;
-    // "[json.exception.out_of_range.406] number overflow parsing '1e999'" -> the readable part.
-    const size_t bracket = what.find("] ");
-    if (what.rfind("[json.exception.", 0) == 0 && bracket != std::string::npos) what = what.substr(bracket + 2);
-    const std::string path = sax.Path();
-    std::string msg = file + ":" + std::to_string(line) + ": " + (path.empty() ? "" : path + ": ");
-    if (what.find("number overflow") != std::string::npos)
-      msg += what + " (valid: a finite number within ±1.8e308)";
-    else
-      msg += "malformed JSON: " + what;
-    throw InputError(msg);
+  // One SAX pass first: it knows the key path (for the message) and sees duplicate keys, which
+  // the DOM parse would drop.
+  PathSax sax;
+  const bool valid = nlohmann::json::sax_parse(text, &sax);
+  if (!sax.duplicate.empty())
+    throw InputError(file + ": " + sax.duplicate + ": duplicate key (valid: each key once per object)");
+  if (valid) {
+    try {
+      return nlohmann::ordered_json::parse(text);
+    } catch (const nlohmann::json::exception& e) {
+      sax.error = e.what();
+    }
   }
+  size_t line = 1;
+  for (size_t i = 0; i < sax.position && i < text.size(); ++i) line += text[i] == '\n';
+  std::string what = sax.error;
+  // "[json.exception.out_of_range.406] number overflow parsing '1e999'" -> the readable part.
+  const size_t bracket = what.find("] ");
+  if (what.rfind("[json.exception.", 0) == 0 && bracket != std::string::npos) what = what.substr(bracket + 2);
+  const std::string path = sax.Path();
+  std::string msg = file + ":" + std::to_string(line) + ": " + (path.empty() ? "" : path + ": ");
+  if (what.find("number overflow") != std::string::npos)
+    msg += what + " (valid: a finite number within ±1.8e308)";
+  else
+    msg += "malformed JSON: " + what;
+  throw InputError(msg);
 }
 
 }  // namespace preflight

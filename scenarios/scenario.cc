@@ -703,14 +703,26 @@ ScenarioSpec ParseScenario(const YAML::Node& root, const std::string& file, cons
     if (!ids.emplace(p.id, where(robot["poses"][i], here)).second)
       ctx.Fail(robot["poses"][i], here, "pose id '" + p.id + "' is already used by a station (at " + ids[p.id] + ")");
   }
-  std::map<std::string, std::string> target_ids;
+  // Compared as the folder names they become ("a/b" and "a_b" are both scans/<case>/a_b); printed
+  // in reports and drawn on pictures, so no control characters (issue 24 re-run: "a\nb" failed
+  // in the height map's title after the whole scan).
+  std::map<std::string, std::pair<std::string, std::string>> target_ids;  // folder -> where, id
   const YAML::Node scanner = root["scanner"];
   for (size_t i = 0; i < spec.scanner.targets.size(); ++i) {
     const std::string& id = spec.scanner.targets[i].id;
     const std::string here = Index("scanner.targets", i);
-    if (!target_ids.emplace(id, where(scanner["targets"][i], here)).second)
-      ctx.Fail(scanner["targets"][i], here, "target id '" + id + "' is already used by another target (at " +
-                                                target_ids[id] + ")");
+    for (const char ch : id)
+      if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f)
+        ctx.Fail(scanner["targets"][i], here, "target id has a control character (byte " +
+                                                  std::to_string(static_cast<int>(static_cast<unsigned char>(ch))) +
+                                                  "; valid: printable characters)");
+    const std::string folder = SafePathComponent(id);
+    const auto [it, fresh] = target_ids.emplace(folder, std::make_pair(where(scanner["targets"][i], here), id));
+    if (!fresh)
+      ctx.Fail(scanner["targets"][i], here,
+               "target id '" + id + "' is already used by another target (at " + it->second.first +
+                   (it->second.second == id ? "" : "; '" + it->second.second + "' and '" + id + "' both name the folder '" + folder + "'") +
+                   ")");
   }
   return spec;
 }

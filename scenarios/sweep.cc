@@ -233,6 +233,7 @@ Sweep LoadSweepImpl(const std::string& path, std::optional<int64_t> count, bool 
   std::vector<std::vector<YAML::Node>> grid_values;
   std::vector<OverrideSource> overrides;
   std::set<std::string> used;
+
   if (const YAML::Node g = root["grid"]; g.IsDefined() && !g.IsNull()) {
     if (!g.IsMap()) Fail(path, g, "grid", "expected a mapping of key path to a list of values");
     for (const auto& kv : g) {
@@ -291,12 +292,30 @@ Sweep LoadSweepImpl(const std::string& path, std::optional<int64_t> count, bool 
   YAML::Node doc = scenario_yaml::LoadYaml(base_text, base_file);
   if (!doc.IsMap()) Fail(base_file, doc, "", "a scenario must be a mapping of sections");
   std::vector<size_t> idx(sw.grid_sizes.size());
+  // The order the overrides are set in: the grid axes, then set/random, except that a path goes
+  // before the paths inside it, which refine it (issue 24 re-run: `set: robot.pose_error: {…}` came
+  // after `grid: robot.pose_error.max_dx_m: […]` and replaced it, so every case of
+  // hangar_navigation_error_sweep.yaml ran with the set's 0.25 m while its sweep_point said 1 m).
+  // Sweeps without such nesting keep the order they always had.
+  std::vector<std::pair<int64_t, std::string>> order;  // grid axis a (>= 0) or -1 - random index
+  for (size_t a = 0; a < sw.grid_paths.size(); ++a) order.emplace_back(static_cast<int64_t>(a), sw.grid_paths[a]);
+  for (size_t r = 0; r < random.size(); ++r) order.emplace_back(-1 - static_cast<int64_t>(r), random[r].first);
+  auto inside = [](const std::string& child, const std::string& parent) {
+    return child.rfind(parent + ".", 0) == 0 || child.rfind(parent + "[", 0) == 0;
+  };
+  for (size_t i = 0; i < order.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (inside(order[j].second, order[i].second)) {
+        std::rotate(order.begin() + static_cast<std::ptrdiff_t>(j), order.begin() + static_cast<std::ptrdiff_t>(i),
+                    order.begin() + static_cast<std::ptrdiff_t>(i) + 1);
+        break;
+      }
   auto set_values = [&](YAML::Node target, bool with_marks) {
-    for (size_t a = 0; a < idx.size(); ++a) {
-      const YAML::Node& v = grid_values[a][idx[a]];
-      SetAtPath(target, sw.grid_paths[a], with_marks ? v : YAML::Clone(v), path, v);
+    for (const auto& [which, key] : order) {
+      const YAML::Node& v = which >= 0 ? grid_values[static_cast<size_t>(which)][idx[static_cast<size_t>(which)]]
+                                       : random[static_cast<size_t>(-1 - which)].second;
+      SetAtPath(target, key, with_marks ? v : YAML::Clone(v), path, v);
     }
-    for (const auto& [k, v] : random) SetAtPath(target, k, with_marks ? v : YAML::Clone(v), path, v);
   };
   for (size_t g = 0; g < points; ++g) {
     // yaml-cpp frees a document's nodes only with the document: a fresh base now and then keeps

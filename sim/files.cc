@@ -76,34 +76,57 @@ std::string ReadFile(const fs::path& path) {
   return ss.str();
 }
 
+// Why `abs` (absolute, normal) may not be an output folder, or "" when it may: an output folder
+// may be replaced whole (--overwrite), so never the filesystem root, a top-level folder (/tmp,
+// /usr, /home), the home folder, or the current folder or one of its parents.
+static std::string NotAnOutputFolder(const fs::path& abs) {
+  std::error_code ec;
+  if (abs == abs.root_path() || abs.relative_path().empty()) return "the filesystem root";
+  const fs::path cwd = fs::weakly_canonical(fs::current_path(ec), ec).lexically_normal();
+  if (!cwd.empty()) {
+    const fs::path rel = cwd.lexically_relative(abs);
+    if (!rel.empty() && *rel.begin() != "..") return "the current folder or one of its parents";
+  }
+  const char* home = std::getenv("HOME");
+  if (home && *home && fs::path(home).lexically_normal() == abs) return "the home folder";
+  if (std::distance(abs.relative_path().begin(), abs.relative_path().end()) == 1) return "a top-level folder";
+  return "";
+}
+
 fs::path StagedDir::NormalizedOut(const fs::path& out) {
   fs::path p = out.lexically_normal();
   while (!p.empty() && p.filename().empty() && p != p.root_path()) p = p.parent_path();
+  if (p.empty()) throw InputError("--out: an output folder is required (valid: a folder of its own, e.g. out/run)");
   std::error_code ec;
-  // An output folder replaces files it writes into: never the filesystem root (issue 24).
   const fs::path abs = fs::absolute(p, ec).lexically_normal();
-  if (p.empty() || (!ec && (abs == abs.root_path() || abs.relative_path().empty())))
-    throw InputError("output folder '" + out.string() +
-                     "' is the filesystem root (valid: a folder of its own, e.g. out/run)");
-  // A folder that holds more than this run's outputs: an output folder may be replaced whole
-  // (--overwrite), so never a top-level folder (/tmp, /usr, /home), the home folder, or the
-  // current folder or one of its parents.
-  const fs::path cwd = fs::current_path(ec).lexically_normal();
-  const char* home = std::getenv("HOME");
-  const bool top = std::distance(abs.relative_path().begin(), abs.relative_path().end()) == 1;
-  const bool is_home = home && *home && fs::path(home).lexically_normal() == abs;
-  bool holds_cwd = false;
-  if (!cwd.empty()) {
-    const fs::path rel = cwd.lexically_relative(abs);
-    holds_cwd = !rel.empty() && *rel.begin() != "..";
+  // As typed and with symbolic links resolved: `--out link` where link -> / (or -> the current
+  // folder) writes where the link points (issue 24 re-run).
+  const fs::path real = fs::weakly_canonical(abs, ec).lexically_normal();
+  std::string why = NotAnOutputFolder(abs);
+  if (why.empty() && !real.empty() && real != abs) {
+    why = NotAnOutputFolder(real);
+    if (!why.empty()) why = "a symbolic link to " + why + " ('" + real.string() + "')";
   }
-  if (top || is_home || holds_cwd || p == "." || p == "..")
-    throw InputError("output folder '" + out.string() + "' is " +
-                     (holds_cwd || p == "." || p == ".." ? std::string("the current folder or one of its parents")
-                      : is_home                           ? std::string("the home folder")
-                                                          : std::string("a top-level folder")) +
-                     " (valid: a folder of its own, e.g. out/run or /tmp/run)");
+  if (!why.empty())
+    throw InputError("output folder '" + out.string() + "' is " + why +
+                     (why == "the filesystem root" ? " (valid: a folder of its own, e.g. out/run)"
+                                                   : " (valid: a folder of its own, e.g. out/run or /tmp/run)"));
   return p;
+}
+
+void CheckOutHoldsNoInput(const fs::path& out, const std::vector<std::string>& inputs) {
+  std::error_code ec;
+  const fs::path o = fs::weakly_canonical(fs::absolute(out, ec), ec).lexically_normal();
+  if (ec || o.empty()) return;
+  for (const std::string& in : inputs) {
+    if (in.empty() || !fs::exists(in, ec)) continue;
+    const fs::path i = fs::weakly_canonical(fs::absolute(in, ec), ec).lexically_normal();
+    const fs::path rel = i.lexically_relative(o);
+    if (ec || rel.empty() || *rel.begin() == "..") continue;
+    throw InputError("output folder '" + out.string() + "' holds the input '" + in +
+                     "' (an output folder is replaced whole; valid: a folder that does not hold the input, e.g. "
+                     "out/run)");
+  }
 }
 
 fs::path StagedDir::StagingPath(const fs::path& final_dir) {
@@ -192,6 +215,7 @@ StagedDir::StagedDir(fs::path final_dir, fs::path staging)
 }
 
 StagedDir::~StagedDir() {
+  if (keep_ && !committed_) return;
   std::error_code ec;
   fs::remove_all(staging_, ec);
 }
@@ -256,9 +280,14 @@ void StagedDir::CommitReplacing() {
 }
 
 std::string SafePathComponent(std::string s) {
+  const std::string id = s;
   for (char& c : s)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
   if (s.empty() || s.find_first_not_of('.') == std::string::npos) s = "_" + s;
+  // A file name holds 255 bytes and a failure record joins three ids (case__checkpoint__item):
+  // a long id keeps its start and gets the hash of the whole id (issue 24 re-run: a 300-character
+  // target id failed with "File name too long" after the whole scan).
+  if (s.size() > kMaxPathComponent) s = s.substr(0, kMaxPathComponent - 17) + "~" + Hex64(HashBytes(id));
   return s;
 }
 

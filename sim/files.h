@@ -16,8 +16,16 @@ void WriteFileAtomic(const std::filesystem::path& path, std::string_view content
 
 /// An id (case, scan target, checkpoint, item) as one path component of an output folder:
 /// characters other than [A-Za-z0-9._-] become '_', and a name of dots only (or empty) gets a
-/// leading '_', so no id can climb out of the folder ("..", issue 24).
+/// leading '_', so no id can climb out of the folder ("..", issue 24). A name longer than
+/// kMaxPathComponent keeps its first 63 characters and ends in '~' and the Hex64 hash of the id.
 std::string SafePathComponent(std::string name);
+inline constexpr size_t kMaxPathComponent = 80;
+
+/// Refuses an output folder that is, or holds, one of the command's `inputs` (issue 24 re-run:
+/// `sample dir/in.yaml --out dir --overwrite` replaced dir whole and deleted the input with
+/// everything beside it). Paths are compared with symbolic links resolved; missing inputs are
+/// skipped (their own error comes later). @throws InputError naming the folder and the input.
+void CheckOutHoldsNoInput(const std::filesystem::path& out, const std::vector<std::string>& inputs);
 
 /// Reads a whole file. @throws InputError "cannot read 'path': reason".
 std::string ReadFile(const std::filesystem::path& path);
@@ -45,6 +53,9 @@ class StagedDir {
   void Commit();
   /// Replaces final_dir whole by the staging folder: what was in final_dir before is gone.
   void CommitReplacing();
+  /// Leaves the staging folder in place when the object dies without Commit() (a resumable run
+  /// stopped by an exception keeps its finished cases for the same command, sim/resume.h).
+  void Keep() { keep_ = true; }
 
   const std::filesystem::path& final_dir() const { return final_dir_; }
   const std::filesystem::path& staging() const { return staging_; }
@@ -65,6 +76,7 @@ class StagedDir {
   std::filesystem::path final_dir_;
   std::filesystem::path staging_;
   bool committed_ = false;
+  bool keep_ = false;
 };
 
 }  // namespace preflight

@@ -210,7 +210,10 @@ ResumableDir::ResumableDir(const fs::path& out, CommandIdentity identity, bool o
   dir_->Write(kCommandFile, CommandJson(identity_));
 }
 
-ResumableDir::~ResumableDir() = default;
+ResumableDir::~ResumableDir() {
+  // Unwinding from an exception: the finished cases stay for the same command to resume.
+  if (!committed_ && dir_ && (journal_ || !finished_.empty())) dir_->Keep();
+}
 
 uint64_t ResumableDir::FinishCase(const std::string& key, const std::vector<std::pair<std::string, std::string>>& files,
                                   const std::string& payload) {
@@ -246,6 +249,7 @@ void ResumableDir::Commit() {
   std::error_code ec;
   fs::remove_all(dir_->staging() / kJournal, ec);
   dir_->CommitReplacing();
+  committed_ = true;
 }
 
 namespace {
@@ -303,7 +307,10 @@ void ProgressMeter::Done(uint64_t bytes) {
       const std::string what = "the " + std::to_string(left) + " cases left need about " + HumanBytes(need) + " (" +
                                HumanBytes(per_case_b) + " per case) and the disk of '" + out_.string() + "' has " +
                                HumanBytes(avail) + " free";
-      if (!force_) throw RuntimeFailure(what_ + ": " + what + "; free some space, lower --count, or pass --force");
+      if (!force_)
+        throw RuntimeFailure(what_ + ": " + what +
+                             "; free some space, lower --count, or pass --force (the finished case is kept: the "
+                             "same command resumes it)");
       print_(what_ + ": " + what + "; running anyway (--force)");
     }
   }

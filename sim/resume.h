@@ -15,6 +15,9 @@
 /// everything else in it (a case half written when the process died), and runs only the rest.
 /// Commit() drops the journal and replaces `--out` whole. An existing `--out` written by another
 /// command (another identity, or no command.json) is refused unless `overwrite`.
+/// Stopped by an exception (exit 3: the disk check, out of memory, a failing case) after a case
+/// finished, the staging folder is kept as a kill leaves it, so the same command resumes the
+/// finished cases; with no finished case it is removed (nothing to resume).
 
 #include <cstdint>
 #include <filesystem>
@@ -82,6 +85,7 @@ class ResumableDir {
   std::filesystem::path journal_path_;
   std::map<std::string, std::string> finished_;
   uint64_t finished_bytes_ = 0;
+  bool committed_ = false;
   std::mutex mutex_;
 };
 

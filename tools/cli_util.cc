@@ -80,8 +80,9 @@ std::string Shown(double v) {
   return ss.str();
 }
 
-void CheckOutFolder(const std::string& out) {
+void CheckOutFolder(const std::string& out, const std::string& input) {
   const std::filesystem::path p = StagedDir::NormalizedOut(out);
+  CheckOutHoldsNoInput(p, {input});
   std::error_code ec;
   if (std::filesystem::exists(p, ec) && !std::filesystem::is_directory(p, ec))
     throw InputError("output path '" + out + "' exists and is not a folder (valid: a new or existing folder)");

@@ -39,8 +39,9 @@ void PrintOut(const std::string& text);
 std::string Shown(double v);
 
 /// --out checked before any work (issue 24: an existing file as --out was refused only after the
-/// render). @throws InputError for the filesystem root or an existing non-folder.
-void CheckOutFolder(const std::string& out);
+/// render). @throws InputError for the filesystem root or an existing non-folder, and for a
+/// folder that holds `input` (the command's input file, when given).
+void CheckOutFolder(const std::string& out, const std::string& input = "");
 
 /// CLI11 check of a --seed argument: digits only, within 64 bits (issue 24: "-1" wrapped to 2^64−1).
 CLI::Validator SeedValidator();

@@ -1,8 +1,11 @@
 // `preflight dataset` and `preflight dataset merge` (issue 19): positive-defect datasets in the
 // formats vision tools read. The work is in scenarios/dataset.h; this file only wires CLI11.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "scenarios/dataset.h"
 #include "scenarios/sweep.h"
@@ -21,16 +24,9 @@ double ParseFraction(const std::string& text) {
   return v;
 }
 
-void SetupDataset(CLI::App& root, int* exit_code) {
-  auto o = std::make_shared<DatasetOptions>();
-  auto count = std::make_shared<std::string>();
-  auto positives = std::make_shared<std::string>();
-  CLI::App* cmd = root.add_subcommand(
-      "dataset",
-      "Write a labelled dataset of a scenario or sweep: for every sample, the PTZ views of its checkpoints' "
-      "items after the effects chain (images/), 16-bit instance ids (instance/), depth (depth/), COCO "
-      "annotations/instances.json with RLE masks, the case records (cases/), manifest.json with every file's "
-      "sha256; resumes after a kill; `dataset merge` joins shards");
+// The dataset's options, on `preflight dataset` and on the parser that checks the ARGS of
+// `preflight slurm dataset … -- ARGS` (CheckDatasetArgs).
+void AddDatasetOptions(CLI::App* cmd, DatasetOptions* o, std::string* count, std::string* positives) {
   cmd->add_option("SCENARIO_OR_SWEEP", o->file, "Scenario or sweep YAML");
   cmd->add_option("--out", o->out_dir, "Output folder");
   cmd->add_option("--count", *count, "Number of samples (overrides the sweep's samples:; default 1 for a scenario)");
@@ -52,6 +48,19 @@ void SetupDataset(CLI::App& root, int* exit_code) {
                 "resumes a killed run)");
   cmd->add_flag("--force", o->force, "Run even when the estimated output does not fit on the disk");
   cmd->add_flag("--timings", o->timings, "Print frames/s and the per-frame split (render, effects, encode, RLE, write)");
+}
+
+void SetupDataset(CLI::App& root, int* exit_code) {
+  auto o = std::make_shared<DatasetOptions>();
+  auto count = std::make_shared<std::string>();
+  auto positives = std::make_shared<std::string>();
+  CLI::App* cmd = root.add_subcommand(
+      "dataset",
+      "Write a labelled dataset of a scenario or sweep: for every sample, the PTZ views of its checkpoints' "
+      "items after the effects chain (images/), 16-bit instance ids (instance/), depth (depth/), COCO "
+      "annotations/instances.json with RLE masks, the case records (cases/), manifest.json with every file's "
+      "sha256; resumes after a kill; `dataset merge` joins shards");
+  AddDatasetOptions(cmd, o.get(), count.get(), positives.get());
 
   auto inputs = std::make_shared<std::vector<std::string>>();
   auto merge_out = std::make_shared<std::string>();
@@ -73,7 +82,7 @@ void SetupDataset(CLI::App& root, int* exit_code) {
     if (merge->parsed()) return;
     if (o->file.empty()) throw InputError("dataset: SCENARIO_OR_SWEEP is required (or: dataset merge DIR... --out DIR)");
     if (o->out_dir.empty()) throw InputError("dataset: --out is required");
-    CheckOutFolder(o->out_dir);
+    CheckOutFolder(o->out_dir, o->file);
     if (cmd->count("--count")) o->count = ParseCount(*count);
     if (cmd->count("--positives")) o->positives = ParseFraction(*positives);
     PrintOut(WriteDataset(*o).summary);
@@ -82,6 +91,30 @@ void SetupDataset(CLI::App& root, int* exit_code) {
 }
 
 }  // namespace
+
+void CheckDatasetArgs(const std::string& file, const std::vector<std::string>& args) {
+  for (const std::string& x : args)
+    for (const char* own : {"--shard", "--out", "--jobs"})
+      if (x == own || x.rfind(std::string(own) + "=", 0) == 0)
+        throw InputError(std::string("dataset argument '") + x + "': set by the job script itself (valid after --: "
+                         "the dataset's other options, e.g. --count N --views catalog --clouds)");
+  CLI::App app("preflight dataset");
+  DatasetOptions o;
+  std::string count, positives;
+  AddDatasetOptions(&app, &o, &count, &positives);
+  std::vector<std::string> argv = {file};
+  argv.insert(argv.end(), args.begin(), args.end());
+  argv.insert(argv.end(), {"--out", "unused"});
+  std::reverse(argv.begin(), argv.end());  // CLI11 takes them last first
+  try {
+    app.parse(argv);
+  } catch (const CLI::ParseError& e) {
+    throw InputError(std::string("dataset arguments: ") + e.what() + " (valid: the options of `preflight dataset --help`)");
+  }
+  if (app.count("--count")) o.count = ParseCount(count);
+  if (app.count("--positives")) o.positives = ParseFraction(positives);
+  CheckDatasetOptions(o);
+}
 
 PREFLIGHT_COMMAND(45, "dataset", SetupDataset);
 

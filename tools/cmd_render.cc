@@ -72,7 +72,7 @@ int RunRender(const RenderArgs& a) {
     throw InputError("--pan " + Shown(a.pan_deg) + " is out of range (valid: -360 .. 360 degrees)");
   if (!by_item && !(std::abs(a.tilt_deg) <= 180))
     throw InputError("--tilt " + Shown(a.tilt_deg) + " is out of range (valid: -180 .. 180 degrees)");
-  CheckOutFolder(a.out);
+  CheckOutFolder(a.out, a.file);
   if (!(a.msaa >= 1 && a.msaa <= 16))
     throw InputError("--msaa " + std::to_string(a.msaa) + " is out of range (valid: 1 .. 16)");
 

@@ -134,7 +134,7 @@ int Report(const RunCollector::Summary& s, const std::string& out, bool timings)
 }
 
 int RunRun(const LoopArgs& a) {
-  CheckOutFolder(a.out);
+  CheckOutFolder(a.out, a.file);
   RunOptions o = a.Options();
   if (!a.no_alpha_study) o.alpha_study_deg = {0.1, 0.15, 0.25, 0.5, 1.0};
   const std::vector<GateTerm> gate = a.gate.empty() ? std::vector<GateTerm>{} : ParseGate(a.gate);
@@ -182,6 +182,7 @@ void CheckJobs(int jobs) {
 }
 
 int RunSweep(const LoopArgs& a) {
+  CheckOutFolder(a.out, a.file);
   const RunOptions o = a.Options();
   CheckJobs(a.jobs);
   const std::vector<GateTerm> gate = a.gate.empty() ? std::vector<GateTerm>{} : ParseGate(a.gate);
@@ -243,12 +244,16 @@ int RunSweep(const LoopArgs& a) {
 }
 
 int RunReproduce(const LoopArgs& a) {
-  CheckOutFolder(a.out);
+  CheckOutFolder(a.out, a.file);
   std::error_code ec;
   if (!fs::is_regular_file(a.file, ec))
     throw InputError("cannot read '" + a.file + "': no such file (valid: a failure record or a case .json)");
   const std::string text = ReadFile(a.file);
   nlohmann::ordered_json j = ParseJsonText(text, a.file);
+  // `format: 5` or `kind: 5` were "malformed JSON value: type must be string" without file or key.
+  for (const char* k : {"format", "kind"})
+    if (j.is_object() && j.contains(k) && !j[k].is_string())
+      throw InputError(a.file + ": " + k + ": expected a string, got " + j[k].dump());
   CaseRecord rec;
   RunOptions o = a.Options();
   std::string case_id = CaseIdOf(a.file), scan_id;

@@ -74,7 +74,7 @@ Eigen::Vector3d ParseTarget(const std::string& text) {
 }
 
 int RunScan(const ScanArgs& a) {
-  CheckOutFolder(a.out);
+  CheckOutFolder(a.out, a.file);
   if (!a.station.empty() && !a.target.empty())
     throw InputError("--station " + a.station + " and --target " + a.target + " are exclusive (valid: one of them)");
   std::optional<ScanMode> mode;

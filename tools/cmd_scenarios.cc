@@ -42,6 +42,7 @@ void SetupSample(CLI::App& root, int* exit_code) {
                 "resumes a killed run)");
   cmd->add_flag("--force", o->force, "Run even when the estimated output does not fit on the disk");
   cmd->callback([o, count, cmd, exit_code] {
+    CheckOutFolder(o->out_dir, o->file);
     if (cmd->count("--count")) o->count = ParseCount(*count);
     PrintOut(SampleToDir(*o).summary);
     *exit_code = 0;

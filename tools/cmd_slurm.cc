@@ -36,6 +36,7 @@ namespace preflight::cli {
 // Defined in tools/cmd_run.cc: the identity inputs of `preflight sweep FILE ARGS --shard SHARD
 // --for-merge`, ARGS parsed and checked as the sweep does. @throws InputError for bad arguments or files.
 SweepInputs SweepShardInputs(const std::string& file, const std::vector<std::string>& args, const std::string& shard);
+void CheckDatasetArgs(const std::string& file, const std::vector<std::string>& args);  // cmd_dataset.cc
 
 namespace {
 namespace fs = std::filesystem;
@@ -219,6 +220,8 @@ int RunSlurm(const SlurmArgs& a) {
       in.shard = std::to_string(i) + "/" + std::to_string(a.tasks);
       identities.push_back(in.Identity());
     }
+  } else {
+    CheckDatasetArgs(file, a.passthrough);  // issue 24 re-run: `-- --bogus` failed only on the cluster
   }
   const fs::path shards = fs::path(out) / "shards";
   std::error_code ec;

@@ -3,7 +3,11 @@
 // of memory and any exception that is not an input error). There is no other exit code.
 #include <yaml-cpp/exceptions.h>
 
+#include <signal.h>
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <new>
 #include <nlohmann/json.hpp>
@@ -12,8 +16,45 @@
 #include "sim/version.h"
 #include "tools/command.h"
 
+namespace {
+
+// A crash is an environment failure too (exit 3, one line): a library that runs out of memory may
+// dereference the NULL of a failed malloc instead of throwing (issue 24 re-run: `render` under
+// `ulimit -v 600000` died with SIGSEGV inside Mesa's shader linker, exit 139). Nothing was
+// committed (outputs go through staging folders); only async-signal-safe calls here.
+extern "C" void OnFatalSignal(int sig) {
+  const char* name = sig == SIGSEGV ? "SIGSEGV" : sig == SIGBUS ? "SIGBUS" : sig == SIGFPE ? "SIGFPE"
+                     : sig == SIGILL ? "SIGILL" : "SIGABRT";
+  const char* a = "preflight: failure: the process crashed (";
+  const char* b = "); most often a library that ran out of memory (lower --jobs or the image/cloud sizes, or "
+                  "free memory); nothing was committed to --out\n";
+  ssize_t ignored = ::write(2, a, std::strlen(a));
+  ignored = ::write(2, name, std::strlen(name));
+  ignored = ::write(2, b, std::strlen(b));
+  (void)ignored;
+  ::_exit(3);
+}
+
+void ExitThreeOnCrash() {
+  static char alt_stack[1 << 16];  // the handler runs even when the stack overflowed
+  stack_t ss;
+  std::memset(&ss, 0, sizeof(ss));
+  ss.ss_sp = alt_stack;
+  ss.ss_size = sizeof(alt_stack);
+  ::sigaltstack(&ss, nullptr);
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof(sa));
+  sa.sa_handler = OnFatalSignal;
+  sa.sa_flags = SA_RESETHAND | SA_ONSTACK;
+  sigemptyset(&sa.sa_mask);
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::sigaction(sig, &sa, nullptr);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace preflight;
+  ExitThreeOnCrash();
   CLI::App app{"preflight — simulation-backed synthetic test harness for robotic aircraft inspection"};
   app.require_subcommand(1);
   app.set_version_flag("--version", [] {

@@ -165,3 +165,42 @@ TEST(Fuzz, SweepLoaderOnlyThrowsInputError) {
 
 }  // namespace
 }  // namespace preflight
+
+namespace preflight {
+namespace {
+
+// Issue 24 re-run: a key repeated anywhere in a case record (the same object naming it twice) is
+// an error naming its key path, never one value silently kept. Every key of a real record, at a
+// seeded random choice of places, gets a twin in its own object.
+TEST(Fuzz, ARepeatedKeyAnywhereInACaseRecordIsAnError) {
+  const ScenarioSpec s = LoadScenarioText(ReadFile(kExamples / "hangar_skin_scan.yaml"), "fuzz.yaml", kExamples.string());
+  CaseRecord c;
+  c.world = Resolve(s, 42, &c.sampled);
+  const std::string text = CaseToJson(c);
+  ASSERT_TRUE(CaseFromJson(text, "fuzz.json") == c);
+  std::vector<size_t> keys;  // offsets of `"name": ` (a key, not a string value)
+  for (size_t at = text.find('"'); at != std::string::npos; at = text.find('"', at + 1)) {
+    const size_t end = text.find('"', at + 1);
+    if (end == std::string::npos) break;
+    if (text.compare(end + 1, 2, ": ") == 0) keys.push_back(at);
+    at = end;
+  }
+  ASSERT_GT(keys.size(), 100u);
+  Rng rng(2412);
+  for (int i = 0; i < 60; ++i) {
+    const size_t at = keys[static_cast<size_t>(rng.UniformInt(0, static_cast<int64_t>(keys.size()) - 1))];
+    const std::string key = text.substr(at, text.find('"', at + 1) - at + 1);
+    std::string twice = text;
+    twice.insert(at, key + ": 0, ");
+    try {
+      CaseFromJson(twice, "fuzz.json");
+      ADD_FAILURE() << key << " twice was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(key.substr(1, key.size() - 2) + ": duplicate key"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace preflight
