@@ -6,6 +6,7 @@
 #include <chrono>
 #include <fstream>
 #include <cstdio>
+#include <exception>
 #include <sstream>
 #include <thread>
 #include <unistd.h>
@@ -211,8 +212,9 @@ ResumableDir::ResumableDir(const fs::path& out, CommandIdentity identity, bool o
 }
 
 ResumableDir::~ResumableDir() {
-  // Unwinding from an exception: the finished cases stay for the same command to resume.
-  if (!committed_ && dir_ && (journal_ || !finished_.empty())) dir_->Keep();
+  // Unwinding from an exception (exit 3 follows): the finished cases stay for the same command to
+  // resume. Left without one (an object dropped without Commit), the staging goes as before.
+  if (!committed_ && dir_ && std::uncaught_exceptions() > 0 && (journal_ || !finished_.empty())) dir_->Keep();
 }
 
 uint64_t ResumableDir::FinishCase(const std::string& key, const std::vector<std::pair<std::string, std::string>>& files,
