@@ -191,11 +191,12 @@ TEST(AdversarialIds, ALongIdIsAShortFolderNameOfItsOwn) {
 
 // A crash (Mesa dereferencing a failed malloc under `ulimit -v 600000` in `render`) was exit 139:
 // it is an environment failure, exit 3 with one line. A SIGSEGV sent to a running command stands
-// in for the library's crash.
+// in for the library's crash (sent once the command is writing: its staging folder exists).
 TEST_F(Adversarial, ACrashIsExitThreeWithOneLine) {
   const std::string cmd = "bash -c '" + std::string(PREFLIGHT_BINARY_DIR) + "/tools/preflight sample " + kEx +
                           "nominal_transit.yaml --count 2000000 --force --out " + (root_ / "crash").string() + " 2>" +
-                          (root_ / "err").string() + " & p=$!; sleep 1; kill -SEGV $p; wait $p; echo $?'";
+                          (root_ / "err").string() + " & p=$!; for i in $(seq 600); do ls -d " + (root_ / ".crash.staging-*").string() +
+                          " >/dev/null 2>&1 && break; sleep 0.1; done; kill -SEGV $p; wait $p; echo $?'";
   FILE* p = ::popen(cmd.c_str(), "r");
   ASSERT_NE(p, nullptr);
   char buf[64] = {0};
