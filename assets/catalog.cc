@@ -1,7 +1,10 @@
 #include "assets/catalog.h"
 
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "sim/error.h"
 #include "sim/frames.h"
@@ -182,8 +185,18 @@ std::string CatalogToJson(const Catalog& catalog) {
 
 Catalog CatalogFromJson(const std::string& text, const std::string& file_name) {
   ordered_json j;
+  // A key twice in one object is an error (nlohmann would keep one value silently; issue 24 re-run).
+  std::vector<std::set<std::string>> keys;
+  auto no_repeats = [&](int, nlohmann::json::parse_event_t event, ordered_json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    if (event == E::object_start) keys.emplace_back();
+    if (event == E::object_end && !keys.empty()) keys.pop_back();
+    if (event == E::key && !keys.empty() && !keys.back().insert(parsed.get<std::string>()).second)
+      throw InputError(file_name + ": duplicate key '" + parsed.get<std::string>() + "' (valid: each key once per object)");
+    return true;
+  };
   try {
-    j = ordered_json::parse(text);
+    j = ordered_json::parse(text, no_repeats);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(file_name + ": malformed JSON: " + e.what());
   }

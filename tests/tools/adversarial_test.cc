@@ -175,6 +175,18 @@ TEST_F(Adversarial, AGridAxisInsideASetPathIsWhatTheCaseRuns) {
   EXPECT_EQ(checked, 27);
 }
 
+// An external model's catalog with a key twice loaded (one value kept silently).
+TEST_F(Adversarial, ARepeatedKeyInACatalogIsAnError) {
+  const std::string ex = std::string(PREFLIGHT_SOURCE_DIR) + "/assets/examples/";
+  std::string text = ReadFile(ex + "box_catalog.json");
+  const size_t at = text.find("\"model_name\"");
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at, "\"model_name\": \"x\", ");
+  WriteFileAtomic(root_ / "cat.json", text);
+  ExpectInputError(Preflight("model info --model " + ex + "box_fuselage.obj --catalog " + (root_ / "cat.json").string()),
+                   "cat.json: duplicate key 'model_name' (valid: each key once per object)", "model info");
+}
+
 // A 300-character id failed with "File name too long" after the whole scan.
 TEST(AdversarialIds, ALongIdIsAShortFolderNameOfItsOwn) {
   const std::string a(300, 'A'), b = std::string(299, 'A') + "B";
