@@ -94,6 +94,11 @@ SampleReport SampleToDir(const SampleOptions& o) {
   id["samples"] = total;
   id["shard"] = shard_text;
   ResumableDir dir(o.out_dir, CommandIdentity{"sample", id.dump()}, o.overwrite);
+  // The disk check before the per-case arrays (25 bytes a case: 10^8 cases took 2.6 GB and 39 s
+  // before the check after the first case); case 0's size stands for every case's.
+  if (dir.finished().empty() && n > 1 && !o.force)
+    ProgressMeter::DiskCheck("sample", static_cast<double>(CaseToJson(SampleCase(sw, k_of(0))).size()), n - 1,
+                             dir.out(), ProgressMeter::FreeBytes(dir.out()), false, nullptr);
   // Finished cases of a killed run: payload "seed hash".
   std::vector<char> done(static_cast<size_t>(n), 0);
   std::vector<uint64_t> seeds(static_cast<size_t>(n));

@@ -284,14 +284,30 @@ ProgressMeter::ProgressMeter(std::string what, int64_t total, int64_t done, fs::
       start_s_(NowS()), last_s_(start_s_) {
   print_ = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   free_bytes_ = [this]() -> uint64_t {
-    std::error_code ec;
-    fs::path p = out_.has_parent_path() ? out_.parent_path() : fs::path(".");
-    const auto info = fs::space(p, ec);
-    return ec ? UINT64_MAX : info.available;
+    const double b = FreeBytes(out_);
+    return b >= 1.8e19 ? UINT64_MAX : static_cast<uint64_t>(b);
   };
   if (resumed_ > 0)
     print_(what_ + ": resuming: " + std::to_string(resumed_) + " of " + std::to_string(total_) +
            " cases already finished (verified by hash)");
+}
+
+void ProgressMeter::DiskCheck(const std::string& what, double bytes_per_case, int64_t cases_left,
+                              const fs::path& out, double free_bytes, bool force,
+                              const std::function<void(const std::string&)>& print, const std::string& note) {
+  const double need = bytes_per_case * static_cast<double>(cases_left);
+  if (!(need > free_bytes)) return;
+  const std::string msg = "the " + std::to_string(cases_left) + " cases left need about " + HumanBytes(need) + " (" +
+                          HumanBytes(bytes_per_case) + " per case) and the disk of '" + out.string() + "' has " +
+                          HumanBytes(free_bytes) + " free";
+  if (!force) throw RuntimeFailure(what + ": " + msg + "; free some space, lower --count, or pass --force" + note);
+  print(what + ": " + msg + "; running anyway (--force)");
+}
+
+double ProgressMeter::FreeBytes(const fs::path& out) {
+  std::error_code ec;
+  const auto info = fs::space(out.has_parent_path() ? out.parent_path() : fs::path("."), ec);
+  return ec ? 1e300 : static_cast<double>(info.available);
 }
 
 void ProgressMeter::Done(uint64_t bytes) {
@@ -302,20 +318,10 @@ void ProgressMeter::Done(uint64_t bytes) {
   const int64_t left = total_ - done_;
   const double per_case_s = elapsed / run_, per_case_b = static_cast<double>(bytes_) / run_;
   const double need = per_case_b * static_cast<double>(left);
-  if (run_ == 1 && left > 0) {
-    // The disk check comes from the first case, before the rest is started.
-    const double avail = static_cast<double>(free_bytes_());
-    if (need > avail) {
-      const std::string what = "the " + std::to_string(left) + " cases left need about " + HumanBytes(need) + " (" +
-                               HumanBytes(per_case_b) + " per case) and the disk of '" + out_.string() + "' has " +
-                               HumanBytes(avail) + " free";
-      if (!force_)
-        throw RuntimeFailure(what_ + ": " + what +
-                             "; free some space, lower --count, or pass --force (the finished case is kept: the "
-                             "same command resumes it)");
-      print_(what_ + ": " + what + "; running anyway (--force)");
-    }
-  }
+  // The disk check comes from the first case, before the rest is started.
+  if (run_ == 1 && left > 0)
+    DiskCheck(what_, per_case_b, left, out_, static_cast<double>(free_bytes_()), force_, print_,
+              " (the finished case is kept: the same command resumes it)");
   if (left <= 0) return;
   if (!estimated_) {
     // The time estimate once the rate means something (the first cases pay the start-up).

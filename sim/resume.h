@@ -104,6 +104,15 @@ class ProgressMeter {
   void Done(uint64_t bytes);
   /// Where lines go (tests).
   void set_print(std::function<void(const std::string&)> print) { print_ = std::move(print); }
+  /// The disk check: `cases_left` cases of `bytes_per_case` on a disk with `free_bytes` free.
+  /// @throws RuntimeFailure "WHAT: the N cases left need about …" unless `force` (then a line
+  /// to `print`); `note` ends the message. `sample` calls it before its per-case arrays (10^8
+  /// cases: 2.6 GB and 39 s before the check after the first case, issue 24 re-run).
+  static void DiskCheck(const std::string& what, double bytes_per_case, int64_t cases_left,
+                        const std::filesystem::path& out, double free_bytes, bool force,
+                        const std::function<void(const std::string&)>& print, const std::string& note = "");
+  /// Free bytes of the disk `out` is (to be) on; a huge number when unknown.
+  static double FreeBytes(const std::filesystem::path& out);
   /// Free bytes for the output (tests may pretend a small disk).
   void set_free_bytes(std::function<uint64_t()> free_bytes) { free_bytes_ = std::move(free_bytes); }
 

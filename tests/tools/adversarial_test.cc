@@ -234,6 +234,23 @@ TEST_F(Adversarial, SlurmDatasetArgumentsAreCheckedWhenTheScriptsAreWritten) {
   EXPECT_EQ(ok.code, 0) << ok.err;
 }
 
+// `sample --count 100000000` allocated 2.6 GB of per-case arrays and took 39 s before the disk
+// check refused it: the check now comes first (under a 1 GB limit it used to be out of memory).
+TEST_F(Adversarial, ASampleTheDiskCannotHoldIsRefusedBeforeItsArrays) {
+  if (ProgressMeter::FreeBytes(root_ / "big") > 5e11) GTEST_SKIP() << "the disk could hold 10^8 cases";
+  const std::string cmd = "bash -c 'ulimit -v 1000000; exec " + std::string(PREFLIGHT_BINARY_DIR) + "/tools/preflight sample " +
+                          kEx + "nominal_transit.yaml --count 100000000 --out " + (root_ / "big").string() + "'";
+  FILE* p = ::popen((cmd + " 2>" + (root_ / "err").string() + "; echo $?").c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  char buf[64] = {0};
+  const size_t n = std::fread(buf, 1, sizeof(buf) - 1, p);
+  ::pclose(p);
+  EXPECT_EQ(std::string(buf, n), "3\n");
+  const std::string err = ReadFile(root_ / "err");
+  EXPECT_NE(err.find("sample: the 99999999 cases left need about"), std::string::npos) << err;
+  EXPECT_TRUE(StagedDir::StagingFolders(root_ / "big").empty()) << "nothing finished, nothing kept";
+}
+
 // Leftover (b): an exception mid-run (exit 3: the disk check, out of memory) deleted the staging
 // folder with its finished cases; now they stay for the same command to resume, as after a kill.
 TEST_F(Adversarial, AnExceptionAfterAFinishedCaseKeepsItForTheSameCommand) {

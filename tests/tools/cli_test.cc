@@ -260,10 +260,11 @@ TEST(Cli, Issue24InputsAreOneClearLineAndExitTwo) {
 
 // Issue 24: out of memory is an environment failure (exit 3, one line), never "internal error"
 // exit 4. 10^8 samples need ~2 GB of bookkeeping; under a 1 GB address-space limit that fails.
+// (--force: past the disk check, which comes before the bookkeeping and would refuse first.)
 TEST(Cli, OutOfMemoryIsExitThree) {
   const fs::path out = testing_cli::TempDir("oom");
   const testing_cli::CliRun r =
-      Bounded("sample " + std::string(PREFLIGHT_SOURCE_DIR) + "/scenarios/examples/nominal_transit.yaml --count 100000000 --out " +
+      Bounded("sample " + std::string(PREFLIGHT_SOURCE_DIR) + "/scenarios/examples/nominal_transit.yaml --count 100000000 --force --out " +
                   out.string(),
               "1000000");
   EXPECT_EQ(r.code, 3) << r.out << r.err;
