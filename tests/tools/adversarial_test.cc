@@ -45,6 +45,17 @@ class Adversarial : public ::testing::Test {
     EXPECT_EQ(Lines(r.err), 1u) << what << "\n" << r.err;
     EXPECT_NE(r.err.find(expected), std::string::npos) << what << "\nstderr: " << r.err;
   }
+  // Runs `script` under bash (stderr of the command it runs into root_/err); returns what it
+  // prints: the scripts below end with `echo $?`.
+  std::string Bash(const std::string& script) {
+    FILE* p = ::popen(("bash -c '" + script + "'").c_str(), "r");
+    if (!p) return "popen failed";
+    char buf[64] = {0};
+    const size_t n = std::fread(buf, 1, sizeof(buf) - 1, p);
+    ::pclose(p);
+    return std::string(buf, n);
+  }
+  const std::string bin_ = std::string(PREFLIGHT_BINARY_DIR) + "/tools/preflight";
   fs::path root_;
 };
 
@@ -205,16 +216,11 @@ TEST(AdversarialIds, ALongIdIsAShortFolderNameOfItsOwn) {
 // it is an environment failure, exit 3 with one line. A SIGSEGV sent to a running command stands
 // in for the library's crash (sent once the command is writing: its staging folder exists).
 TEST_F(Adversarial, ACrashIsExitThreeWithOneLine) {
-  const std::string cmd = "bash -c '" + std::string(PREFLIGHT_BINARY_DIR) + "/tools/preflight sample " + kEx +
-                          "nominal_transit.yaml --count 2000000 --force --out " + (root_ / "crash").string() + " 2>" +
-                          (root_ / "err").string() + " & p=$!; for i in $(seq 600); do ls -d " + (root_ / ".crash.staging-*").string() +
-                          " >/dev/null 2>&1 && break; sleep 0.1; done; kill -SEGV $p; wait $p; echo $?'";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  char buf[64] = {0};
-  const size_t n = std::fread(buf, 1, sizeof(buf) - 1, p);
-  ::pclose(p);
-  EXPECT_EQ(std::string(buf, n), "3\n");
+  EXPECT_EQ(Bash(bin_ + " sample " + kEx + "nominal_transit.yaml --count 2000000 --force --out " + (root_ / "crash").string() +
+                 " 2>" + (root_ / "err").string() + " & p=$!; for i in $(seq 600); do ls -d " +
+                 (root_ / ".crash.staging-*").string() + " >/dev/null 2>&1 && break; sleep 0.1; done; kill -SEGV $p; " +
+                 "wait $p; echo $?"),
+            "3\n");
   const std::string err = ReadFile(root_ / "err");
   EXPECT_EQ(Lines(err), 1u) << err;
   EXPECT_NE(err.find("preflight: failure: the process crashed (SIGSEGV)"), std::string::npos) << err;
@@ -238,14 +244,9 @@ TEST_F(Adversarial, SlurmDatasetArgumentsAreCheckedWhenTheScriptsAreWritten) {
 // check refused it: the check now comes first (under a 1 GB limit it used to be out of memory).
 TEST_F(Adversarial, ASampleTheDiskCannotHoldIsRefusedBeforeItsArrays) {
   if (ProgressMeter::FreeBytes(root_ / "big") > 5e11) GTEST_SKIP() << "the disk could hold 10^8 cases";
-  const std::string cmd = "bash -c 'ulimit -v 1000000; exec " + std::string(PREFLIGHT_BINARY_DIR) + "/tools/preflight sample " +
-                          kEx + "nominal_transit.yaml --count 100000000 --out " + (root_ / "big").string() + "'";
-  FILE* p = ::popen((cmd + " 2>" + (root_ / "err").string() + "; echo $?").c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  char buf[64] = {0};
-  const size_t n = std::fread(buf, 1, sizeof(buf) - 1, p);
-  ::pclose(p);
-  EXPECT_EQ(std::string(buf, n), "3\n");
+  EXPECT_EQ(Bash("ulimit -v 1000000; " + bin_ + " sample " + kEx + "nominal_transit.yaml --count 100000000 --out " +
+                 (root_ / "big").string() + " 2>" + (root_ / "err").string() + "; echo $?"),
+            "3\n");
   const std::string err = ReadFile(root_ / "err");
   EXPECT_NE(err.find("sample: the 99999999 cases left need about"), std::string::npos) << err;
   EXPECT_TRUE(StagedDir::StagingFolders(root_ / "big").empty()) << "nothing finished, nothing kept";
