@@ -313,20 +313,49 @@ Vector3d ChockCentroid(const ChockShape& s) {
   return {cx / (6 * a), 0.5 * (s.y_min + s.y_max), cz / (6 * a)};
 }
 
-void AddChockMesh(TriangleMesh* mesh, const ChockShape& s) {
+// The chock of an in_place state (issue 18: the world varies): moved `gap` away from the tyre
+// along X, mirrored about the axle to stand behind it (side = behind), turned by `yaw` about the
+// vertical through its centroid (mesh only: the item's catalog place stays the default chock's).
+struct ChockPlacement {
+  bool behind = false;
+  double gap = 0, yaw = 0, axle_x = 0;
+};
+
+ChockShape Placed(ChockShape s, const ChockPlacement& pl) {
+  for (Vector2d& q : s.outline) {
+    q.x() -= pl.gap;
+    if (pl.behind) q.x() = 2.0 * pl.axle_x - q.x();
+  }
+  if (pl.behind) std::reverse(s.outline.begin(), s.outline.end());  // keep it CCW
+  return s;
+}
+
+void AddChockMesh(TriangleMesh* mesh, const ChockShape& s, double yaw = 0) {
   // Local x -> A x, local y -> A z, local z -> A -y; extruded from y_max down to y_min.
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear().col(0) = Vector3d(1, 0, 0);
   X.linear().col(1) = Vector3d(0, 0, 1);
   X.linear().col(2) = Vector3d(0, -1, 0);
   X.translation() = Vector3d(0, s.y_max, 0);
-  AddExtrudedPolygon(mesh, s.outline, s.y_max - s.y_min, X);
+  const Vector3d c = ChockCentroid(s);
+  const Eigen::Isometry3d R =
+      Eigen::Translation3d(c.x(), c.y(), 0) * Eigen::AngleAxisd(yaw, Vector3d::UnitZ()) * Eigen::Translation3d(-c.x(), -c.y(), 0);
+  AddExtrudedPolygon(mesh, s.outline, s.y_max - s.y_min, R * X);
 }
 
-void AddChockItem(BuildContext& ctx, const std::string& id, const ChockShape& s, const std::string& material) {
-  if (ctx.StateOf(id).name == "in_place") {
-    Part& part = ctx.model->AddPart(id + "/chock", material, id);
-    AddChockMesh(&part.mesh, s);
+void AddChockItem(BuildContext& ctx, const std::string& id, const ChockShape& s, const std::string& material,
+                  double axle_x) {
+  const ItemState& st = ctx.StateOf(id);
+  if (st.name == "in_place") {
+    const ItemType t = ItemType::kWheelChock;
+    ChockPlacement pl;
+    pl.behind = st.Choice(t, "side") == "behind";
+    pl.gap = st.Si(t, "gap_mm");
+    pl.yaw = st.Si(t, "yaw_deg");
+    pl.axle_x = axle_x;
+    const std::string m = st.Choice(t, "material");
+    Part& part = ctx.model->AddPart(id + "/chock", m == "wood" ? "chock_wood" : m == "yellow_rubber" ? "chock_yellow" : material, id);
+    AddChockMesh(&part.mesh, Placed(s, pl), pl.yaw);
   }
   CatalogItem item;
   item.id = id;
@@ -512,11 +541,12 @@ void BuildLandingGear(BuildContext& ctx) {
   // Wheel chocks (§3.7.3): across both nose wheels; in front of each main gear's outer tyre.
   const Vector3d cn = wheels[0].centre;
   const double yn = 0.5 * gn.wheel_spacing + 0.5 * gn.width + 0.04;
-  AddChockItem(ctx, "chock_nose", MakeChock(gn, cn, -yn, yn, 0.14, 0.06, 0.08), "chock_wood");
+  AddChockItem(ctx, "chock_nose", MakeChock(gn, cn, -yn, yn, 0.14, 0.06, 0.08), "chock_wood", cn.x());
   for (const WheelPlacement* wp : {&wheels[2], &wheels[5]}) {
     const double yc = wp->centre.y(), half = 0.5 * gm.width + 0.04;
     const std::string id = wp->centre.y() < 0 ? "chock_main_left" : "chock_main_right";
-    AddChockItem(ctx, id, MakeChock(gm, wp->centre, yc - half, yc + half, 0.20, 0.08, 0.10), "chock_yellow");
+    AddChockItem(ctx, id, MakeChock(gm, wp->centre, yc - half, yc + half, 0.20, 0.08, 0.10), "chock_yellow",
+                 wp->centre.x());
   }
 }
 

@@ -60,7 +60,12 @@ std::vector<StateSpec> MakeSpecs(ItemType t) {
                 {"wear_extent_deg", 10.0, 360.0, 360.0, kDeg, "angular extent of the worn arc", {}}}}};
     case ItemType::kWheelChock:
       return {{"removed", true, "no chock", {}},
-              {"in_place", false, "chock in front of the tyre", {}}};
+              {"in_place", false, "chock against the tyre (defaults: today's chock, in front, touching, square)",
+               {{"side", 0, 1, 0, 1.0, "which side of the tyre the chock stands (front = -X, toward the nose)", {"front", "behind"}},
+                {"gap_mm", 0.0, 300.0, 0.0, kMm, "gap between the chock's sloped face and the tyre, along X", {}},
+                {"yaw_deg", -30.0, 30.0, 0.0, kDeg, "rotation of the chock about the vertical through its centre", {}},
+                {"material", 0, 2, 0, 1.0, "chock material (item = the item's own: wood at the nose, yellow rubber at the mains)",
+                 {"item", "wood", "yellow_rubber"}}}}};
   }
   return {};
 }

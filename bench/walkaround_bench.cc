@@ -131,6 +131,30 @@ void BM_EngineRobotSide(benchmark::State& state) {
 }
 BENCHMARK(BM_EngineRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
+// The tyre inspector (thesis §3.7.2, issue 18): the robot's side alone on the left outer main tyre
+// at P7 (Arg 0 new, 1 worn: grooves gone), clear day, believed pose within 0.5 m / 5°. Stages
+// per image: grey, tyre_match (bilateral + NCC + regions), tyre_grabcut (GrabCut on the ROI at
+// 120 px tyre height + clean-up), chock_lines (the precondition), frangi, profile.
+void BM_TyreRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "{state: worn, tread_depth_fraction: 0}" : "new", "P7", "tyre_main_left_outer");
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
+  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+}
+BENCHMARK(BM_TyreRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
+// The wheel chock inspector (thesis §3.7.3, issue 18): the robot's side alone on the left main
+// chock at P7 (Arg 0 removed, 1 in place), clear day, believed pose within 0.5 m / 5°.
+void BM_ChockRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "in_place" : "removed", "P7", "chock_main_left");
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
+  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+}
+BENCHMARK(BM_ChockRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
 }  // namespace
 }  // namespace preflight
 

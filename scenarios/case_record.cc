@@ -219,6 +219,11 @@ struct In {
     static const AddedKey kAdded[] = {
         {"world.camera.defocus_settles_after", false, 0},  // issue 16: the auto-focus settles; default 0 = never
         {"world.camera.veiling_glare", true, 0.0},         // issue 23: default 0.25; records before it ran without
+        // issue 18: the chock's placement and material; the defaults are the chock before them
+        {"world.items.<wheel_chock>.params.side", false, 0},
+        {"world.items.<wheel_chock>.params.gap_mm", false, 0},
+        {"world.items.<wheel_chock>.params.yaw_deg", false, 0},
+        {"world.items.<wheel_chock>.params.material", false, 0},
     };
     for (const AddedKey& k : kAdded)
       if (key_path == k.path) return &k;
@@ -267,6 +272,10 @@ struct In {
       try {
         const ItemType type = ItemTypeFromString(type_name);
         ItemState st = MakeItemState(type, state, pm);
+        // A parameter added to a state later (AddedKey "world.items.<type>.params.KEY") reads as its
+        // default, which is what a record written before it ran with.
+        for (const auto& [key, value] : st.params)
+          if (!pm.count(key) && AddedLater("world.items.<" + type_name + ">.params." + key)) pm[key] = value;
         if (st.params.size() != pm.size()) Fail(Join(p, "params"), "missing parameters of state '" + state + "'");
         w.items[it.key()] = st;
         w.item_types[it.key()] = type;

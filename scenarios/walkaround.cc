@@ -59,6 +59,29 @@ double PolygonIou(const std::vector<Eigen::Vector2d>& polygon, const std::vector
 // of the frame's square is the item, §3.7.1.1).
 bool FillsItsOutline(ItemType type) { return type == ItemType::kStaticPort; }
 
+// A wheel chock is judged on the window the robot searched (thesis §3.7.3: the lower part of the
+// tyre and the ground in front of it), and a removed chock has no pixels: its "detection" scores
+// 1 when that window holds half of the chock's visible pixels or, with none visible (removed,
+// hidden behind the tyre), the true projection of the chock's catalog place; else 0.
+bool ChockScored(ItemType type) { return type == ItemType::kWheelChock; }
+
+double ChockWindowScore(const std::vector<Eigen::Vector2d>& polygon, const std::vector<uint8_t>& mask, int w, int h,
+                        int mask_pixels, const CatalogItem& item, const ViewPlan& plan) {
+  if (polygon.size() < 3) return 0.0;
+  std::vector<cv::Point> pts;
+  for (const auto& p : polygon) pts.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+  if (mask_pixels > 0) {
+    cv::Mat poly(h, w, CV_8U, cv::Scalar(0));
+    cv::fillPoly(poly, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(1));
+    int inter = 0;
+    for (int i = 0; i < w * h; ++i) inter += poly.data[i] && mask[i];
+    return 2.0 * inter >= mask_pixels ? 1.0 : 0.0;
+  }
+  Eigen::Vector2d px;
+  if (!plan.K.Project(plan.X_AC_true.inverse() * item.p_AI, &px)) return 0.0;
+  return cv::pointPolygonTest(pts, cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y())), false) >= 0 ? 1.0 : 0.0;
+}
+
 // Fills the holes of a 0/1 mask (every external contour filled); returns the new pixel count.
 int FillHoles(std::vector<uint8_t>* mask, int w, int h) {
   cv::Mat m(h, w, CV_8U, mask->data());
@@ -257,7 +280,10 @@ ItemOutcome RunItem(ViewRenderer& renderer, const CaseRecord& record, const std:
   const int W = camera.calibration.front().intrinsics.width, H = camera.calibration.front().intrinsics.height;
   for (size_t k = 0; k < out.images.size() && k < out.result.images.size(); ++k) {
     const Detection& d = out.result.images[k].detection;
-    if (d.found) out.images[k].detection_iou = PolygonIou(d.contour_px, masks[k], W, H, mask_pixels[k]);
+    if (!d.found) continue;
+    out.images[k].detection_iou = ChockScored(true_item.type)
+                                      ? ChockWindowScore(d.contour_px, masks[k], W, H, mask_pixels[k], true_item, out.images[k].plan)
+                                      : PolygonIou(d.contour_px, masks[k], W, H, mask_pixels[k]);
   }
 
   // --- scores (§3.2) --------------------------------------------------------------------------

@@ -13,6 +13,8 @@ std::unique_ptr<ItemInspector> MakeImageInspector(ItemType type) {
     case ItemType::kOxygenBay: return MakeOxygenBayInspector();
     case ItemType::kStaticPort: return MakeStaticPortInspector();
     case ItemType::kEngine: return MakeEngineInspector();
+    case ItemType::kTyre: return MakeTyreInspector();
+    case ItemType::kWheelChock: return MakeWheelChockInspector();
     default: return nullptr;  // §3.6.2–3.7: added by the next issues on this frame
   }
 }

@@ -78,5 +78,9 @@ std::unique_ptr<ItemInspector> MakeOxygenBayInspector();
 std::unique_ptr<ItemInspector> MakeStaticPortInspector();
 /// Engine (thesis §3.6.4), inspect/image/engine.cc.
 std::unique_ptr<ItemInspector> MakeEngineInspector();
+/// Tyre (thesis §3.7.2), inspect/image/tyre.cc.
+std::unique_ptr<ItemInspector> MakeTyreInspector();
+/// Wheel chock (thesis §3.7.3), inspect/image/wheel_chock.cc.
+std::unique_ptr<ItemInspector> MakeWheelChockInspector();
 
 }  // namespace preflight

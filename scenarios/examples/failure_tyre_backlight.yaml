@@ -10,7 +10,7 @@ description: backlit tyres seen from under the fuselage
 seed: 44
 robot:
   poses:
-    - {id: under_fuselage, x_m: 14.0, y_m: -1.0, heading_deg: -40}
+    - {id: P7, x_m: 14.0, y_m: -1.0, heading_deg: -40}   # stands in for P7 (its items from here)
   checkpoints: [P7]
   pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}
 items:
