@@ -976,16 +976,9 @@ ResolvedWorld Resolve(const ScenarioSpec& spec, uint64_t seed, std::vector<Sampl
     s.error_heading_deg = e.dheading * kRadToDeg;
     w.stations.push_back(s);
   };
-  // A robot.poses entry named like a checkpoint stands in for it: the walk-around inspects that
-  // checkpoint's items from the pose (a field failure seen from elsewhere, failure_tyre_backlight.yaml).
-  auto posed = [&](const std::string& id) {
-    for (const auto& p : w.robot.poses)
-      if (p.id == id) return true;
-    return false;
-  };
   for (const auto& id : cps)
     for (const auto& c : spec.checkpoint_table)
-      if (c.id == id && !posed(id)) add_station(c.id, c.x, c.y, c.heading * kRadToDeg);
+      if (c.id == id) add_station(c.id, c.x, c.y, c.heading * kRadToDeg);
   for (const auto& p : w.robot.poses) add_station(p.id, p.x_m, p.y_m, p.heading_deg);
   return w;
 }

@@ -47,8 +47,12 @@ struct SegmentParams {
   double max_tilt_deg = 25, min_elongation = 2.0;
   /// GrabCut iterations.
   int grabcut_iterations = 3;
+  /// Ours: Lab chroma above which a pixel is not rubber (tyres read ≤ 4 on renders; the chocks 20–60).
+  double max_chroma = 12;
   /// Accepted mask area relative to the projection's (range known to ±1 m of 4–5 m).
-  double min_area = 0.3, max_area = 2.5;
+  double min_area = 0.45, max_area = 2.0;
+  /// Ours: the region's box elongation (height / width) within this factor of the projection's.
+  double max_elongation_ratio = 1.6;
 };
 
 struct Candidate {
@@ -77,12 +81,14 @@ TyreSegment SegmentTyre(const ItemContext& ctx, const ViewInput& view, const Ope
   const PtzCameraConfig& cam = *ctx.prior->camera;
   const cv::Mat& gray = opened.gray;
   const cv::Rect img_rect(0, 0, gray.cols, gray.rows);
-  const ProjectedItem proj = ProjectItem(cam, *ctx.prior->cad, tyre, view.X_AR_prior, view.commanded, {tyre.id + "/tyre"});
+  const ProjectedItem proj =
+      ProjectItem(cam, *ctx.prior->cad, tyre, view.X_AR_prior, view.commanded, {tyre.id + "/tyre", tyre.id + "/grooves"});
   if (!proj.in_view || proj.outline_px.size() < 3 || !proj.centre_in_front) {
     out.reason = "the CAD projection of the tyre is not in the image";
     return out;
   }
-  const cv::Rect qb = cv::boundingRect(ToCvPoints(proj.outline_px));
+  // The box of the whole silhouette (the grooves split the tread's into strips).
+  const cv::Rect qb = cv::boundingRect(WrapImage(proj.mask));
   out.projected_box = qb;
   out.projected_cut = proj.touches_border;
   // The projected size from the key points (the silhouette may be cut by the frame).
@@ -148,7 +154,10 @@ TyreSegment SegmentTyre(const ItemContext& ctx, const ViewInput& view, const Ope
     const cv::Moments m = cv::moments(comp, true);
     const double theta = 0.5 * std::atan2(2 * m.mu11, m.mu20 - m.mu02) * 180 / CV_PI;  // major axis from x
     const bool vertical = rh >= 3 && std::abs(std::abs(theta) - 90) <= P.max_tilt_deg;
-    if (!vertical || rh < P.min_elongation * rw) {
+    // The thesis's "height more than twice the width" is a tyre seen front-on; ours asks it only
+    // when the projection is that elongated (from P5 the nose tyres are seen from the side).
+    const double need = h_p >= P.min_elongation * w_p ? P.min_elongation : 1.0;
+    if (!vertical || rh < need * rw) {
       ++not_vertical;
       continue;
     }
@@ -160,6 +169,26 @@ TyreSegment SegmentTyre(const ItemContext& ctx, const ViewInput& view, const Ope
     c.score = v;
     cands.push_back(c);
   }
+  // One tyre wider than the template's band gives a score region along each of its sides: merge
+  // regions within 0.8 of a tyre width (their mean position, the best score).
+  {
+    std::stable_sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+    std::vector<Candidate> merged;
+    std::vector<int> n_in;
+    for (const Candidate& k : cands) {
+      size_t j = 0;
+      for (; j < merged.size(); ++j)
+        if (std::abs(k.centre.x - merged[j].centre.x) < 0.8 * w_p && std::abs(k.centre.y - merged[j].centre.y) < 0.5 * h_p) break;
+      if (j == merged.size()) {
+        merged.push_back(k);
+        n_in.push_back(1);
+      } else {
+        merged[j].centre = (merged[j].centre * n_in[j] + k.centre) / (n_in[j] + 1);
+        ++n_in[j];
+      }
+    }
+    cands = std::move(merged);
+  }
   for (Candidate& c : cands) {
     const cv::Point2d shift = c.centre - c_p;
     for (const cv::Point2d& o : others)
@@ -169,10 +198,11 @@ TyreSegment SegmentTyre(const ItemContext& ctx, const ViewInput& view, const Ope
           break;
         }
   }
-  std::stable_sort(cands.begin(), cands.end(), [&](const Candidate& a, const Candidate& b) {
-    if (a.support != b.support) return a.support > b.support;
-    return cv::norm(a.centre - c_p) < cv::norm(b.centre - c_p);
-  });
+  // Nearest the projection first; each other tyre found where the common offset puts it counts
+  // as half a tyre height nearer (a pair of tyres far away supports itself too: support alone
+  // took the main gear for the nose tyres at P5).
+  auto cost = [&](const Candidate& k) { return cv::norm(k.centre - c_p) - 0.5 * h_p * k.support; };
+  std::stable_sort(cands.begin(), cands.end(), [&](const Candidate& a, const Candidate& b) { return cost(a) < cost(b); });
   if (timings) (*timings)["tyre_match"] = Seconds(t);
   char buf[400];
   if (cands.empty() || cv::norm(cands.front().centre - c_p) > delta + 0.5 * h_p) {
@@ -183,80 +213,130 @@ TyreSegment SegmentTyre(const ItemContext& ctx, const ViewInput& view, const Ope
     out.reason = buf;
     return out;
   }
-  const Candidate& c = cands.front();
-  out.ncc = c.score;
-  out.support = c.support;
+  // Ours: the candidates in order, at most 3, until one segments like the projected tyre (GrabCut
+  // area and the box's elongation); the thesis took the two best regions.
+  const TyreSegment base = out;
+  auto attempt = [&](Candidate c) -> TyreSegment {
+    TyreSegment out = base;
+    // Ours: the NCC peak may sit anywhere across the tyre (the template's band is narrower than the
+    // tyre): centre it on the dark (Otsu) component under the peak when that has the tyre's size.
+    {
+      cv::Mat dark;
+      cv::threshold(bf, dark, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+      const cv::Point pk(static_cast<int>((c.centre.x - win.x) * s), static_cast<int>((c.centre.y - win.y) * s));
+      cv::Mat dl, ds, dc;
+      cv::connectedComponentsWithStats(dark, dl, ds, dc, 4, CV_32S);
+      if (cv::Rect(0, 0, dl.cols, dl.rows).contains(pk) && dl.at<int>(pk) > 0) {
+        const int l = dl.at<int>(pk);
+        const double dw = ds.at<int>(l, cv::CC_STAT_WIDTH) / s, dh = ds.at<int>(l, cv::CC_STAT_HEIGHT) / s;
+        const double cx = win.x + (ds.at<int>(l, cv::CC_STAT_LEFT) + 0.5 * ds.at<int>(l, cv::CC_STAT_WIDTH)) / s;
+        if (dw > 0.6 * w_p && dw < 1.25 * w_p && dh > 0.5 * visible_h && dh < 1.3 * h_p && std::abs(cx - c.centre.x) < 0.4 * w_p)
+          c.centre.x = cx;
+      }
+    }
+    out.ncc = c.score;
+    out.support = c.support;
 
-  // GrabCut (§3.7.2.2, Fig. 3.80): probable foreground = a box of the tyre's projected size at
-  // the region, certain foreground = the middle of the region, background = the rest of a crop.
-  t = Clock::now();
-  const cv::Rect crop_full = cv::Rect(static_cast<int>(c.centre.x - 1.3 * w_p), static_cast<int>(c.centre.y - 0.95 * h_p),
-                                      static_cast<int>(2.6 * w_p), static_cast<int>(1.9 * h_p)) & img_rect;
-  cv::Mat crop;
-  const cv::Mat src = opened.rgb.empty() ? gray : opened.rgb;
-  cv::resize(src(crop_full), crop, cv::Size(), s, s, cv::INTER_AREA);
-  if (crop.channels() == 1) cv::cvtColor(crop, crop, cv::COLOR_GRAY2RGB);
-  cv::Mat gc(crop.size(), CV_8U, cv::Scalar(cv::GC_BGD));
-  auto local = [&](double x, double y) { return cv::Point(static_cast<int>((x - crop_full.x) * s), static_cast<int>((y - crop_full.y) * s)); };
-  const cv::Rect crop_rect(0, 0, crop.cols, crop.rows);
-  const cv::Rect pr = cv::Rect(local(c.centre.x - 0.65 * w_p, c.centre.y - 0.6 * h_p), local(c.centre.x + 0.65 * w_p, c.centre.y + 0.6 * h_p)) & crop_rect;
-  const cv::Rect fg = cv::Rect(local(c.centre.x - 0.15 * w_p, c.centre.y - 0.3 * h_p), local(c.centre.x + 0.15 * w_p, c.centre.y + 0.3 * h_p)) & crop_rect;
-  if (pr.area() < 16 || fg.area() < 2) {
-    out.reason = "tyre region too small for GrabCut";
-    return out;
-  }
-  gc(pr).setTo(cv::GC_PR_FGD);
-  gc(fg).setTo(cv::GC_FGD);
-  cv::Mat bgd, fgd;
-  cv::setRNGSeed(18);  // GrabCut's GMM initialisation (k-means) is seeded: determinism
-  cv::grabCut(crop, gc, cv::Rect(), bgd, fgd, P.grabcut_iterations, cv::GC_INIT_WITH_MASK);
-  cv::Mat m = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
-  // Clean-up (§3.7.2.2): erode (detach non-convex irregularities), open (small outliers), dilate.
-  const int k = std::max(3, static_cast<int>(std::lround(0.08 * w_p * s)) | 1);
-  const cv::Mat ke = cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k});
-  cv::erode(m, m, ke);
-  cv::morphologyEx(m, m, cv::MORPH_OPEN, ke);
-  cv::dilate(m, m, ke);
-  cv::Mat lab2;
-  cv::connectedComponents(m, lab2, 8, CV_32S);
-  const cv::Point seed((fg.x + fg.width / 2), (fg.y + fg.height / 2));
-  const int keep = lab2.at<int>(seed);
-  if (timings) (*timings)["tyre_grabcut"] = Seconds(t);
-  if (keep == 0) {
-    out.reason = "GrabCut lost the tyre region";
-    return out;
-  }
-  m = lab2 == keep;
-  cv::Mat up;
-  cv::resize(m, up, crop_full.size(), 0, 0, cv::INTER_NEAREST);
-  out.mask = cv::Mat::zeros(gray.size(), CV_8U);
-  up.copyTo(out.mask(crop_full));
-  std::vector<std::vector<cv::Point>> cs;
-  cv::findContours(out.mask.clone(), cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-  size_t bi = 0;
-  for (size_t i = 0; i < cs.size(); ++i)
-    if (cv::contourArea(cs[i]) > cv::contourArea(cs[bi])) bi = i;
-  if (cs.empty()) {
-    out.reason = "GrabCut gave no region";
-    return out;
-  }
-  out.outline = cs[bi];
-  out.box = cv::boundingRect(out.outline);
-  out.width_px = out.box.width;
-  const double area = cv::contourArea(out.outline), expected = CV_PI / 4 * w_p * h_p;
-  if (area < P.min_area * expected || area > P.max_area * expected) {
-    std::snprintf(buf, sizeof buf, "GrabCut region %.2f x the projected tyre's area (valid %.2f..%.2f)", area / expected,
-                  P.min_area, P.max_area);
+    // GrabCut (§3.7.2.2, Fig. 3.80): probable foreground = a box of the tyre's projected size at
+    // the region, certain foreground = the middle of the region, background = the rest of a crop.
+    t = Clock::now();
+    const cv::Rect crop_full = cv::Rect(static_cast<int>(c.centre.x - 1.3 * w_p), static_cast<int>(c.centre.y - 0.95 * h_p),
+                                        static_cast<int>(2.6 * w_p), static_cast<int>(1.9 * h_p)) & img_rect;
+    cv::Mat crop;
+    const cv::Mat src = opened.rgb.empty() ? gray : opened.rgb;
+    cv::resize(src(crop_full), crop, cv::Size(), s, s, cv::INTER_AREA);
+    if (crop.channels() == 1) cv::cvtColor(crop, crop, cv::COLOR_GRAY2RGB);
+    cv::Mat gc(crop.size(), CV_8U, cv::Scalar(cv::GC_BGD));
+    auto local = [&](double x, double y) { return cv::Point(static_cast<int>((x - crop_full.x) * s), static_cast<int>((y - crop_full.y) * s)); };
+    const cv::Rect crop_rect(0, 0, crop.cols, crop.rows);
+    const cv::Rect pr = cv::Rect(local(c.centre.x - 0.65 * w_p, c.centre.y - 0.6 * h_p), local(c.centre.x + 0.65 * w_p, c.centre.y + 0.6 * h_p)) & crop_rect;
+    const cv::Rect fg = cv::Rect(local(c.centre.x - 0.15 * w_p, c.centre.y - 0.3 * h_p), local(c.centre.x + 0.15 * w_p, c.centre.y + 0.3 * h_p)) & crop_rect;
+    if (pr.area() < 16 || fg.area() < 2) {
+      out.reason = "tyre region too small for GrabCut";
+      return out;
+    }
+    gc(pr).setTo(cv::GC_PR_FGD);
+    gc(fg).setTo(cv::GC_FGD);
+    cv::Mat bgd, fgd;
+    cv::setRNGSeed(18);  // GrabCut's GMM initialisation (k-means) is seeded: determinism
+    cv::grabCut(crop, gc, cv::Rect(), bgd, fgd, P.grabcut_iterations, cv::GC_INIT_WITH_MASK);
+    cv::Mat m = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
+    // Ours: rubber is neutral — a coloured pixel (a wooden or rubber chock against the tyre, which
+    // GrabCut may join to it) is not tyre.
+    if (!opened.rgb.empty()) {
+      cv::Mat lab;
+      cv::cvtColor(crop, lab, cv::COLOR_RGB2Lab);
+      std::vector<cv::Mat> ch;
+      cv::split(lab, ch);
+      cv::Mat a, b;
+      ch[1].convertTo(a, CV_32F, 1, -128);
+      ch[2].convertTo(b, CV_32F, 1, -128);
+      cv::Mat chroma;
+      cv::magnitude(a, b, chroma);
+      m.setTo(0, chroma > P.max_chroma);
+    }
+    // Clean-up (§3.7.2.2): erode (detach non-convex irregularities), open (small outliers), dilate.
+    const int k = std::max(3, static_cast<int>(std::lround(0.08 * w_p * s)) | 1);
+    const cv::Mat ke = cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k});
+    cv::erode(m, m, ke);
+    cv::morphologyEx(m, m, cv::MORPH_OPEN, ke);
+    cv::dilate(m, m, ke);
+    cv::Mat lab2;
+    cv::connectedComponents(m, lab2, 8, CV_32S);
+    const cv::Point seed((fg.x + fg.width / 2), (fg.y + fg.height / 2));
+    const int keep = lab2.at<int>(seed);
+    if (timings) (*timings)["tyre_grabcut"] = Seconds(t);
+    if (keep == 0) {
+      out.reason = "GrabCut lost the tyre region";
+      return out;
+    }
+    m = lab2 == keep;
+    cv::Mat up;
+    cv::resize(m, up, crop_full.size(), 0, 0, cv::INTER_NEAREST);
+    out.mask = cv::Mat::zeros(gray.size(), CV_8U);
+    up.copyTo(out.mask(crop_full));
+    std::vector<std::vector<cv::Point>> cs;
+    cv::findContours(out.mask.clone(), cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    size_t bi = 0;
+    for (size_t i = 0; i < cs.size(); ++i)
+      if (cv::contourArea(cs[i]) > cv::contourArea(cs[bi])) bi = i;
+    if (cs.empty()) {
+      out.reason = "GrabCut gave no region";
+      return out;
+    }
+    out.outline = cs[bi];
+    out.box = cv::boundingRect(out.outline);
+    out.width_px = out.box.width;
+    const double area = cv::contourArea(out.outline), expected = CV_PI / 4 * w_p * h_p;
+    const double elong = static_cast<double>(out.box.height) / std::max(1, out.box.width);
+    const double q_elong = std::min(h_p, visible_h) / std::max(1.0, w_p);
+    if (area < P.min_area * expected || area > P.max_area * expected ||
+        std::max(elong, q_elong) / std::max(1e-9, std::min(elong, q_elong)) > P.max_elongation_ratio) {
+      std::snprintf(buf, sizeof buf,
+                    "GrabCut region %.2f x the projected tyre's area (valid %.2f..%.2f), elongation %.2f (projection %.2f)",
+                    area / expected, P.min_area, P.max_area, elong, q_elong);
+      out.reason = buf;
+      return out;
+    }
+    out.found = true;
+    std::snprintf(buf, sizeof buf,
+                  "tyre: NCC %.2f, %d of %zu other tyres where the offset puts them, %.0f px from the projection, area "
+                  "%.2f x projected",
+                  c.score, c.support, others.size(), cv::norm(c.centre - c_p), area / expected);
     out.reason = buf;
     return out;
+  };
+  TyreSegment first;
+  for (size_t i = 0; i < cands.size() && i < 3; ++i) {
+    if (cv::norm(cands[i].centre - c_p) > delta + 0.5 * h_p) break;
+    TyreSegment r = attempt(cands[i]);
+    if (r.found) {
+      if (i > 0) r.reason += " (candidate " + std::to_string(i + 1) + ")";
+      return r;
+    }
+    if (i == 0) first = std::move(r);
   }
-  out.found = true;
-  std::snprintf(buf, sizeof buf,
-                "tyre: NCC %.2f, %d of %zu other tyres where the offset puts them, %.0f px from the projection, area "
-                "%.2f x projected",
-                c.score, c.support, others.size(), cv::norm(c.centre - c_p), area / expected);
-  out.reason = buf;
-  return out;
+  return first;
 }
 
 cv::Mat Frangi(const cv::Mat& img, const std::vector<double>& sigmas, double beta, double c) {
@@ -340,7 +420,9 @@ struct TyreParams {
   std::vector<double> sigmas{1.0, 1.5, 2.0};
   double beta = 0.5;
   double c_thesis = 0;     ///< on the grey levels: ≤ 0 = Frangi's half the largest Hessian norm
-  double c_ours = 0.05;    ///< on grey / the tyre's local mean (a relative groove depth)
+  /// On grey / the tyre's local mean: a groove must be about this much darker (relative) than
+  /// the tread round it to respond fully (a groove worn to the limit still shows as a faint line).
+  double c_ours = 0.12;
   double ridge = 0.35;     ///< vesselness above which a pixel is a ridge
   /// §3.7.2.3: the middle 80 % of the tyre's height.
   double middle = 0.8;
@@ -367,8 +449,8 @@ ViewAnalysis TyreInspector::Analyze(const ItemContext& ctx, const ViewInput& vie
   Detection& det = a.detection;
   OpenedView opened;
   if (!OpenView(ctx, view, /*need_rgb=*/false, &a, &opened)) return a;
-  const ProjectedItem proj =
-      ProjectItem(*ctx.prior->camera, *ctx.prior->cad, item, view.X_AR_prior, view.commanded, {item.id + "/tyre"});
+  const ProjectedItem proj = ProjectItem(*ctx.prior->camera, *ctx.prior->cad, item, view.X_AR_prior, view.commanded,
+                                         {item.id + "/tyre", item.id + "/grooves"});
   a.projected_outline_px = proj.outline_px;
   const TyreSegment seg = SegmentTyre(ctx, view, opened, item, &a.timings_s);
   det.reason = seg.reason;
@@ -417,7 +499,7 @@ ViewAnalysis TyreInspector::Analyze(const ItemContext& ctx, const ViewInput& vie
         ProjectItem(*ctx.prior->camera, *ctx.prior->cad, item, view.X_AR_prior, view.commanded, {item.id + "/grooves"});
     if (pg.in_view && proj.in_view) {
       const cv::Mat gm = WrapImage(pg.mask);
-      const cv::Rect pbx = cv::boundingRect(ToCvPoints(proj.outline_px));
+      const cv::Rect pbx = cv::boundingRect(WrapImage(proj.mask));
       std::vector<int> counts;
       for (double f : {0.4, 0.5, 0.6}) {
         const int y = std::clamp(static_cast<int>(pbx.y + f * pbx.height), 0, gm.rows - 1);

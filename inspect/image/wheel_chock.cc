@@ -36,6 +36,8 @@ struct ChockParams {
   int median = 5;
   /// Sobel |∂y| − |∂x| above this (DN per px, on the binary × 1) is a horizontal edge.
   double edge = 60;
+  /// Ours: |∂y| − |∂x| on the smoothed grey (Sobel 3×3 ≈ 4 × the step per px) above this.
+  double grey_edge = 40;
   /// PHT: votes and the gap, fractions of the tyre's width; lines within this angle of horizontal
   /// (the chock may be turned by 30°; perspective).
   double votes = 0.25, max_gap = 0.06, max_tilt_deg = 20;
@@ -104,6 +106,24 @@ ChockFinding FindChock(const OpenedView& opened, const TyreSegment& tyre, std::m
   std::vector<cv::Vec4i> lines;
   cv::HoughLinesP(edges, lines, 1, CV_PI / 180, std::max(5, static_cast<int>(P.votes * W)), P.min_length * W * 0.5,
                   std::max(2.0, P.max_gap * W));
+  const size_t n_thesis = lines.size();
+  // Ours, more lines: the same Sobel |∂y| − |∂x| on the smoothed grey window itself (the binary of
+  // (1) keeps only a dark chock's borders when it is wider than the threshold's block: a wooden
+  // chock gave no line), the tyre masked out. Judged only by our band test below.
+  {
+    cv::Mat sm, oy, ox;
+    cv::GaussianBlur(roi, sm, {5, 5}, 0);
+    cv::Sobel(sm, ox, CV_32F, 1, 0, 3);
+    cv::Sobel(sm, oy, CV_32F, 0, 1, 3);
+    cv::Mat e2 = (cv::abs(oy) - cv::abs(ox)) > P.grey_edge;
+    cv::Mat tyre_d;
+    cv::dilate(tm, tyre_d, cv::getStructuringElement(cv::MORPH_RECT, {5, 5}));
+    e2.setTo(0, tyre_d);
+    std::vector<cv::Vec4i> more;
+    cv::HoughLinesP(e2, more, 1, CV_PI / 180, std::max(5, static_cast<int>(P.votes * W)), P.min_length * W * 0.5,
+                    std::max(2.0, P.max_gap * W));
+    lines.insert(lines.end(), more.begin(), more.end());
+  }
   if (timings) (*timings)["chock_lines"] = Seconds(t);
 
   // Lab of the window for our band test.
@@ -149,7 +169,7 @@ ChockFinding FindChock(const OpenedView& opened, const TyreSegment& tyre, std::m
     if (std::min(tilt, 180 - tilt) > P.max_tilt_deg || len < P.min_length * W) continue;
     const double ym = 0.5 * (l[1] + l[3]);
     // The thesis: not at the contact edge (one row), below it (above: the tyre's own tread).
-    if (ym - cy > P.contact_band * H) {
+    if (i < n_thesis && ym - cy > P.contact_band * H) {
       f.longest_line_px = std::max(f.longest_line_px, len / s);
       f.thesis_in_place = true;
     }

@@ -14,7 +14,7 @@ environment:
   sun_elevation_deg: {uniform: [5, 40]}
   sun_azimuth_deg: {uniform: [0, 360]}
 items:
-  all tyres: {state: {choice: [new, worn]}, tread_depth_fraction: {uniform: [0.0, 0.5]}}
+  all tyres: {state: {choice: [new, worn]}, tread_depth_fraction: {uniform: [0.0, 0.2]}}
   chock_nose: &chock {state: {choice: [removed, in_place]}, side: {choice: [front, front, behind]},
                       gap_mm: {uniform: [0, 200]}, yaw_deg: {uniform: [-25, 25]},
                       material: {choice: [item, wood, yellow_rubber]}}
