@@ -189,20 +189,30 @@ TyreSegment SegmentTyre(const ItemContext& ctx, const ViewInput& view, const Ope
     }
     cands = std::move(merged);
   }
+  // The common offset: another tyre found where this candidate's offset puts it. The tolerance is
+  // relative to the projected separation (with the robot nearly in line with the outer tyre, a 1 m
+  // error changes the pair's apparent separation by a third), but the side is kept: the outer
+  // tyre is the one with its neighbour on the projection's side.
   for (Candidate& c : cands) {
     const cv::Point2d shift = c.centre - c_p;
-    for (const cv::Point2d& o : others)
+    for (const cv::Point2d& o : others) {
+      const double sep = cv::norm(o - c_p);
       for (const Candidate& g : cands)
-        if (&g != &c && cv::norm(g.centre - (o + shift)) < 0.6 * w_p) {
+        if (&g != &c && cv::norm(g.centre - (o + shift)) < 0.45 * sep + 0.3 * w_p &&
+            (g.centre.x - c.centre.x) * (o.x - c_p.x) > 0) {
           ++c.support;
           break;
         }
+    }
   }
-  // Nearest the projection first; each other tyre found where the common offset puts it counts
-  // as half a tyre height nearer (a pair of tyres far away supports itself too: support alone
-  // took the main gear for the nose tyres at P5).
-  auto cost = [&](const Candidate& k) { return cv::norm(k.centre - c_p) - 0.5 * h_p * k.support; };
-  std::stable_sort(cands.begin(), cands.end(), [&](const Candidate& a, const Candidate& b) { return cost(a) < cost(b); });
+  // The most other tyres where the offset puts them first, then the nearest the projection (under
+  // a 1 m / 20° error the projection may be nearer the neighbour than the tyre). A pair far away
+  // supports itself too (the main gear seen from P5): its GrabCut area is then too small, and the
+  // next candidate is tried.
+  std::stable_sort(cands.begin(), cands.end(), [&](const Candidate& a, const Candidate& b) {
+    if (a.support != b.support) return a.support > b.support;
+    return cv::norm(a.centre - c_p) < cv::norm(b.centre - c_p);
+  });
   if (timings) (*timings)["tyre_match"] = Seconds(t);
   char buf[400];
   if (cands.empty() || cv::norm(cands.front().centre - c_p) > delta + 0.5 * h_p) {
