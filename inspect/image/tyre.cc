@@ -50,7 +50,8 @@ struct SegmentParams {
   /// Ours: Lab chroma above which a pixel is not rubber (tyres read ≤ 4 on renders; the chocks 20–60).
   double max_chroma = 12;
   /// Accepted mask area relative to the projection's (range known to ±1 m of 4–5 m).
-  double min_area = 0.45, max_area = 2.0;
+  /// (a chock in front hides up to a third of the tyre: 0.39 on the development sweep).
+  double min_area = 0.3, max_area = 2.0;
   /// Ours: the region's box elongation (height / width) within this factor of the projection's.
   double max_elongation_ratio = 1.6;
 };
@@ -439,8 +440,10 @@ struct TyreParams {
   /// The profile line's margin from the tyre's edge (fraction of the row's width in the mask).
   double edge_margin = 0.06;
   /// §3.7.2.3 "the length of the discontinuity … set by the user": USED beyond this (metres of
-  /// image height at the tyre; the rows of one profile line cover 1/px_per_m each).
-  double max_gap_m = 0.08;
+  /// image height at the tyre; the rows of one profile line cover 1/px_per_m each). Set on the
+  /// development sweeps (seeds 1838, 1839): new tyres' longest runs 0–0.13 m (shading near the
+  /// ground), tyres worn to the limit all round 0.6–1.1 m.
+  double max_gap_m = 0.25;
 };
 
 class TyreInspector : public ItemInspector {
