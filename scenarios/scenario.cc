@@ -700,8 +700,13 @@ ScenarioSpec ParseScenario(const YAML::Node& root, const std::string& file, cons
     auto& p = spec.robot.poses[i];
     if (p.id.empty()) p.id = "pose" + std::to_string(i);
     const std::string here = Index("robot.poses", i);
-    if (!ids.emplace(p.id, where(robot["poses"][i], here)).second)
+    // A pose named like a listed checkpoint stands in for it (the walk-around inspects that
+    // checkpoint's items from the pose: a field failure seen from elsewhere, failure_tyre_backlight.yaml).
+    const bool stands_in = std::find(spec.robot.checkpoints.begin(), spec.robot.checkpoints.end(), p.id) !=
+                           spec.robot.checkpoints.end();
+    if (!ids.emplace(p.id, where(robot["poses"][i], here)).second && (!stands_in || ids[p.id].rfind("robot.poses", 0) == 0))
       ctx.Fail(robot["poses"][i], here, "pose id '" + p.id + "' is already used by a station (at " + ids[p.id] + ")");
+    if (stands_in) ids[p.id] = where(robot["poses"][i], here);
   }
   std::map<std::string, std::string> target_ids;
   const YAML::Node scanner = root["scanner"];
@@ -976,9 +981,14 @@ ResolvedWorld Resolve(const ScenarioSpec& spec, uint64_t seed, std::vector<Sampl
     s.error_heading_deg = e.dheading * kRadToDeg;
     w.stations.push_back(s);
   };
+  auto posed = [&](const std::string& id) {
+    for (const auto& p : w.robot.poses)
+      if (p.id == id) return true;
+    return false;
+  };
   for (const auto& id : cps)
     for (const auto& c : spec.checkpoint_table)
-      if (c.id == id) add_station(c.id, c.x, c.y, c.heading * kRadToDeg);
+      if (c.id == id && !posed(id)) add_station(c.id, c.x, c.y, c.heading * kRadToDeg);  // a pose stands in
   for (const auto& p : w.robot.poses) add_station(p.id, p.x_m, p.y_m, p.heading_deg);
   return w;
 }

@@ -10,8 +10,9 @@ description: backlit tyres seen from under the fuselage
 seed: 44
 robot:
   poses:
-    # Named like the checkpoint, the pose is where the walk-around inspects P7's items from.
+    # Named like the listed checkpoint, the pose stands in for it: P7's items seen from here.
     - {id: P7, x_m: 14.0, y_m: -1.0, heading_deg: -40}
+  checkpoints: [P7]
   pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}
 items:
   tyre_main_left_outer: {state: {choice: [new, worn]}, tread_depth_fraction: 0.1}
