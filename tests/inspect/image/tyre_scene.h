@@ -7,7 +7,6 @@
 #include <cstdlib>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <random>
 #include <string>
 
 #include "assets/a320.h"
@@ -39,8 +38,6 @@ struct Scene {
   bool all_worn = false;
   cv::Scalar ground{125, 122, 118}, rubber{38, 38, 40}, groove{14, 14, 15};
   bool tyre_shadow = false;       ///< a dark band of ground right under the tyres (a sun shadow)
-  double noise_sigma = 0;
-  uint32_t seed = 1;
 };
 
 inline cv::Mat Mask(const ProjectedItem& p) { return image::WrapImage(p.mask).clone(); }
@@ -87,15 +84,6 @@ inline Image8 Paint(const Eigen::Isometry3d& X_true, const PtzState& s, const Sc
       const cv::Scalar col = part->material == "chock_wood" ? cv::Scalar(110, 68, 35) : cv::Scalar(190, 140, 20);
       img.setTo(col, Mask(ProjectItem(P().camera, w.model, c, X_true, s, {sc.chock_id + "/chock"})));
     }
-  }
-  if (sc.noise_sigma > 0) {
-    cv::Mat n(img.size(), CV_16SC3);
-    cv::theRNG().state = sc.seed;
-    cv::randn(n, cv::Scalar::all(0), cv::Scalar::all(sc.noise_sigma));
-    cv::Mat f;
-    img.convertTo(f, CV_16SC3);
-    f += n;
-    f.convertTo(img, CV_8UC3);
   }
   return image::FromMat(img);
 }
