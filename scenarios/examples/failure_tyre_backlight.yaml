@@ -10,7 +10,8 @@ description: backlit tyres seen from under the fuselage
 seed: 44
 robot:
   poses:
-    - {id: under_fuselage, x_m: 14.0, y_m: -1.0, heading_deg: -40}
+    # Named like the listed checkpoint, the pose stands in for it: P7's items seen from here.
+    - {id: P7, x_m: 14.0, y_m: -1.0, heading_deg: -40}
   checkpoints: [P7]
   pose_error: {shape: disk, disk_radius_m: 0.5, max_heading_deg: 5}
 items:
