@@ -205,6 +205,7 @@ void BuildOxygenIndicator(BuildContext& ctx, const FuselageShape& shape) {
   CatalogItem item;
   item.id = id;
   item.type = ItemType::kOxygenIndicator;
+  item.verifications = {Verification::kIntactBroken};  // INTACT / DISCHARGED (disc blown out)
   item.strategy = Strategy::kImage;
   item.p_AI = nominal_centroid;
   item.n_A = c.Normal(0, 0);

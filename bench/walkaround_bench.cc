@@ -131,6 +131,28 @@ void BM_EngineRobotSide(benchmark::State& state) {
 }
 BENCHMARK(BM_EngineRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
+// The air inlet vent inspector (thesis §3.6.3, issue 17): the robot's side alone on the left vent
+// at P4 (Arg 0 closed, 1 open 5°), clear day, believed pose within 0.5 m / 5°.
+void BM_VentRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed", "P4", "air_inlet_vent_left");
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
+  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+}
+BENCHMARK(BM_VentRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
+// The oxygen discharge indicator inspector (issue 17): the robot's side alone at P3 (Arg 0 intact,
+// 1 discharged), clear day, believed pose within 0.5 m / 5°.
+void BM_O2IndicatorRobotSide(benchmark::State& state) {
+  Fixture f(state.range(0) ? "discharged" : "intact", "P3", "oxygen_indicator");
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
+  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+}
+BENCHMARK(BM_O2IndicatorRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
 }  // namespace
 }  // namespace preflight
 

@@ -78,5 +78,9 @@ std::unique_ptr<ItemInspector> MakeOxygenBayInspector();
 std::unique_ptr<ItemInspector> MakeStaticPortInspector();
 /// Engine (thesis §3.6.4), inspect/image/engine.cc.
 std::unique_ptr<ItemInspector> MakeEngineInspector();
+/// Air inlet vent (thesis §3.6.3), inspect/image/air_inlet_vent.cc.
+std::unique_ptr<ItemInspector> MakeAirInletVentInspector();
+/// Oxygen discharge indicator (issue 17, beyond the thesis), inspect/image/oxygen_indicator.cc.
+std::unique_ptr<ItemInspector> MakeOxygenIndicatorInspector();
 
 }  // namespace preflight
