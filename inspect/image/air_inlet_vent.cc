@@ -56,6 +56,10 @@ struct AirInletVentParams {
   double interior_dark_rel = 0.6;
   /// Ours: aft-end over forward-end band width beyond which the flap is open (hinge asymmetry).
   double aft_fwd_threshold = 1.5;
+  /// A shifted model ellipse supports an offset when an image ellipse of its size is within this ×
+  /// its equivalent radius (a 20° heading error rotates and scales the pattern: 0.6 found no
+  /// support on a render where the plates were 300 px from the vent).
+  double support_radius_frac = 1.5;
   double pnp_max_rms_frac = 0.05;  ///< pose accepted when rms ≤ this × the minor axis (≥ 2 px)
   double max_pose_correction_m = 3.0, max_pose_correction_rad = 45 * CV_PI / 180;  ///< as the oxygen bay
 };
@@ -185,26 +189,38 @@ ViewAnalysis AirInletVentInspector::Analyze(const ItemContext& ctx, const ViewIn
     mprims.push_back(image::Primitive::FromEllipse(FitEllipse(ToCvPoints(po.outline_px))));
   }
   for (const auto& e : plausible) iprims.push_back(image::Primitive::FromEllipse(e));
-  std::vector<image::PrimitiveMatch> m = image::MatchPrimitives(mprims, iprims, p_.match_threshold, sp);
-  // Ours: when the mutual best match left the vent unmatched (another model took its best
-  // image ellipse), a second round matches it alone against the image ellipses nobody took.
-  bool second_round = false;
-  if (m.empty() || m.front().model != 0 || m.front().image < 0) {
-    std::vector<int> free_idx;
-    std::vector<image::Primitive> rest;
-    for (int i = 0; i < static_cast<int>(iprims.size()); ++i) {
-      bool taken = false;
-      for (const auto& x : m) taken |= x.image == i;
-      if (!taken) free_idx.push_back(i), rest.push_back(iprims[i]);
+  // The thesis as published: the mutual best match in the bipartite graph (§3.5.1.2).
+  const std::vector<image::PrimitiveMatch> thesis = image::MatchPrimitives(mprims, iprims, p_.match_threshold, sp);
+  const int thesis_pick = !thesis.empty() && thesis.front().model == 0 ? thesis.front().image : -1;
+  // Ours: one image offset explains the whole pattern. A 1 m / 20° pose error shifts every
+  // projection by ~350 px at the wide zoom, the vent's onto the aft static port's plate, while the
+  // plate's own projection lands on the skin: the mutual best match then gives the plate to the
+  // vent (a false detection on a render). Every vent candidate (Eq. 3.4 score >= threshold) is
+  // scored by the number of other model ellipses that, shifted by its offset, land on an image
+  // ellipse of their size; most support first, then the Eq. 3.4 score.
+  std::vector<image::PrimitiveMatch> m;
+  int best_support = -1;
+  for (int i = 0; i < static_cast<int>(iprims.size()); ++i) {
+    const double sc = image::PrimitiveSimilarity(mprims[0], iprims[i], sp);
+    if (sc < p_.match_threshold || sc > 1) continue;
+    const cv::Point2d shift = iprims[i].centre - mprims[0].centre;
+    int support = 0;
+    for (size_t k = 1; k < mprims.size(); ++k) {
+      const double r = std::sqrt(mprims[k].size / CV_PI);  // equivalent radius
+      for (const auto& e : found) {
+        const double f = e.Area() / std::max(1.0, mprims[k].size);
+        if (f > 0.5 && f < 2.0 && cv::norm(e.centre - (mprims[k].centre + shift)) < std::max(10.0, p_.support_radius_frac * r)) {
+          ++support;
+          break;
+        }
+      }
     }
-    std::vector<image::PrimitiveMatch> m2 = image::MatchPrimitives({mprims[0]}, rest, p_.match_threshold, sp);
-    m.clear();
-    if (!m2.empty() && m2.front().image >= 0) {
-      m2.front().image = free_idx[m2.front().image];
-      m.push_back(m2.front());
-      second_round = true;
+    if (support > best_support || (support == best_support && sc > m.front().score)) {
+      best_support = support;
+      m = {image::PrimitiveMatch{0, i, sc}};
     }
   }
+  const bool differs = !m.empty() && m.front().image != thesis_pick;
   a.timings_s["match"] = Seconds(t);
   char buf[600];
   if (m.empty() || m.front().image < 0) {
@@ -223,10 +239,12 @@ ViewAnalysis AirInletVentInspector::Analyze(const ItemContext& ctx, const ViewIn
   det.centre_px = Eigen::Vector2d(vent.centre.x, vent.centre.y);
   det.score = 1.0 - m.front().score;
   std::snprintf(buf, sizeof buf,
-                "EDCircles ellipse matched%s (Eq. 3.4 score %.3f; %zu ellipses, %zu plausible, %zu model ellipses): "
-                "area %.2f x projection, %.0f px from it, axes %.0f x %.0f px",
-                second_round ? " in the second round" : "", m.front().score, found.size(), plausible.size(),
-                mprims.size(), vent.Area() / std::max(1.0, model.Area()),
+                "EDCircles ellipse matched (Eq. 3.4 score %.3f; %d of %zu other model ellipses where its offset puts "
+                "them; thesis mutual best match: %s; %zu ellipses, %zu plausible): area %.2f x projection, %.0f px "
+                "from it, axes %.0f x %.0f px",
+                m.front().score, best_support, mprims.size() - 1,
+                thesis_pick < 0 ? "vent unmatched" : differs ? "another ellipse" : "the same",
+                found.size(), plausible.size(), vent.Area() / std::max(1.0, model.Area()),
                 cv::norm(vent.centre - model.centre), 2 * vent.a, 2 * vent.b);
   det.reason = buf;
 
