@@ -186,6 +186,10 @@ double DistanceTerm(const cv::Point2d& c1, const cv::Point2d& c2, double delta_p
 double ShapeScore(const std::vector<cv::Point>& query, const std::vector<cv::Point>& candidate, double delta_px);
 /// Centroid of a contour's filled region (cv::moments), or the mean of its points when the area is 0.
 cv::Point2d ContourCentroid(const std::vector<cv::Point>& contour);
+/// Elongation of a contour: long / short side of its minimum-area rectangle (short side ≥ 1).
+double Elongation(const std::vector<cv::Point>& contour);
+/// The contour scaled by `s` about `origin` (rounded to pixels).
+std::vector<cv::Point> ScaledContour(const std::vector<cv::Point>& contour, const cv::Point2d& origin, double s);
 
 // --- §3.6.1.5 contour refinement -----------------------------------------------------------------
 

@@ -28,6 +28,8 @@ using image::Seconds;
 
 using image::ToCvPoints;
 using image::ToEigen;
+using image::Elongation;
+using image::ScaledContour;
 
 struct OxygenIndicatorParams {
   /// Green: a* − 128 below −min_chroma. The disc (linear albedo 0.05/0.45/0.10) reads a* −30…−60
@@ -49,11 +51,6 @@ struct OxygenIndicatorParams {
   /// (relative radius) of the ellipse fitted to it.
   double min_on_ellipse = 0.85, ellipse_tolerance = 0.1;
 };
-
-double Elongation(const std::vector<cv::Point>& c) {
-  const cv::RotatedRect r = cv::minAreaRect(c);
-  return std::max(r.size.width, r.size.height) / std::max(1.0f, std::min(r.size.width, r.size.height));
-}
 
 struct Blob {
   std::vector<cv::Point> contour;  ///< image coordinates
@@ -98,13 +95,6 @@ std::vector<Blob> Candidates(const cv::Mat& mask, cv::Point off, const std::vect
     if (std::isfinite(b.score) && b.score <= p.max_shape_score) out.push_back(std::move(b));
   }
   std::stable_sort(out.begin(), out.end(), [](const Blob& x, const Blob& y) { return x.score < y.score; });
-  return out;
-}
-
-std::vector<cv::Point> Scaled(const std::vector<cv::Point>& c, const cv::Point2d& o, double s) {
-  std::vector<cv::Point> out;
-  for (const auto& q : c)
-    out.emplace_back(static_cast<int>(std::lround(o.x + s * (q.x - o.x))), static_cast<int>(std::lround(o.y + s * (q.y - o.y))));
   return out;
 }
 
@@ -180,8 +170,8 @@ ViewAnalysis OxygenIndicatorInspector::Analyze(const ItemContext& ctx, const Vie
       for (const auto& q : b.contour) local.push_back(q - win.tl());
       const cv::Point2d c = b.centroid - cv::Point2d(win.tl());
       cv::fillPoly(in, std::vector<std::vector<cv::Point>>{local}, cv::Scalar(255));
-      cv::fillPoly(r2, std::vector<std::vector<cv::Point>>{Scaled(local, c, 1.5)}, cv::Scalar(255));
-      cv::fillPoly(r1, std::vector<std::vector<cv::Point>>{Scaled(local, c, 1.15)}, cv::Scalar(255));
+      cv::fillPoly(r2, std::vector<std::vector<cv::Point>>{ScaledContour(local, c, 1.5)}, cv::Scalar(255));
+      cv::fillPoly(r1, std::vector<std::vector<cv::Point>>{ScaledContour(local, c, 1.15)}, cv::Scalar(255));
       const double m_in = cv::mean(g, in)[0], m_ring = cv::mean(g, r2 & ~r1)[0];
       if (m_ring >= p_.min_ring_contrast * std::max(1.0, m_in)) ports.push_back(std::move(b));
     }
@@ -203,7 +193,7 @@ ViewAnalysis OxygenIndicatorInspector::Analyze(const ItemContext& ctx, const Vie
   // or port scaled about its centroid by the projected frame-to-disc (or port) size ratio.
   const double to_item =
       std::sqrt(proj.area_px / std::max(1.0, cv::contourArea(by_green ? q_disc : q_port)));
-  det.contour_px = ToEigen(Scaled(best.contour, best.centroid, to_item));
+  det.contour_px = ToEigen(ScaledContour(best.contour, best.centroid, to_item));
   det.centre_px = Eigen::Vector2d(best.centroid.x, best.centroid.y);
   det.score = best.score;
   std::snprintf(buf, sizeof buf, "%s: Eq. 3.9 score %.3f, area %.2f x projection, %.0f px from it",
@@ -218,7 +208,7 @@ ViewAnalysis OxygenIndicatorInspector::Analyze(const ItemContext& ctx, const Vie
     std::vector<cv::Point> local;
     for (const auto& q : best.contour) local.push_back(q - win.tl());
     cv::Mat in = cv::Mat::zeros(g.size(), CV_8U);
-    cv::fillPoly(in, std::vector<std::vector<cv::Point>>{Scaled(local, best.centroid - cv::Point2d(win.tl()), 0.8)},
+    cv::fillPoly(in, std::vector<std::vector<cv::Point>>{ScaledContour(local, best.centroid - cv::Point2d(win.tl()), 0.8)},
                  cv::Scalar(255));
     const double n_in = std::max(1.0, static_cast<double>(cv::countNonZero(in)));
     const double green_frac = cv::countNonZero(green & in) / n_in;

@@ -59,6 +59,20 @@ cv::Point2d ContourCentroid(const std::vector<cv::Point>& c) {
   return s * (1.0 / c.size());
 }
 
+double Elongation(const std::vector<cv::Point>& c) {
+  const cv::RotatedRect r = cv::minAreaRect(c);
+  const double a = std::max(r.size.width, r.size.height), b = std::max(1.0f, std::min(r.size.width, r.size.height));
+  return a / b;
+}
+
+std::vector<cv::Point> ScaledContour(const std::vector<cv::Point>& c, const cv::Point2d& o, double s) {
+  std::vector<cv::Point> out;
+  out.reserve(c.size());
+  for (const auto& p : c)
+    out.emplace_back(static_cast<int>(std::lround(o.x + s * (p.x - o.x))), static_cast<int>(std::lround(o.y + s * (p.y - o.y))));
+  return out;
+}
+
 double ShapeScore(const std::vector<cv::Point>& query, const std::vector<cv::Point>& cand, double delta_px) {
   const double s = DistanceTerm(ContourCentroid(query), ContourCentroid(cand), delta_px);
   if (s <= 0) return std::numeric_limits<double>::infinity();  // too far from the projection

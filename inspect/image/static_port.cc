@@ -28,6 +28,8 @@ using image::Seconds;
 
 using image::ToCvPoints;
 using image::ToEigen;
+using image::Elongation;
+using image::ScaledContour;
 
 /// Parameters: the thesis's where it gives them, else ours with the reason.
 struct StaticPortParams {
@@ -80,12 +82,6 @@ struct StaticPortParams {
   double max_shape_score = 2.0;
 };
 
-double Elongation(const std::vector<cv::Point>& c) {
-  const cv::RotatedRect r = cv::minAreaRect(c);
-  const double a = std::max(r.size.width, r.size.height), b = std::max(1.0f, std::min(r.size.width, r.size.height));
-  return a / b;
-}
-
 // Interior angles (degrees) of a closed polygon, in order.
 std::vector<double> Angles(const std::vector<cv::Point>& q) {
   std::vector<double> out;
@@ -125,14 +121,6 @@ double MaxAngleDeviation(const std::vector<cv::Point>& cand, const std::vector<c
     worst = std::max(worst, std::abs(ac[i] - ap[best]));
   }
   return worst;
-}
-
-std::vector<cv::Point> Scaled(const std::vector<cv::Point>& c, const cv::Point2d& o, double s) {
-  std::vector<cv::Point> out;
-  out.reserve(c.size());
-  for (const auto& p : c)
-    out.emplace_back(static_cast<int>(std::lround(o.x + s * (p.x - o.x))), static_cast<int>(std::lround(o.y + s * (p.y - o.y))));
-  return out;
 }
 
 // Solidity of a region mask (CV_8U, 255 = region): the area of its largest external contour
@@ -441,7 +429,7 @@ ViewAnalysis StaticPortInspector::Analyze(const ItemContext& ctx, const ViewInpu
     const cv::Point2d c_local = best.centroid - cv::Point2d(gwin.tl());
     std::vector<cv::Point> outline_local;
     for (const auto& q : best.outline) outline_local.push_back(q - gwin.tl());
-    const std::vector<cv::Point> interior = Scaled(outline_local, c_local, p_.interior_scale);
+    const std::vector<cv::Point> interior = ScaledContour(outline_local, c_local, p_.interior_scale);
     const cv::Scalar diff(p_.grow_diff, p_.grow_diff, p_.grow_diff);
     const int flags = 8 | cv::FLOODFILL_MASK_ONLY | (255 << 8);
 
@@ -461,8 +449,8 @@ ViewAnalysis StaticPortInspector::Analyze(const ItemContext& ctx, const ViewInpu
     // band's median Lab colour.
     cv::Mat m_ours(sm.rows + 2, sm.cols + 2, CV_8U, cv::Scalar(0));
     cv::Mat band = cv::Mat::zeros(sm.size(), CV_8U);
-    cv::fillPoly(band, std::vector<std::vector<cv::Point>>{Scaled(outline_local, c_local, 1.04)}, cv::Scalar(255));
-    cv::fillPoly(band, std::vector<std::vector<cv::Point>>{Scaled(outline_local, c_local, p_.interior_scale)}, cv::Scalar(0));
+    cv::fillPoly(band, std::vector<std::vector<cv::Point>>{ScaledContour(outline_local, c_local, 1.04)}, cv::Scalar(255));
+    cv::fillPoly(band, std::vector<std::vector<cv::Point>>{ScaledContour(outline_local, c_local, p_.interior_scale)}, cv::Scalar(0));
     cv::Mat slab;
     cv::cvtColor(sm, slab, cv::COLOR_RGB2Lab);
     std::vector<cv::Vec3b> bandpx;
