@@ -43,11 +43,14 @@ TEST(WalkaroundLoop, RunWritesEveryOutput) {
   const fs::path out = TempDir("walk_run");
   const CliRun r = Preflight("run " + Src("scenarios/examples/demo_oxygen_bay.yaml") + " --out " + out.string(), "walk");
   ASSERT_EQ(r.code, 0) << r.out << r.err;
-  EXPECT_NE(r.out.find("walk-around: 1 items"), std::string::npos) << r.out;
+  // The oxygen bay and the oxygen discharge indicator (both at P3, issue 17).
+  EXPECT_NE(r.out.find("walk-around: 2 items"), std::string::npos) << r.out;
   const json m = json::parse(ReadFile(out / "metrics.json"));
   ASSERT_TRUE(m.contains("walkaround")) << m.dump(1);
   EXPECT_EQ(m["walkaround"]["totals"]["oxygen_bay.items"].get<double>(), 1);
-  ASSERT_EQ(m["walkaround"]["verdicts"].size(), 2u);  // CLOSED/OPEN and LATCHED/UNLATCHED
+  // The bay's CLOSED/OPEN and LATCHED/UNLATCHED, then the indicator's INTACT/BROKEN.
+  ASSERT_EQ(m["walkaround"]["verdicts"].size(), 3u);
+  EXPECT_EQ(m["walkaround"]["verdicts"][2]["item_id"], "oxygen_indicator");
   EXPECT_EQ(m["walkaround"]["verdicts"][0]["verification"], "closed_open");
   EXPECT_EQ(m["walkaround"]["verdicts"][0]["true_state"], "open:open_angle_deg=5");
   EXPECT_TRUE(m["walkaround"]["verdicts"][0]["truth_irregular"].get<bool>());
