@@ -15,6 +15,8 @@ std::unique_ptr<ItemInspector> MakeImageInspector(ItemType type) {
     case ItemType::kEngine: return MakeEngineInspector();
     case ItemType::kTyre: return MakeTyreInspector();
     case ItemType::kWheelChock: return MakeWheelChockInspector();
+    case ItemType::kAirInletVent: return MakeAirInletVentInspector();
+    case ItemType::kOxygenIndicator: return MakeOxygenIndicatorInspector();
     default: return nullptr;  // §3.6.2–3.7: added by the next issues on this frame
   }
 }

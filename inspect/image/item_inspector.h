@@ -82,5 +82,9 @@ std::unique_ptr<ItemInspector> MakeEngineInspector();
 std::unique_ptr<ItemInspector> MakeTyreInspector();
 /// Wheel chock (thesis §3.7.3), inspect/image/wheel_chock.cc.
 std::unique_ptr<ItemInspector> MakeWheelChockInspector();
+/// Air inlet vent (thesis §3.6.3), inspect/image/air_inlet_vent.cc.
+std::unique_ptr<ItemInspector> MakeAirInletVentInspector();
+/// Oxygen discharge indicator (issue 17, beyond the thesis), inspect/image/oxygen_indicator.cc.
+std::unique_ptr<ItemInspector> MakeOxygenIndicatorInspector();
 
 }  // namespace preflight
