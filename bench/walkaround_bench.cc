@@ -131,6 +131,19 @@ void BM_EngineRobotSide(benchmark::State& state) {
 }
 BENCHMARK(BM_EngineRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
+// The Pitot probe inspector (thesis §3.6.5 / §3.6.6, issue 17): the robot's side alone on the left
+// forward probe at P2 (Arg 0 intact, 1 covered, 2 broken at half its tube), clear day, believed
+// pose within 0.5 m / 5°.
+void BM_PitotRobotSide(benchmark::State& state) {
+  const char* st[] = {"intact", "covered", "{state: broken, broken_fraction: 0.5, bend_deg: 0}"};
+  Fixture f(st[state.range(0)], "P2", "pitot_left_fwd");
+  WalkaroundOptions o;
+  o.keep_images = true;
+  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
+  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+}
+BENCHMARK(BM_PitotRobotSide)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+
 }  // namespace
 }  // namespace preflight
 

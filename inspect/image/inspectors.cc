@@ -13,6 +13,7 @@ std::unique_ptr<ItemInspector> MakeImageInspector(ItemType type) {
     case ItemType::kOxygenBay: return MakeOxygenBayInspector();
     case ItemType::kStaticPort: return MakeStaticPortInspector();
     case ItemType::kEngine: return MakeEngineInspector();
+    case ItemType::kPitotProbe: return MakePitotProbeInspector();
     default: return nullptr;  // §3.6.2–3.7: added by the next issues on this frame
   }
 }

@@ -78,5 +78,7 @@ std::unique_ptr<ItemInspector> MakeOxygenBayInspector();
 std::unique_ptr<ItemInspector> MakeStaticPortInspector();
 /// Engine (thesis §3.6.4), inspect/image/engine.cc.
 std::unique_ptr<ItemInspector> MakeEngineInspector();
+/// Pitot probe and its cover (thesis §3.6.5, §3.6.6), inspect/image/pitot_probe.cc.
+std::unique_ptr<ItemInspector> MakePitotProbeInspector();
 
 }  // namespace preflight

@@ -1,0 +1,595 @@
+// The Pitot probe inspector: both verifications of kPitotProbe, in the thesis's order — first the
+// cover (§3.6.6, REMOVED/IN PLACE), whose absence is the precondition for the probe inspection
+// (§3.6.5, INTACT/BROKEN).
+//
+// Location (§3.6.5.1): the thesis re-projected the probes after re-estimating the pose on the
+// neighbouring oxygen bay. The robot here projects every Pitot probe of the CAD prior that is in
+// view from the pose it has (the believed one, or the one the loop corrected on the wide image)
+// and registers that pattern on the image: a "not skin" map (|grey − its local median|, the probe
+// and its cover differ from the uniform fuselage around them), matched against the projected
+// silhouettes at several scales within δ of the projection (ViewInput::position_uncertainty_px,
+// Eq. 3.8, as static_port.cc bounds its search). Matching both probes of a side together tells
+// them apart (0.45 m apart, both in the wide view), as the static ports' common offset does.
+//
+// §3.6.6 cover: bilateral filter, the two HSV red ranges of the thesis, 7×7 elliptic closing then
+// opening, flood fill of the holes, the mask of a circle around the re-projected probe, and the
+// remaining red object compared with a rectangle (its minimum-area rectangle) by Eq. 3.6.
+//
+// §3.6.5.2 probe: region growing of the "not skin" pixels from seeds inside the re-projected probe
+// (hysteresis: the connected components of the binarized map that the projection's core touches),
+// the contour, Eq. 3.6 against the re-projected CAD contour (the thesis's statistic, reported),
+// and ours: the reach of the segmented tube along the re-projected tube axis from the strut top to
+// the tip (a tube cut or bent away from its axis stops short).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+#include "inspect/image/cad_projection.h"
+#include "inspect/image/image_internal.h"
+#include "inspect/image/inspector_internal.h"
+#include "inspect/image/item_inspector.h"
+#include "sim/pointing.h"
+
+namespace preflight {
+namespace {
+
+using image::Clock;
+using image::Seconds;
+using image::ToCvPoints;
+using image::ToEigen;
+
+/// Parameters: the thesis's where it gives them, else ours with the reason.
+struct PitotParams {
+  /// §3.6.5.1 locate through the oxygen bay's pose re-estimation when the door is in the view.
+  bool oxygen_bay_pose = true;
+  /// Ours: the AoA probes and static-port frames in view join the registration pattern.
+  bool landmarks = true;
+  /// δ after that re-estimation: half the probe's projected size + this (the loop's margin for a
+  /// re-estimated pose, walkaround.cc DeltaPx).
+  double reestimated_delta_px = 60;
+  /// Work scale: the image is reduced so that the projected probe is at most this long (speed;
+  /// the 18 mm tube is then ≈ 12 px wide).
+  double work_probe_px = 160;
+  /// Local skin level: median of the grey over this × the probe length (the probe covers a small
+  /// part of such a window; the fuselage is uniform at that scale).
+  double background_frac = 0.6;
+  /// "Not skin": |grey − local median| above max(Otsu in the probe's ROI, this floor) DN.
+  double min_contrast = 10;
+  /// Scales tried when registering the projected pattern. The range is known to ±1 m of 3–4 m
+  /// (0.75–1.4), but on the development sweep (seed 1901) the ring contrast preferred the
+  /// smallest template (0.70 of 0.70–1.45) on 28 of 33 wrong locations and on 11 of 33 right
+  /// ones: 0.85–1.25.
+  double min_scale = 0.85, max_scale = 1.25;
+  int scales = 7;
+  /// Registration accepted when the silhouettes' mean contrast over their ring (DN of F) reaches this.
+  double min_match = 6;
+  /// Ring round the silhouettes in the signed template, × the tube diameter.
+  double ring_tubes = 2.5;
+  /// Scales tried after a pose re-estimation: within this factor.
+  double reestimated_scale = 1.1;
+  /// §3.6.6 bilateral filter (the thesis gives no parameters): diameter, sigmas at the work scale.
+  int bilateral_d = 5;
+  double bilateral_sigma_colour = 40, bilateral_sigma_space = 5;
+  /// §3.6.6 the two HSV red ranges (OpenCV H 0..180, S, V 0..255).
+  cv::Scalar red1_lo{0, 20, 30}, red1_hi{10, 255, 255}, red2_lo{160, 70, 100}, red2_hi{180, 255, 255};
+  int morph_px = 7;  ///< §3.6.6 closing then opening, 7×7 ellipse
+  /// §3.6.6 circle around the re-projected probe (radius × probe length, centred on the tube head).
+  double circle_frac = 0.75;
+  /// A red object in the circle is the cover when its area is at least this × the re-projected
+  /// probe's silhouette (the catalog's sleeve alone is ≈ 0.7 × the probe's side area).
+  double min_cover_area_frac = 0.15;
+  /// §3.6.6 Eq. 3.6 against a rectangle: reported; a red object scoring above this is "not
+  /// rectangular" in the thesis's sense (the catalog's cover is a sleeve with a hanging streamer,
+  /// not the thesis's cube: the decision is ours, the red area).
+  double rect_score_threshold = 1.0;
+  /// §3.6.5.2 segmentation: pixels within this × the tube diameter of the re-projected probe
+  /// (a shadow or the skin beyond does not join the region).
+  double seg_margin_tubes = 2.0;
+  /// §3.6.5.3 Eq. 3.6 threshold of the published method (intact 0.15–0.19, broken ≥ 0.45).
+  double thesis_hu_threshold = 0.45;
+  /// Ours: the tube reaches along the re-projected axis (strut top → tip) to at least this
+  /// fraction, else BROKEN. A sample is reached when segmented pixels lie within the tube
+  /// radius × `reach_radius_tubes` of it. Chosen on the development sweep (README).
+  double reach_threshold = 0.9;
+  double reach_radius_tubes = 0.8;
+};
+
+constexpr double kTubeDiameterM = 0.018;  // the catalog's probe (assets/a320_skin_items.cc)
+
+struct Registered {
+  bool ok = false;
+  double scale = 1;     ///< template scale
+  cv::Point2d shift;    ///< p' = shift + scale (p − origin), work pixels
+  cv::Point2d origin;
+  double match = -1e9;
+  cv::Point2d Map(const cv::Point2d& p) const { return shift + scale * (p - origin); }
+};
+
+cv::Mat ToWork(const Image8& mask, double s) {
+  cv::Mat m = image::WrapImage(mask), out;
+  if (s >= 1) return m.clone();
+  cv::resize(m, out, {}, s, s, cv::INTER_AREA);
+  return out > 127;
+}
+
+class PitotProbeInspector : public ItemInspector {
+ public:
+  ItemType type() const override { return ItemType::kPitotProbe; }
+  ViewAnalysis Analyze(const ItemContext& ctx, const ViewInput& view) const override;
+  std::vector<Verdict> Decide(const ItemContext& ctx, const std::vector<ViewAnalysis>& analyses) const override;
+
+ private:
+  PitotParams p_;
+};
+
+ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInput& view) const {
+  const auto t_all = Clock::now();
+  ViewAnalysis a;
+  const PtzCameraConfig& cam = *ctx.prior->camera;
+  const CatalogItem& item = *ctx.item;
+  Detection& det = a.detection;
+  image::OpenedView opened;
+  if (!image::OpenView(ctx, view, /*need_rgb=*/true, &a, &opened)) return a;
+  const cv::Mat& rgb = opened.rgb;
+  const cv::Mat& gray = opened.gray;
+  char buf[700];
+  auto done = [&](const std::string& why) {
+    det.reason = why;
+    a.timings_s["total"] = Seconds(t_all);
+    return a;
+  };
+
+  // §3.6.5.1: the pose re-estimated on the neighbouring oxygen bay (its detection and 9-point
+  // pose fit, oxygen_bay.cc) when the door is in this view and the prior was not re-estimated
+  // yet; the probes are then re-projected from it and searched within a small δ.
+  auto t = Clock::now();
+  Eigen::Isometry3d X_prior = view.X_AR_prior;
+  double delta_px = view.position_uncertainty_px;
+  std::string pose_note = "projected from the loop's pose";
+  if (!view.prior_reestimated && p_.oxygen_bay_pose) {
+    for (const CatalogItem& o : ctx.prior->catalog->items) {
+      if (o.type != ItemType::kOxygenBay) continue;
+      // No occlusion test in the CAD projection: a door on the other side projects through the fuselage.
+      if (o.n_A.dot(X_AC(cam, view.X_AR_prior, view.commanded).translation() - o.p_AI) <= 0) break;
+      const ProjectedItem pd = ProjectItem(cam, *ctx.prior->cad, o, view.X_AR_prior, view.commanded);
+      if (!pd.in_view || pd.touches_border) break;
+      ViewInput ov = view;
+      ov.zoomed = false;
+      const ViewAnalysis oa = MakeOxygenBayInspector()->Analyze(ItemContext{ctx.prior, &o}, ov);
+      if (oa.pose.ok) {
+        X_prior = oa.pose.X_AR;
+        a.pose = oa.pose;
+        const CameraIntrinsics& K = *opened.K;
+        const double range = std::max(0.5, (X_AC(cam, X_prior, view.commanded).inverse() * item.p_AI).norm());
+        delta_px = std::min(std::hypot(K.width, K.height), 0.5 * K.fx * item.size_m / range + p_.reestimated_delta_px);
+        pose_note = "re-projected from the pose re-estimated on the oxygen bay (" + oa.pose.reason + ")";
+      } else {
+        pose_note = "oxygen bay pose not re-estimated (" + (oa.pose.reason.empty() ? oa.detection.reason : oa.pose.reason) + ")";
+      }
+      break;
+    }
+  }
+  a.timings_s["oxygen_bay_pose"] = Seconds(t);
+
+  // §2.6: this probe and the other Pitot probes of the prior in view (the pattern).
+  t = Clock::now();
+  const ProjectedItem proj = ProjectItem(cam, *ctx.prior->cad, item, X_prior, view.commanded);
+  a.projected_outline_px = proj.outline_px;
+  if (!proj.in_view || proj.outline_px.size() < 3 || proj.area_px < 20) {
+    a.timings_s["project"] = Seconds(t);
+    return done("the CAD projection of the probe is not in the image");
+  }
+  // The pattern: the other Pitot probes, and (ours) the AoA probes and the static ports' red
+  // frames near them — small fixed parts on the same skin, so that the offset that aligns them
+  // all is the probe's and not a window corner's (the probe alone is a few pixels wide at zoom 1).
+  std::vector<ProjectedItem> others;
+  for (const CatalogItem& o : ctx.prior->catalog->items) {
+    if (o.id == item.id) continue;
+    const bool landmark = o.type == ItemType::kPitotProbe || (p_.landmarks && (o.type == ItemType::kAoaProbe || o.type == ItemType::kStaticPort));
+    if (!landmark) continue;
+    // The CAD projection has no occlusion test: the other side's probes project through the fuselage.
+    const Eigen::Vector3d cam_A = X_AC(cam, X_prior, view.commanded).translation();
+    if (o.n_A.dot(cam_A - o.p_AI) <= 0) continue;
+    ProjectedItem po = o.type == ItemType::kStaticPort
+                           ? ProjectItem(cam, *ctx.prior->cad, o, X_prior, view.commanded, {o.id + "/frame"})
+                           : ProjectItem(cam, *ctx.prior->cad, o, X_prior, view.commanded);
+    if (po.in_view && po.area_px >= 20 && !po.touches_border) others.push_back(std::move(po));
+  }
+  const std::vector<cv::Point> query = ToCvPoints(proj.outline_px);
+  const cv::RotatedRect qr = cv::minAreaRect(query);
+  const double len_px = std::max(qr.size.width, qr.size.height);
+  const double s = std::min(1.0, p_.work_probe_px / std::max(1.0, len_px));
+  a.timings_s["project"] = Seconds(t);
+
+  // Work images: grey and the "not skin" map F = |grey − local median|.
+  t = Clock::now();
+  cv::Mat g, col;
+  if (s < 1) {
+    cv::resize(gray, g, {}, s, s, cv::INTER_AREA);
+    cv::resize(rgb, col, {}, s, s, cv::INTER_AREA);
+  } else {
+    g = gray;
+    col = rgb;
+  }
+  const double len_w = len_px * s;
+  const cv::Rect img_w(0, 0, g.cols, g.rows);
+  std::vector<cv::Mat> parts{ToWork(proj.mask, s)};
+  for (const auto& o : others) parts.push_back(ToWork(o.mask, s));
+  cv::Mat tmpl = parts[0].clone();
+  for (const auto& m : parts) tmpl |= m;
+  const cv::Rect tb = cv::boundingRect(tmpl);
+  if (tb.area() < 4) return done("the projected probes vanish at the work scale");
+  const double delta_w = delta_px * s;
+  const int grow = static_cast<int>(std::ceil(delta_w + 0.5 * p_.max_scale * std::max(tb.width, tb.height)));
+  const cv::Rect win = cv::Rect(tb.x - grow, tb.y - grow, tb.width + 2 * grow, tb.height + 2 * grow) & img_w;
+  if (win.width < 8 || win.height < 8) return done("search window outside the image");
+  cv::Mat F;
+  {
+    const int k = std::max(5, static_cast<int>(std::lround(p_.background_frac * len_w)) | 1);
+    cv::Mat bg;
+    cv::medianBlur(g(win), bg, std::min(k, 255));
+    cv::absdiff(g(win), bg, F);
+  }
+  a.timings_s["contrast"] = Seconds(t);
+
+  // Registration: the projected silhouettes against F, multi-scale. The template is signed: the
+  // mean of F over the silhouettes minus its mean over a ring round them (a tube-wide band), so
+  // that a template shrunk inside a large blob (a cover's streamer) does not score.
+  t = Clock::now();
+  Registered reg;
+  {
+    cv::Mat Ff;
+    F.convertTo(Ff, CV_32F);
+    const bool tight = X_prior.matrix() != view.X_AR_prior.matrix() || view.prior_reestimated;
+    const double lo = tight ? 1.0 / p_.reestimated_scale : p_.min_scale, hi = tight ? p_.reestimated_scale : p_.max_scale;
+    const int n_scales = tight ? 5 : p_.scales;
+    for (int i = 0; i < n_scales; ++i) {
+      const double k = lo * std::pow(hi / lo, i / std::max(1.0, n_scales - 1.0));
+      const int tw = std::max(3, static_cast<int>(std::lround(k * tb.width)));
+      const int th = std::max(3, static_cast<int>(std::lround(k * tb.height)));
+      const int ring = std::max(2, static_cast<int>(std::lround(k * p_.ring_tubes * kTubeDiameterM / item.size_m * len_w)));
+      if (tw + 2 * ring >= Ff.cols || th + 2 * ring >= Ff.rows) continue;
+      // Every item of the pattern weighs the same (this probe twice): a large frame must not
+      // outweigh the thin probes.
+      cv::Mat K(th + 2 * ring, tw + 2 * ring, CV_32F, cv::Scalar(0));
+      double weight = 0;
+      for (size_t j = 0; j < parts.size(); ++j) {
+        cv::Mat Tk, Tpad, dil;
+        cv::resize(parts[j](tb), Tk, {tw, th}, 0, 0, cv::INTER_NEAREST);
+        cv::copyMakeBorder(Tk, Tpad, ring, ring, ring, ring, cv::BORDER_CONSTANT, 0);
+        cv::dilate(Tpad, dil, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * ring + 1, 2 * ring + 1}));
+        const double n_in = cv::countNonZero(Tpad), n_ring = cv::countNonZero(dil) - n_in;
+        if (n_in < 4 || n_ring < 4) continue;
+        const double w = j == 0 ? 2.0 : 1.0;
+        cv::Mat Kj(Tpad.size(), CV_32F, cv::Scalar(0));
+        Kj.setTo(static_cast<float>(-w / n_ring), dil);
+        Kj.setTo(static_cast<float>(w / n_in), Tpad);
+        K += Kj;
+        weight += w;
+      }
+      if (weight <= 0) continue;
+      K /= weight;
+      cv::Mat r;
+      cv::matchTemplate(Ff, K, r, cv::TM_CCORR);
+      // Eq. 3.8: the offset stays within δ of the projection (the scaled template's centre).
+      const double reach = delta_w + 2;
+      const cv::Point2d c0(tb.x + 0.5 * tb.width - 0.5 * tw - ring - win.x, tb.y + 0.5 * tb.height - 0.5 * th - ring - win.y);
+      const cv::Rect allowed = cv::Rect(static_cast<int>(std::floor(c0.x - reach)), static_cast<int>(std::floor(c0.y - reach)),
+                                        static_cast<int>(std::ceil(2 * reach)) + 1, static_cast<int>(std::ceil(2 * reach)) + 1) &
+                               cv::Rect(0, 0, r.cols, r.rows);
+      if (allowed.area() <= 0) continue;
+      double mx = 0;
+      cv::Point loc;
+      cv::minMaxLoc(r(allowed), nullptr, &mx, nullptr, &loc);
+      if (!std::isfinite(mx)) continue;
+      loc += allowed.tl();
+      // p' = shift + k (p − tb.tl): the scaled template's top-left at the match.
+      const cv::Point2d shift(win.x + loc.x + ring, win.y + loc.y + ring);
+      if (mx > reg.match) {
+        reg.match = mx;
+        reg.scale = static_cast<double>(tw) / tb.width;
+        reg.shift = shift;
+        reg.origin = cv::Point2d(tb.tl());
+      }
+    }
+    reg.ok = reg.match >= p_.min_match;
+  }
+  a.timings_s["register"] = Seconds(t);
+  if (!reg.ok) {
+    std::snprintf(buf, sizeof buf,
+                  "no probe pattern like the projection within %.0f px (best contrast %.1f < %.1f, %zu other "
+                  "probes in view)",
+                  delta_px, reg.match, p_.min_match, others.size());
+    det.score = reg.match;
+    return done(buf);
+  }
+
+  // The re-projected probe (this item) at the work scale.
+  t = Clock::now();
+  cv::Mat m_item = ToWork(proj.mask, s);
+  cv::Mat M = cv::Mat::zeros(g.size(), CV_8U);
+  {
+    const cv::Mat A = (cv::Mat_<double>(2, 3) << reg.scale, 0, reg.shift.x - reg.scale * reg.origin.x, 0, reg.scale,
+                       reg.shift.y - reg.scale * reg.origin.y);
+    cv::warpAffine(m_item, M, A, g.size(), cv::INTER_NEAREST);
+  }
+  const double m_area = cv::countNonZero(M);
+  if (m_area < 10) return done("the re-projected probe is outside the image");
+  const cv::Rect mb = cv::boundingRect(M);
+  const double L = std::max(mb.width, mb.height);
+  const double tube_w = std::max(2.0, kTubeDiameterM / item.size_m * L);
+  auto key = [&](const std::string& name, cv::Point2d* out) {
+    for (const auto& kp : proj.key_points)
+      if (kp.name == name && kp.in_front) {
+        *out = reg.Map(cv::Point2d(kp.px.x() * s, kp.px.y() * s));
+        return true;
+      }
+    return false;
+  };
+  cv::Point2d strut_top, tip;
+  const bool have_axis = key("strut_top", &strut_top) && key("tube_tip", &tip);
+  // ROI: the re-projected probe grown by a third of its length (the cover's streamer hangs below).
+  const int pad = static_cast<int>(std::ceil(0.35 * L));
+  const cv::Rect roi = cv::Rect(mb.x - pad, mb.y - pad, mb.width + 2 * pad, mb.height + 2 * pad) & img_w;
+  // F over the ROI (recomputed where the window did not cover it: the ROI may pass its edge).
+  cv::Mat Froi;
+  {
+    const int k = std::max(5, static_cast<int>(std::lround(p_.background_frac * len_w)) | 1);
+    const int ext = k;
+    const cv::Rect big = cv::Rect(roi.x - ext, roi.y - ext, roi.width + 2 * ext, roi.height + 2 * ext) & img_w;
+    cv::Mat bg, f;
+    cv::medianBlur(g(big), bg, std::min(k, 255));
+    cv::absdiff(g(big), bg, f);
+    Froi = f(cv::Rect(roi.x - big.x, roi.y - big.y, roi.width, roi.height)).clone();
+  }
+  const cv::Mat Mroi = M(roi);
+  cv::Mat unused;
+  double otsu = cv::threshold(Froi, unused, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+  otsu = std::max(otsu, p_.min_contrast);
+  cv::Mat B = Froi > otsu;
+  a.timings_s["binarize"] = Seconds(t);
+
+  // §3.6.6 the cover: bilateral, HSV red ranges, close + open 7×7, fill, circle mask, rectangle.
+  t = Clock::now();
+  double red_area = 0, rect_score = std::numeric_limits<double>::infinity();
+  std::vector<cv::Point> red_contour;
+  {
+    cv::Mat sm, hsv, r1, r2;
+    cv::bilateralFilter(col(roi), sm, p_.bilateral_d, p_.bilateral_sigma_colour, p_.bilateral_sigma_space);
+    cv::cvtColor(sm, hsv, cv::COLOR_RGB2HSV);
+    cv::inRange(hsv, p_.red1_lo, p_.red1_hi, r1);
+    cv::inRange(hsv, p_.red2_lo, p_.red2_hi, r2);
+    cv::Mat red = r1 | r2;
+    const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, {p_.morph_px, p_.morph_px});
+    cv::morphologyEx(red, red, cv::MORPH_CLOSE, k);
+    cv::morphologyEx(red, red, cv::MORPH_OPEN, k);
+    std::vector<std::vector<cv::Point>> cs;
+    cv::findContours(red.clone(), cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cv::Mat filled = cv::Mat::zeros(red.size(), CV_8U);
+    cv::drawContours(filled, cs, -1, cv::Scalar(255), cv::FILLED);
+    // The circle around the re-projected probe's tube head (the cover's place).
+    cv::Point2d head = have_axis ? 0.5 * (strut_top + tip) : cv::Point2d(mb.x + 0.5 * mb.width, mb.y + 0.5 * mb.height);
+    cv::Mat circ = cv::Mat::zeros(red.size(), CV_8U);
+    cv::circle(circ, cv::Point(static_cast<int>(std::lround(head.x - roi.x)), static_cast<int>(std::lround(head.y - roi.y))),
+               static_cast<int>(std::lround(p_.circle_frac * L)), cv::Scalar(255), cv::FILLED);
+    filled &= circ;
+    cs.clear();
+    cv::findContours(filled, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    for (const auto& c : cs) {
+      const double ar = cv::contourArea(c);
+      if (ar <= red_area) continue;
+      red_area = ar;
+      red_contour = c;
+    }
+    if (red_contour.size() >= 3) {
+      cv::Point2f v[4];
+      cv::minAreaRect(red_contour).points(v);
+      std::vector<cv::Point> rect;
+      for (const auto& q : v) rect.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+      rect_score = image::HuShapeDistance(rect, red_contour);
+    }
+  }
+  const bool covered = red_area >= p_.min_cover_area_frac * m_area;
+  a.timings_s["cover"] = Seconds(t);
+
+  // §3.6.5.2 region growing: the components of B that the projection's core touches, within the
+  // margin of the re-projected probe; the red cover joins the region when present.
+  t = Clock::now();
+  cv::Mat region;
+  {
+    cv::Mat near;
+    const int mr = std::max(1, static_cast<int>(std::lround(p_.seg_margin_tubes * tube_w)));
+    cv::dilate(Mroi, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * mr + 1, 2 * mr + 1}));
+    B &= near;
+    cv::morphologyEx(B, B, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
+    cv::Mat labels;
+    const int n = cv::connectedComponents(B, labels, 8, CV_32S);
+    std::vector<char> keep(n, 0);
+    for (int y = 0; y < labels.rows; ++y)
+      for (int x = 0; x < labels.cols; ++x)
+        if (Mroi.at<uint8_t>(y, x)) keep[labels.at<int>(y, x)] = 1;
+    keep[0] = 0;
+    region = cv::Mat::zeros(B.size(), CV_8U);
+    for (int y = 0; y < labels.rows; ++y)
+      for (int x = 0; x < labels.cols; ++x)
+        if (keep[labels.at<int>(y, x)]) region.at<uint8_t>(y, x) = 255;
+  }
+  std::vector<cv::Point> seg;
+  {
+    std::vector<std::vector<cv::Point>> cs;
+    cv::Mat filled = region.clone();
+    cv::findContours(region.clone(), cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    cv::drawContours(filled, cs, -1, cv::Scalar(255), cv::FILLED);
+    region = filled;
+    // One region: the union closed over a tube's width, its largest external contour.
+    cv::Mat u;
+    const int k = std::max(3, static_cast<int>(std::lround(tube_w)) | 1);
+    cv::morphologyEx(region, u, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+    cs.clear();
+    cv::findContours(u, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    double best = 0;
+    for (const auto& c : cs) {
+      const double ar = cv::contourArea(c);
+      if (ar > best) best = ar, seg = c;
+    }
+  }
+  a.timings_s["segment"] = Seconds(t);
+  const double seg_area = seg.size() >= 3 ? cv::contourArea(seg) : 0.0;
+  if (seg_area < 0.1 * m_area && !covered) {
+    std::snprintf(buf, sizeof buf,
+                  "pattern registered (contrast %.1f, scale %.2f) but no probe region there (%.0f of %.0f px)",
+                  reg.match, reg.scale, seg_area, m_area);
+    det.score = reg.match;
+    return done(buf);
+  }
+
+  // The detection: the segmented probe (with the red cover's region when present), full pixels.
+  auto to_full = [&](const std::vector<cv::Point>& c, cv::Point off) {
+    std::vector<Eigen::Vector2d> out;
+    out.reserve(c.size());
+    for (const auto& q : c) out.emplace_back((q.x + off.x + 0.5) / s - 0.5, (q.y + off.y + 0.5) / s - 0.5);
+    return out;
+  };
+  std::vector<cv::Point> det_c = seg;
+  if (covered) {
+    cv::Mat u = cv::Mat::zeros(B.size(), CV_8U);
+    if (seg.size() >= 3) cv::fillPoly(u, std::vector<std::vector<cv::Point>>{seg}, cv::Scalar(255));
+    cv::fillPoly(u, std::vector<std::vector<cv::Point>>{red_contour}, cv::Scalar(255));
+    const int k = std::max(3, static_cast<int>(std::lround(tube_w)) | 1);
+    cv::morphologyEx(u, u, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+    std::vector<std::vector<cv::Point>> cs;
+    cv::findContours(u, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    double best = 0;
+    for (const auto& c : cs)
+      if (cv::contourArea(c) > best) best = cv::contourArea(c), det_c = c;
+  }
+  det.found = true;
+  det.contour_px = to_full(det_c, roi.tl());
+  {
+    const cv::Point2d c = image::ContourCentroid(det_c);
+    det.centre_px = Eigen::Vector2d((c.x + roi.x + 0.5) / s - 0.5, (c.y + roi.y + 0.5) / s - 0.5);
+  }
+  det.score = reg.match;
+  std::snprintf(buf, sizeof buf,
+                "probe pattern registered: contrast %.1f, scale %.2f, %.0f px from the projection (%zu other probes "
+                "in view); region %.2f x the re-projected probe; %s",
+                reg.match, reg.scale, cv::norm(reg.shift - reg.origin) / s, others.size(), seg_area / m_area,
+                pose_note.c_str());
+  det.reason = buf;
+  {
+    std::vector<std::vector<cv::Point>> cs;
+    cv::Mat m = M.clone();
+    cv::findContours(m, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    double best = 0;
+    for (const auto& c : cs)
+      if (cv::contourArea(c) > best) best = cv::contourArea(c), a.reprojected_outline_px = to_full(c, {0, 0});
+  }
+
+  // REMOVED/IN PLACE evidence on every image where the probe was located.
+  {
+    Verdict v;
+    v.item_id = item.id;
+    v.type = Verification::kRemovedInPlace;
+    v.image_index = view.image_index;
+    v.roi = red_contour.size() >= 3 ? to_full(red_contour, roi.tl()) : det.contour_px;
+    v.score = red_area / std::max(1.0, m_area);
+    v.threshold = p_.min_cover_area_frac;
+    v.outcome = covered ? Outcome::kIrregular : Outcome::kRegular;
+    std::snprintf(buf, sizeof buf,
+                  "%s: red (HSV, §3.6.6) object in the circle round the re-projected probe %.2f x its area "
+                  "(threshold %.2f); Eq. 3.6 against its rectangle %.2f (thesis shape check, %s %.2f)",
+                  covered ? "IN PLACE" : "REMOVED", v.score, v.threshold,
+                  std::isfinite(rect_score) ? rect_score : -1.0, rect_score <= p_.rect_score_threshold ? "<=" : ">",
+                  p_.rect_score_threshold);
+    v.reason = buf;
+    a.evidence.push_back(v);
+  }
+
+  // INTACT/BROKEN, on the zoomed image of an uncovered probe only (§3.6.6: the precondition).
+  if (view.zoomed && !covered) {
+    t = Clock::now();
+    std::vector<cv::Point> qc;
+    {
+      std::vector<std::vector<cv::Point>> cs;
+      cv::findContours(Mroi.clone(), cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+      double best = 0;
+      for (const auto& c : cs)
+        if (cv::contourArea(c) > best) best = cv::contourArea(c), qc = c;
+    }
+    const double hu = qc.size() >= 3 && seg.size() >= 3 ? image::HuShapeDistance(qc, seg) : 1e9;
+    // Ours: the reach along the tube axis, from the strut top toward the tip.
+    double reach = 0;
+    if (have_axis) {
+      cv::Mat dist;
+      cv::distanceTransform(~region, dist, cv::DIST_L2, cv::DIST_MASK_5);
+      const cv::Point2d a0 = strut_top - cv::Point2d(roi.tl()), a1 = tip - cv::Point2d(roi.tl());
+      const double axis_len = cv::norm(a1 - a0);
+      const int n = std::max(2, static_cast<int>(std::ceil(axis_len)));
+      const double r = std::max(1.5, p_.reach_radius_tubes * 0.5 * tube_w);
+      int run = 0;
+      for (int i = 0; i <= n; ++i) {
+        const cv::Point2d q = a0 + (a1 - a0) * (static_cast<double>(i) / n);
+        const cv::Point qi(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+        if (!cv::Rect(0, 0, dist.cols, dist.rows).contains(qi) || dist.at<float>(qi) > r) break;
+        run = i;
+      }
+      reach = static_cast<double>(run) / n;
+    }
+    Verdict v;
+    v.item_id = item.id;
+    v.type = Verification::kIntactBroken;
+    v.image_index = view.image_index;
+    v.roi = det.contour_px;
+    v.threshold = 1.0;
+    const bool thesis_broken = hu >= p_.thesis_hu_threshold;
+    if (!have_axis) {
+      v.outcome = Outcome::kNotFound;
+      v.reason = "the tube axis (strut_top, tube_tip key points) does not project";
+    } else {
+      // Score: the shortfall of the reach over the threshold's (> 1 = BROKEN).
+      v.score = (1.0 - reach) / (1.0 - p_.reach_threshold);
+      v.outcome = reach < p_.reach_threshold ? Outcome::kIrregular : Outcome::kRegular;
+      std::snprintf(buf, sizeof buf,
+                    "%s: tube reaches %.3f of the re-projected axis strut top -> tip (threshold %.2f); Eq. 3.6 "
+                    "against the re-projected CAD contour %.3f (thesis: %s at %.2f)",
+                    v.outcome == Outcome::kIrregular ? "BROKEN" : "INTACT", reach, p_.reach_threshold, hu,
+                    thesis_broken ? "BROKEN" : "INTACT", p_.thesis_hu_threshold);
+      v.reason = buf;
+    }
+    a.evidence.push_back(v);
+    a.timings_s["probe"] = Seconds(t);
+  }
+  a.timings_s["total"] = Seconds(t_all);
+  return a;
+}
+
+std::vector<Verdict> PitotProbeInspector::Decide(const ItemContext& ctx, const std::vector<ViewAnalysis>& analyses) const {
+  std::vector<Verdict> v = ItemInspector::Decide(ctx, analyses);
+  // §3.6.6: the cover's absence is the precondition of the probe inspection. A probe whose cover
+  // is IN PLACE is not inspected: INTACT/BROKEN is "not found" (not inspected), never a guess.
+  const Verdict* cover = nullptr;
+  for (const Verdict& x : v)
+    if (x.type == Verification::kRemovedInPlace) cover = &x;
+  if (cover && cover->outcome == Outcome::kIrregular) {
+    const Verdict c = *cover;
+    for (Verdict& x : v)
+      if (x.type == Verification::kIntactBroken) {
+        x.outcome = Outcome::kNotFound;
+        x.image_index = c.image_index;  // the image that showed the cover (keeps this reason)
+        x.roi.clear();
+        x.score = 0;
+        x.threshold = 0;
+        x.reason = "not inspected: the probe's cover is IN PLACE (§3.6.6 precondition; " + c.reason + ")";
+      }
+  }
+  return v;
+}
+
+}  // namespace
+
+std::unique_ptr<ItemInspector> MakePitotProbeInspector() { return std::make_unique<PitotProbeInspector>(); }
+
+}  // namespace preflight
