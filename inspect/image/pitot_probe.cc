@@ -66,6 +66,8 @@ struct PitotParams {
   int scales = 7;
   /// Registration accepted when the silhouettes' mean contrast over their ring (DN of F) reaches this.
   double min_match = 6;
+  /// F is capped at this (DN) for the registration.
+  double register_cap = 30;
   /// Ring round the silhouettes in the signed template, × the tube diameter.
   double ring_tubes = 2.5;
   /// Scales tried after a pose re-estimation: within this factor.
@@ -241,8 +243,11 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
   t = Clock::now();
   Registered reg;
   {
+    // F capped: every part that is not skin counts alike (a red cover's contrast must not pull
+    // another probe's template onto it).
     cv::Mat Ff;
-    F.convertTo(Ff, CV_32F);
+    cv::min(F, p_.register_cap, Ff);
+    Ff.convertTo(Ff, CV_32F);
     const bool tight = X_prior.matrix() != view.X_AR_prior.matrix() || view.prior_reestimated;
     const double lo = tight ? 1.0 / p_.reestimated_scale : p_.min_scale, hi = tight ? p_.reestimated_scale : p_.max_scale;
     const int n_scales = tight ? 5 : p_.scales;
@@ -333,7 +338,8 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
   const bool have_axis = key("strut_top", &strut_top) && key("tube_tip", &tip);
   // ROI: the re-projected probe grown by a third of its length (the cover's streamer hangs below).
   const int pad = static_cast<int>(std::ceil(0.35 * L));
-  const cv::Rect roi = cv::Rect(mb.x - pad, mb.y - pad, mb.width + 2 * pad, mb.height + 2 * pad) & img_w;
+  const int hang = static_cast<int>(std::ceil(1.5 * L));  // the streamer hangs 0.30 m (image down: the PTZ keeps the horizon level)
+  const cv::Rect roi = cv::Rect(mb.x - pad, mb.y - pad, mb.width + 2 * pad, mb.height + pad + hang) & img_w;
   // F over the ROI (recomputed where the window did not cover it: the ROI may pass its edge).
   cv::Mat Froi;
   {
@@ -356,6 +362,7 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
   t = Clock::now();
   double red_area = 0, rect_score = std::numeric_limits<double>::infinity();
   std::vector<cv::Point> red_contour;
+  cv::Mat red_full;
   {
     cv::Mat sm, hsv, r1, r2;
     cv::bilateralFilter(col(roi), sm, p_.bilateral_d, p_.bilateral_sigma_colour, p_.bilateral_sigma_space);
@@ -375,6 +382,20 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
     cv::Mat circ = cv::Mat::zeros(red.size(), CV_8U);
     cv::circle(circ, cv::Point(static_cast<int>(std::lround(head.x - roi.x)), static_cast<int>(std::lround(head.y - roi.y))),
                static_cast<int>(std::lround(p_.circle_frac * L)), cv::Scalar(255), cv::FILLED);
+    // The red objects that reach into the circle, whole (the detection's outline: the cover
+    // with its streamer is the item).
+    {
+      cv::Mat lab;
+      const int n = cv::connectedComponents(filled, lab, 8, CV_32S);
+      std::vector<char> in(n, 0);
+      for (int y = 0; y < lab.rows; ++y)
+        for (int x = 0; x < lab.cols; ++x)
+          if (circ.at<uint8_t>(y, x) && lab.at<int>(y, x) > 0) in[lab.at<int>(y, x)] = 1;
+      red_full = cv::Mat::zeros(filled.size(), CV_8U);
+      for (int y = 0; y < lab.rows; ++y)
+        for (int x = 0; x < lab.cols; ++x)
+          if (in[lab.at<int>(y, x)]) red_full.at<uint8_t>(y, x) = 255;
+    }
     filled &= circ;
     cs.clear();
     cv::findContours(filled, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
@@ -453,11 +474,13 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
     for (const auto& q : c) out.emplace_back((q.x + off.x + 0.5) / s - 0.5, (q.y + off.y + 0.5) / s - 0.5);
     return out;
   };
+  // The detection's outline (ours): the registered CAD silhouette, the segmented region and,
+  // when the cover is in place, the red objects reaching the circle, closed over a tube's width.
   std::vector<cv::Point> det_c = seg;
-  if (covered) {
-    cv::Mat u = cv::Mat::zeros(B.size(), CV_8U);
+  {
+    cv::Mat u = Mroi.clone();
     if (seg.size() >= 3) cv::fillPoly(u, std::vector<std::vector<cv::Point>>{seg}, cv::Scalar(255));
-    cv::fillPoly(u, std::vector<std::vector<cv::Point>>{red_contour}, cv::Scalar(255));
+    if (covered) u |= red_full;
     const int k = std::max(3, static_cast<int>(std::lround(tube_w)) | 1);
     cv::morphologyEx(u, u, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
     std::vector<std::vector<cv::Point>> cs;

@@ -262,3 +262,35 @@ TEST(PitotDev, OverlaysToPng) {
 }
 }  // namespace
 }  // namespace preflight
+
+namespace preflight {
+namespace {
+// The CI sweep (scenarios/examples/walkaround_pitot_ci.yaml: the left forward probe intact,
+// covered, broken at P2, clear day, 0.5 m / ±15°) behind the goals. The goals are NOT met
+// yet (README "Pitot probe and cover"); the test asserts the gate ran on every probe and, as a
+// LABELLED REGRESSION BOUND (not a goal), that the probes of the set are located and none of the
+// covers in the set is missed (the worst miss: a covered probe called REMOVED).
+TEST(PitotCi, SweepRunsBehindTheGoalsAndMissesNoCover) {
+  if (!fs::exists(fs::path(PREFLIGHT_BINARY_DIR) / "tools" / "preflight")) GTEST_SKIP() << "build the preflight target first";
+  const fs::path out = testing_cli::TempDir("pitot_ci");
+  const std::string sweep = (fs::path(PREFLIGHT_SOURCE_DIR) / "scenarios/examples/walkaround_pitot_ci.yaml").string();
+  const testing_cli::CliRun r = testing_cli::Preflight(
+      "sweep " + sweep + " --jobs 2 --out " + out.string() +
+          " --gate \"pitot_probe.removed_in_place.fnr<=0,pitot_probe.intact_broken.fnr<=0,pitot_probe.detection>=0.98\"",
+      "pitotci");
+  ASSERT_TRUE(r.code == 0 || r.code == 1) << r.out << r.err;
+  const nlohmann::json m = nlohmann::json::parse(ReadFile(out / "metrics.json"));
+  EXPECT_EQ(m["walkaround"]["totals"]["pitot_probe.items"].get<double>(), 6);
+  int covers = 0;
+  for (const auto& v : m["walkaround"]["verdicts"]) {
+    if (v["item_type"] != "pitot_probe" || v["verification"] != "removed_in_place") continue;
+    if (v["truth_irregular"].get<bool>()) {
+      ++covers;
+      EXPECT_NE(v["outcome"], "regular") << "a missed cover: " << v.dump(1);
+    }
+  }
+  EXPECT_EQ(covers, 1);
+  fs::remove_all(out);
+}
+}  // namespace
+}  // namespace preflight
