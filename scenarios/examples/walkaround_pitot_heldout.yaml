@@ -1,5 +1,5 @@
-# HELD-OUT copy of walkaround_pitot_sweep.yaml: seeds 8191 (this file) and 8192 (--seed 8192),
-# chosen ONCE before any measurement, never used while developing or choosing a threshold.
+# HELD-OUT copy of walkaround_pitot_sweep.yaml: seed 8191, chosen ONCE before any measurement,
+# never used while developing or choosing a threshold (measured with --count 2: 20 cases).
 # Pitot probes and covers (thesis §3.6.5, §3.6.6; issue 17): the four probes at P2 and P13,
 # clear day, overcast, dusk, night with apron spots on both sides, hangar; 0.5 m / ±15° and
 # 1 m / ±20° pose error; every probe intact, broken (fraction 0.05–1, bend 0–60°) or covered.
