@@ -43,14 +43,18 @@ TEST(WalkaroundLoop, RunWritesEveryOutput) {
   const fs::path out = TempDir("walk_run");
   const CliRun r = Preflight("run " + Src("scenarios/examples/demo_oxygen_bay.yaml") + " --out " + out.string(), "walk");
   ASSERT_EQ(r.code, 0) << r.out << r.err;
-  EXPECT_NE(r.out.find("walk-around: 1 items"), std::string::npos) << r.out;
+  // P3: the oxygen bay and the two left Pitot probes (the discharge indicator has no inspector yet).
+  EXPECT_NE(r.out.find("walk-around: 3 items"), std::string::npos) << r.out;
   const json m = json::parse(ReadFile(out / "metrics.json"));
   ASSERT_TRUE(m.contains("walkaround")) << m.dump(1);
   EXPECT_EQ(m["walkaround"]["totals"]["oxygen_bay.items"].get<double>(), 1);
-  ASSERT_EQ(m["walkaround"]["verdicts"].size(), 2u);  // CLOSED/OPEN and LATCHED/UNLATCHED
-  EXPECT_EQ(m["walkaround"]["verdicts"][0]["verification"], "closed_open");
-  EXPECT_EQ(m["walkaround"]["verdicts"][0]["true_state"], "open:open_angle_deg=5");
-  EXPECT_TRUE(m["walkaround"]["verdicts"][0]["truth_irregular"].get<bool>());
+  json door = json::array();
+  for (const auto& v : m["walkaround"]["verdicts"])
+    if (v["item_id"] == "oxygen_bay") door.push_back(v);
+  ASSERT_EQ(door.size(), 2u);  // CLOSED/OPEN and LATCHED/UNLATCHED
+  EXPECT_EQ(door[0]["verification"], "closed_open");
+  EXPECT_EQ(door[0]["true_state"], "open:open_angle_deg=5");
+  EXPECT_TRUE(door[0]["truth_irregular"].get<bool>());
   const fs::path item = out / "views" / "demo_oxygen_bay" / "P3" / "oxygen_bay";
   ASSERT_TRUE(fs::exists(item / "item.json"));
   const json ij = json::parse(ReadFile(item / "item.json"));

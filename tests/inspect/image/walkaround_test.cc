@@ -167,14 +167,14 @@ TEST(Acquisition, SameImagesSameDecisions) {
 TEST(Acquisition, ItemsWithoutInspectorAndBadInput) {
   EXPECT_TRUE(HasImageInspector(ItemType::kOxygenBay));
   EXPECT_TRUE(HasImageInspector(ItemType::kEngine));
-  EXPECT_FALSE(HasImageInspector(ItemType::kPitotProbe));
+  EXPECT_TRUE(HasImageInspector(ItemType::kPitotProbe));
+  EXPECT_FALSE(HasImageInspector(ItemType::kAoaProbe));
   const testing::TestPrior& P = Prior();
-  ItemAcquisition eng(P.prior, P.AtCheckpoint("P3"), "P3", "pitot_left_fwd");  // no inspector yet
+  ItemAcquisition eng(P.prior, P.AtCheckpoint("P2"), "P2", "aoa_left");  // no inspector yet
   const auto r = eng.Next(nullptr);
   EXPECT_TRUE(r.done);
-  ASSERT_FALSE(eng.result().verdicts.empty());
-  EXPECT_EQ(eng.result().verdicts[0].outcome, Outcome::kNotFound);
-  EXPECT_NE(eng.result().verdicts[0].reason.find("no image inspector"), std::string::npos);
+  for (const Verdict& v : eng.result().verdicts) EXPECT_EQ(v.outcome, Outcome::kNotFound);  // the AoA probe has none yet
+  EXPECT_NE(eng.result().reason.find("no image inspector"), std::string::npos) << eng.result().reason;
   EXPECT_THROW(ItemAcquisition(P.prior, P.AtCheckpoint(), "P3", "no_such_item"), InputError);
   WalkaroundPrior incomplete = P.prior;
   incomplete.cad = nullptr;
