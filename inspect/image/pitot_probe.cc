@@ -64,6 +64,15 @@ struct PitotParams {
   /// ones: 0.85–1.25.
   double min_scale = 0.85, max_scale = 1.25;
   int scales = 7;
+  /// Coarse to fine (speed): the pyramid level of the coarse match keeps the thinnest tube of
+  /// the scales tried at least this wide (px), at most this many levels; the best this many
+  /// offsets of each scale, this many over all scales, are refined at the work scale.
+  double coarse_min_tube_px = 0.7;
+  int max_pyramid_levels = 3;
+  int coarse_per_scale = 3;
+  int refine_candidates = 8;
+  /// The local median is taken at a quarter of the resolution when its aperture is at least 4 × this.
+  int bg_reduce_min_aperture = 5;
   /// Registration accepted when the silhouettes' mean contrast over their ring (DN of F) reaches this.
   double min_match = 6;
   /// F is capped at this (DN) for the registration.
@@ -230,16 +239,30 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
   if (win.width < 8 || win.height < 8) return done("search window outside the image");
   cv::Mat F;
   {
+    // The local skin level is smooth at the median's scale: it is taken on a quarter-resolution
+    // copy of the window (medianBlur's cost grows with the aperture) and brought back bilinearly.
     const int k = std::max(5, static_cast<int>(std::lround(p_.background_frac * len_w)) | 1);
+    const cv::Mat gw = g(win);
     cv::Mat bg;
-    cv::medianBlur(g(win), bg, std::min(k, 255));
-    cv::absdiff(g(win), bg, F);
+    const int f_bg = k >= 4 * p_.bg_reduce_min_aperture ? 4 : 1;
+    if (f_bg > 1 && gw.cols >= 4 * f_bg && gw.rows >= 4 * f_bg) {
+      cv::Mat gs, bgs;
+      cv::resize(gw, gs, {}, 1.0 / f_bg, 1.0 / f_bg, cv::INTER_AREA);
+      cv::medianBlur(gs, bgs, std::min(std::max(3, (k / f_bg) | 1), 255));
+      cv::resize(bgs, bg, gw.size(), 0, 0, cv::INTER_LINEAR);
+    } else {
+      cv::medianBlur(gw, bg, std::min(k, 255));
+    }
+    cv::absdiff(gw, bg, F);
   }
   a.timings_s["contrast"] = Seconds(t);
 
   // Registration: the projected silhouettes against F, multi-scale. The template is signed: the
   // mean of F over the silhouettes minus its mean over a ring round them (a tube-wide band), so
   // that a template shrunk inside a large blob (a cover's streamer) does not score.
+  // Coarse to fine: every scale is matched on a pyramid level of F (cv::pyrDown, 1/2^levels, as
+  // coarse as keeps the tube ≥ 1 px), the best few offsets over all scales are refined at the
+  // work scale within ± 2^levels + 1 px; the score and its threshold are the work scale's.
   t = Clock::now();
   Registered reg;
   {
@@ -251,19 +274,60 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
     const bool tight = X_prior.matrix() != view.X_AR_prior.matrix() || view.prior_reestimated;
     const double lo = tight ? 1.0 / p_.reestimated_scale : p_.min_scale, hi = tight ? p_.reestimated_scale : p_.max_scale;
     const int n_scales = tight ? 5 : p_.scales;
+    const double tube_work = kTubeDiameterM / item.size_m * len_w;
+    int levels = 0;
+    while (levels < p_.max_pyramid_levels && tube_work * lo / (2 << levels) >= p_.coarse_min_tube_px) ++levels;
+    const int f = 1 << levels;
+    std::vector<cv::Mat> pyr{Ff};
+    for (int l = 0; l < levels; ++l) {
+      cv::Mat d;
+      cv::pyrDown(pyr.back(), d);
+      pyr.push_back(d);
+    }
+    const cv::Mat& Fc = pyr.back();
+    struct Part {
+      cv::Point at;  ///< top-left in K
+      cv::Mat K;
+    };
+    std::vector<cv::Rect> part_boxes;
+    for (const cv::Mat& m : parts) part_boxes.push_back(cv::boundingRect(m) & tb);
+    struct Scale {
+      int tw, th, ring;
+      cv::Mat K;
+      std::vector<Part> parts;
+      cv::Rect allowed;  ///< offsets (template top-left in the window) within δ, work scale
+    };
+    struct Candidate {
+      double score;
+      size_t scale;
+      cv::Point loc;  ///< coarse level
+    };
+    std::vector<Scale> scales;
+    std::vector<Candidate> cands;
+    double t_tmpl = 0;
     for (int i = 0; i < n_scales; ++i) {
+      const auto t_k = Clock::now();
       const double k = lo * std::pow(hi / lo, i / std::max(1.0, n_scales - 1.0));
       const int tw = std::max(3, static_cast<int>(std::lround(k * tb.width)));
       const int th = std::max(3, static_cast<int>(std::lround(k * tb.height)));
-      const int ring = std::max(2, static_cast<int>(std::lround(k * p_.ring_tubes * kTubeDiameterM / item.size_m * len_w)));
+      const int ring = std::max(2, static_cast<int>(std::lround(k * p_.ring_tubes * tube_work)));
       if (tw + 2 * ring >= Ff.cols || th + 2 * ring >= Ff.rows) continue;
       // Every item of the pattern weighs the same (this probe twice): a large frame must not
       // outweigh the thin probes.
+      // Each part's kernel over its own bounding box (the pattern is sparse: a few thin parts
+      // spread over the template), placed in K at its scaled place.
       cv::Mat K(th + 2 * ring, tw + 2 * ring, CV_32F, cv::Scalar(0));
+      std::vector<Part> kparts;
       double weight = 0;
       for (size_t j = 0; j < parts.size(); ++j) {
+        const cv::Rect& b = part_boxes[j];
+        if (b.area() <= 0) continue;
+        const int px = static_cast<int>(std::lround(k * (b.x - tb.x))), py = static_cast<int>(std::lround(k * (b.y - tb.y)));
+        const int pw = std::max(1, std::min(tw - px, static_cast<int>(std::lround(k * b.width))));
+        const int ph = std::max(1, std::min(th - py, static_cast<int>(std::lround(k * b.height))));
+        if (px >= tw || py >= th) continue;
         cv::Mat Tk, Tpad, dil;
-        cv::resize(parts[j](tb), Tk, {tw, th}, 0, 0, cv::INTER_NEAREST);
+        cv::resize(parts[j](b), Tk, {pw, ph}, 0, 0, cv::INTER_NEAREST);
         cv::copyMakeBorder(Tk, Tpad, ring, ring, ring, ring, cv::BORDER_CONSTANT, 0);
         cv::dilate(Tpad, dil, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * ring + 1, 2 * ring + 1}));
         const double n_in = cv::countNonZero(Tpad), n_ring = cv::countNonZero(dil) - n_in;
@@ -272,35 +336,80 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
         cv::Mat Kj(Tpad.size(), CV_32F, cv::Scalar(0));
         Kj.setTo(static_cast<float>(-w / n_ring), dil);
         Kj.setTo(static_cast<float>(w / n_in), Tpad);
-        K += Kj;
+        kparts.push_back({cv::Point(px, py), Kj});
         weight += w;
       }
       if (weight <= 0) continue;
-      K /= weight;
-      cv::Mat r;
-      cv::matchTemplate(Ff, K, r, cv::TM_CCORR);
+      for (Part& q : kparts) {
+        q.K /= weight;
+        K(cv::Rect(q.at, q.K.size())) += q.K;
+      }
+      t_tmpl += Seconds(t_k);
       // Eq. 3.8: the offset stays within δ of the projection (the scaled template's centre).
       const double reach = delta_w + 2;
       const cv::Point2d c0(tb.x + 0.5 * tb.width - 0.5 * tw - ring - win.x, tb.y + 0.5 * tb.height - 0.5 * th - ring - win.y);
-      const cv::Rect allowed = cv::Rect(static_cast<int>(std::floor(c0.x - reach)), static_cast<int>(std::floor(c0.y - reach)),
-                                        static_cast<int>(std::ceil(2 * reach)) + 1, static_cast<int>(std::ceil(2 * reach)) + 1) &
-                               cv::Rect(0, 0, r.cols, r.rows);
+      const cv::Rect allowed =
+          cv::Rect(static_cast<int>(std::floor(c0.x - reach)), static_cast<int>(std::floor(c0.y - reach)),
+                   static_cast<int>(std::ceil(2 * reach)) + 1, static_cast<int>(std::ceil(2 * reach)) + 1) &
+          cv::Rect(0, 0, Ff.cols - K.cols + 1, Ff.rows - K.rows + 1);
       if (allowed.area() <= 0) continue;
+      // The coarse match: the template area-reduced (its sum kept), the allowed offsets / 2^levels.
+      cv::Mat Kc = K;
+      if (f > 1) {
+        cv::resize(K, Kc, {std::max(1, K.cols / f), std::max(1, K.rows / f)}, 0, 0, cv::INTER_AREA);
+        Kc *= static_cast<double>(K.total()) / Kc.total();
+      }
+      if (Kc.cols > Fc.cols || Kc.rows > Fc.rows) continue;
+      cv::Mat r;
+      cv::matchTemplate(Fc, Kc, r, cv::TM_CCORR);
+      const cv::Rect allowed_c = cv::Rect(allowed.x / f - 1, allowed.y / f - 1, allowed.width / f + 3, allowed.height / f + 3) &
+                                 cv::Rect(0, 0, r.cols, r.rows);
+      if (allowed_c.area() <= 0) continue;
+      cv::Mat rc = r(allowed_c);
+      // The best few local maxima of this scale (each suppressed over a ring's width around it).
+      const int sup = std::max(1, ring / f);
+      for (int c = 0; c < p_.coarse_per_scale; ++c) {
+        double mx = 0;
+        cv::Point loc;
+        cv::minMaxLoc(rc, nullptr, &mx, nullptr, &loc);
+        if (!std::isfinite(mx) || mx <= -1e30) break;
+        cands.push_back({mx, scales.size(), loc + allowed_c.tl()});
+        rc(cv::Rect(loc.x - sup, loc.y - sup, 2 * sup + 1, 2 * sup + 1) & cv::Rect(0, 0, rc.cols, rc.rows)).setTo(-1e31f);
+      }
+      scales.push_back({tw, th, ring, K, std::move(kparts), allowed});
+    }
+    a.timings_s["register_templates"] = t_tmpl;
+    a.timings_s["register_coarse"] = Seconds(t) - t_tmpl;
+    const auto t_refine = Clock::now();
+    std::sort(cands.begin(), cands.end(), [](const Candidate& x, const Candidate& y) { return x.score > y.score; });
+    if (cands.size() > static_cast<size_t>(p_.refine_candidates)) cands.resize(p_.refine_candidates);
+    for (const Candidate& cd : cands) {
+      const Scale& sc = scales[cd.scale];
+      const int m = f + 1;
+      const cv::Rect offs = cv::Rect(cd.loc.x * f - m, cd.loc.y * f - m, 2 * m + 1, 2 * m + 1) & sc.allowed;
+      if (offs.area() <= 0) continue;
+      // The work-scale score, part by part (the sum of the parts' correlations is K's).
+      cv::Mat r(offs.height, offs.width, CV_32F, cv::Scalar(0)), rj;
+      for (const Part& q : sc.parts) {
+        cv::matchTemplate(Ff(cv::Rect(offs.x + q.at.x, offs.y + q.at.y, offs.width + q.K.cols - 1, offs.height + q.K.rows - 1)),
+                          q.K, rj, cv::TM_CCORR);
+        r += rj;
+      }
       double mx = 0;
       cv::Point loc;
-      cv::minMaxLoc(r(allowed), nullptr, &mx, nullptr, &loc);
+      cv::minMaxLoc(r, nullptr, &mx, nullptr, &loc);
       if (!std::isfinite(mx)) continue;
-      loc += allowed.tl();
+      loc += offs.tl();
       // p' = shift + k (p − tb.tl): the scaled template's top-left at the match.
-      const cv::Point2d shift(win.x + loc.x + ring, win.y + loc.y + ring);
       if (mx > reg.match) {
         reg.match = mx;
-        reg.scale = static_cast<double>(tw) / tb.width;
-        reg.shift = shift;
+        reg.scale = static_cast<double>(sc.tw) / tb.width;
+        reg.shift = cv::Point2d(win.x + loc.x + sc.ring, win.y + loc.y + sc.ring);
         reg.origin = cv::Point2d(tb.tl());
       }
     }
     reg.ok = reg.match >= p_.min_match;
+    a.timings_s["register_refine"] = Seconds(t_refine);
   }
   a.timings_s["register"] = Seconds(t);
   if (!reg.ok) {
