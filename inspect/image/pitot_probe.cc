@@ -217,14 +217,11 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
 
   // Work images: grey and the "not skin" map F = |grey − local median|.
   t = Clock::now();
-  cv::Mat g, col;
-  if (s < 1) {
+  cv::Mat g;
+  if (s < 1)
     cv::resize(gray, g, {}, s, s, cv::INTER_AREA);
-    cv::resize(rgb, col, {}, s, s, cv::INTER_AREA);
-  } else {
+  else
     g = gray;
-    col = rgb;
-  }
   const double len_w = len_px * s;
   const cv::Rect img_w(0, 0, g.cols, g.rows);
   std::vector<cv::Mat> parts{ToWork(proj.mask, s)};
@@ -474,7 +471,15 @@ ViewAnalysis PitotProbeInspector::Analyze(const ItemContext& ctx, const ViewInpu
   cv::Mat red_full;
   {
     cv::Mat sm, hsv, r1, r2;
-    cv::bilateralFilter(col(roi), sm, p_.bilateral_d, p_.bilateral_sigma_colour, p_.bilateral_sigma_space);
+    // The colour image at the work scale, over the ROI only.
+    cv::Mat col = s < 1 ? cv::Mat() : rgb(roi);
+    if (s < 1) {
+      const cv::Rect rf = cv::Rect(cv::Point(static_cast<int>(std::floor(roi.x / s)), static_cast<int>(std::floor(roi.y / s))),
+                                   cv::Point(static_cast<int>(std::ceil(roi.br().x / s)), static_cast<int>(std::ceil(roi.br().y / s)))) &
+                          cv::Rect(0, 0, rgb.cols, rgb.rows);
+      cv::resize(rgb(rf), col, roi.size(), 0, 0, cv::INTER_AREA);
+    }
+    cv::bilateralFilter(col, sm, p_.bilateral_d, p_.bilateral_sigma_colour, p_.bilateral_sigma_space);
     cv::cvtColor(sm, hsv, cv::COLOR_RGB2HSV);
     cv::inRange(hsv, p_.red1_lo, p_.red1_hi, r1);
     cv::inRange(hsv, p_.red2_lo, p_.red2_hi, r2);
