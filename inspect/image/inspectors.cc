@@ -17,6 +17,7 @@ std::unique_ptr<ItemInspector> MakeImageInspector(ItemType type) {
     case ItemType::kWheelChock: return MakeWheelChockInspector();
     case ItemType::kAirInletVent: return MakeAirInletVentInspector();
     case ItemType::kOxygenIndicator: return MakeOxygenIndicatorInspector();
+    case ItemType::kPitotProbe: return MakePitotProbeInspector();
     default: return nullptr;  // §3.6.2–3.7: added by the next issues on this frame
   }
 }

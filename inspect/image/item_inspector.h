@@ -86,5 +86,7 @@ std::unique_ptr<ItemInspector> MakeWheelChockInspector();
 std::unique_ptr<ItemInspector> MakeAirInletVentInspector();
 /// Oxygen discharge indicator (issue 17, beyond the thesis), inspect/image/oxygen_indicator.cc.
 std::unique_ptr<ItemInspector> MakeOxygenIndicatorInspector();
+/// Pitot probe and its cover (thesis §3.6.5, §3.6.6), inspect/image/pitot_probe.cc.
+std::unique_ptr<ItemInspector> MakePitotProbeInspector();
 
 }  // namespace preflight
