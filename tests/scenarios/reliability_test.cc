@@ -67,10 +67,24 @@ TEST(Reliability, RepeatedStationIdsNameBothPlaces) {
   EXPECT_NE(c.find("c.yaml:4:5: robot.checkpoints[2]: checkpoint 'P1' listed twice (first at robot.checkpoints[0] (line 3))"),
             std::string::npos)
       << c;
+  // A pose named like a LISTED checkpoint stands in for it (issue 18: a field failure seen from
+  // elsewhere, failure_tyre_backlight.yaml): one station P3, at the pose. Two poses with one id
+  // are still an error naming both places.
+  const ResolvedWorld w = Resolve(
+      LoadScenarioText("version: 1\nrobot:\n  checkpoints: [P3]\n  poses:\n    - {id: P3, x_m: 1, y_m: 2}\n", "s.yaml"), 1);
+  int p3 = 0;
+  for (const Station& st : w.stations)
+    if (st.id == "P3") {
+      ++p3;
+      EXPECT_EQ(st.x_m, 1.0);
+      EXPECT_EQ(st.y_m, 2.0);
+    }
+  EXPECT_EQ(p3, 1);
   const std::string p = ErrorOf([] {
-    LoadScenarioText("version: 1\nrobot:\n  checkpoints: [P3]\n  poses:\n    - {id: P3, x_m: 1, y_m: 2}\n", "p.yaml");
+    LoadScenarioText("version: 1\nrobot:\n  checkpoints: [P3]\n  poses:\n    - {id: P3, x_m: 1, y_m: 2}\n"
+                     "    - {id: P3, x_m: 2, y_m: 2}\n", "p.yaml");
   });
-  EXPECT_NE(p.find("p.yaml:5:7: robot.poses[0]: pose id 'P3' is already used by a station (at robot.checkpoints[0] (line 3))"),
+  EXPECT_NE(p.find("p.yaml:6:7: robot.poses[1]: pose id 'P3' is already used by a station (at robot.poses[0] (line 5))"),
             std::string::npos)
       << p;
 }
