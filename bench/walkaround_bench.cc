@@ -120,14 +120,20 @@ void BM_StaticPortRobotSide(benchmark::State& state) {
 }
 BENCHMARK(BM_StaticPortRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
-// The engine inspector (thesis §3.6.4, issue 17): the robot's side alone on the left engine at P6
-// (Arg 0 clear, 1 a missing blade), clear day, believed pose within 0.5 m / 5°.
-void BM_EngineRobotSide(benchmark::State& state) {
-  Fixture f(state.range(0) ? "{state: missing_blade, blade_index: 5}" : "clear", "P6", "engine_left");
+// The robot's side alone on `item` at `checkpoint` in `item_state` (a Fixture): the item is run
+// once through the loop to render its images, then only the robot's side is timed on them.
+void ItemRobotSide(benchmark::State& state, const std::string& item_state, const char* checkpoint, const char* item) {
+  Fixture f(item_state, checkpoint, item);
   WalkaroundOptions o;
   o.keep_images = true;
   const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
   ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+}
+
+// The engine inspector (thesis §3.6.4, issue 17): the robot's side alone on the left engine at P6
+// (Arg 0 clear, 1 a missing blade), clear day, believed pose within 0.5 m / 5°.
+void BM_EngineRobotSide(benchmark::State& state) {
+  ItemRobotSide(state, state.range(0) ? "{state: missing_blade, blade_index: 5}" : "clear", "P6", "engine_left");
 }
 BENCHMARK(BM_EngineRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
@@ -136,44 +142,28 @@ BENCHMARK(BM_EngineRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Us
 // per image: grey, tyre_match (bilateral + NCC + regions), tyre_grabcut (GrabCut on the ROI at
 // 120 px tyre height + clean-up), chock_lines (the precondition), frangi, profile.
 void BM_TyreRobotSide(benchmark::State& state) {
-  Fixture f(state.range(0) ? "{state: worn, tread_depth_fraction: 0}" : "new", "P7", "tyre_main_left_outer");
-  WalkaroundOptions o;
-  o.keep_images = true;
-  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
-  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+  ItemRobotSide(state, state.range(0) ? "{state: worn, tread_depth_fraction: 0}" : "new", "P7", "tyre_main_left_outer");
 }
 BENCHMARK(BM_TyreRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
 // The wheel chock inspector (thesis §3.7.3, issue 18): the robot's side alone on the left main
 // chock at P7 (Arg 0 removed, 1 in place), clear day, believed pose within 0.5 m / 5°.
 void BM_ChockRobotSide(benchmark::State& state) {
-  Fixture f(state.range(0) ? "in_place" : "removed", "P7", "chock_main_left");
-  WalkaroundOptions o;
-  o.keep_images = true;
-  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
-  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+  ItemRobotSide(state, state.range(0) ? "in_place" : "removed", "P7", "chock_main_left");
 }
 BENCHMARK(BM_ChockRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
 // The air inlet vent inspector (thesis §3.6.3, issue 17): the robot's side alone on the left vent
 // at P4 (Arg 0 closed, 1 open 5°), clear day, believed pose within 0.5 m / 5°.
 void BM_VentRobotSide(benchmark::State& state) {
-  Fixture f(state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed", "P4", "air_inlet_vent_left");
-  WalkaroundOptions o;
-  o.keep_images = true;
-  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
-  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+  ItemRobotSide(state, state.range(0) ? "{state: open, open_angle_deg: 5}" : "closed", "P4", "air_inlet_vent_left");
 }
 BENCHMARK(BM_VentRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
 // The oxygen discharge indicator inspector (issue 17): the robot's side alone at P3 (Arg 0 intact,
 // 1 discharged), clear day, believed pose within 0.5 m / 5°.
 void BM_O2IndicatorRobotSide(benchmark::State& state) {
-  Fixture f(state.range(0) ? "discharged" : "intact", "P3", "oxygen_indicator");
-  WalkaroundOptions o;
-  o.keep_images = true;
-  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
-  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+  ItemRobotSide(state, state.range(0) ? "discharged" : "intact", "P3", "oxygen_indicator");
 }
 BENCHMARK(BM_O2IndicatorRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
@@ -182,11 +172,7 @@ BENCHMARK(BM_O2IndicatorRobotSide)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond
 // pose within 0.5 m / 5°.
 void BM_PitotRobotSide(benchmark::State& state) {
   const char* st[] = {"intact", "covered", "{state: broken, broken_fraction: 0.5, bend_deg: 0}"};
-  Fixture f(st[state.range(0)], "P2", "pitot_left_fwd");
-  WalkaroundOptions o;
-  o.keep_images = true;
-  const ItemOutcome rec = RunItem(f.renderer, f.record, "bench", f.prior.View(), f.camera, f.checkpoint, f.item, o);
-  ReplayRobotSide(state, f.prior, f.record, f.checkpoint, f.item, rec, o.acquisition);
+  ItemRobotSide(state, st[state.range(0)], "P2", "pitot_left_fwd");
 }
 BENCHMARK(BM_PitotRobotSide)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
 
